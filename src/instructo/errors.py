@@ -1,0 +1,42 @@
+"""The exceptions instructo raises.
+
+    InstructoError                 root: catch this to catch everything of ours
+    ├── ValidationError            bad input to an instruction, a skill or the graph; nothing was written
+    ├── GraphError                 the knowledge graph refused or failed a query
+    │   └── GraphUnavailableError  no graph server could be reached (the message says where we looked)
+    ├── RobotError                 the robot (or its twin) could not be built, started or commanded
+    └── TaskFailedError            a task did not succeed and the caller asked for strict=True
+
+Foreign errors (redis, Drake, OS) are translated at the boundary with ``raise ... from exc``.
+"""
+
+from __future__ import annotations
+
+
+class InstructoError(Exception):
+    """Root of every error instructo raises on purpose."""
+
+
+class ValidationError(InstructoError, ValueError):
+    """An argument is not allowed; the message says what is."""
+
+
+class GraphError(InstructoError):
+    """The knowledge graph refused or failed a query."""
+
+
+class GraphUnavailableError(GraphError):
+    """No graph server answered where we looked."""
+
+
+class RobotError(InstructoError):
+    """The robot or its digital twin could not do what was asked."""
+
+
+class TaskFailedError(InstructoError):
+    """A task ended without success (raised only when the caller asked for strict=True)."""
+
+    def __init__(self, message: str, *, status: str = "failed", reason: str = "") -> None:
+        super().__init__(message)
+        self.status = status
+        self.reason = reason

@@ -1,0 +1,1 @@
+"""Robots behind one action interface: the Drake digital twin, later real robots."""

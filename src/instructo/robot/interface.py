@@ -1,0 +1,246 @@
+"""The robot action interface: all that the skills above ever see of a robot.
+
+Each low-level controller (Cartesian motion, vacuum gripper, perception) is an
+action server in the style of ROS actions: ``send_goal`` returns a
+``GoalHandle`` that gives feedback, a result (succeeded, aborted with a reason,
+preempted, or rejected with a reason) and can be cancelled. The Drake digital
+twin implements it; a real-robot transport implements the same protocol, so
+nothing above this module changes when the robot does.
+
+Frames and units: world frame W (robot base at the origin, x forward, y left,
+z up, table top at z = 0); the tool frame T sits at the end of the suction
+cup, and its identity orientation points the suction straight down (-z of W)
+with the hand's fingers axis along W's y. Metres, radians, seconds.
+
+Concurrency rule (documented, tested): each action server runs one goal at a
+time; a goal sent while another is active on the same server is REJECTED with
+a reason (cancel first). Different servers may run at once (suction can be
+switched on during a move).
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Generic, Protocol, TypeVar
+
+from instructo.geometry import Pose, Vector3
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from instructo.robot.actions import GoalHandle
+
+
+class GoalStatus(str, enum.Enum):
+    """Lifecycle of a goal; the last four are terminal."""
+
+    PENDING = "pending"
+    ACTIVE = "active"
+    SUCCEEDED = "succeeded"
+    ABORTED = "aborted"
+    PREEMPTED = "preempted"
+    REJECTED = "rejected"
+
+    @property
+    def terminal(self) -> bool:
+        return self in (GoalStatus.SUCCEEDED, GoalStatus.ABORTED, GoalStatus.PREEMPTED, GoalStatus.REJECTED)
+
+
+# --- goals -----------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class CartesianGoal:
+    """Move the tool frame T to ``target`` (X_WT) along a minimum-jerk path in Cartesian space.
+
+    The duration follows from the distance and the speeds: the slower of
+    translation (``speed`` in m/s, average) and rotation (``angular_speed`` in
+    rad/s, average) sets it. ``stop_on_grasp`` makes a guarded move that ends
+    (succeeded) as soon as the vacuum holds an object.
+    """
+
+    target: Pose
+    speed: float = 0.10
+    angular_speed: float = 0.8
+    stop_on_grasp: bool = False
+
+
+@dataclass(frozen=True)
+class GripperGoal:
+    """Switch the vacuum. With ``wait_for_grasp`` the goal succeeds only once an object is held
+    (aborted after ``timeout`` seconds of robot time otherwise); switching off succeeds once
+    the held object is released."""
+
+    suction: bool
+    wait_for_grasp: bool = False
+    timeout: float = 2.0
+
+
+@dataclass(frozen=True)
+class PerceptionGoal:
+    """Locate an object: its pose, its affordance points and its key point, in the world frame."""
+
+    object_name: str
+
+
+# --- feedback and results --------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class CartesianFeedback:
+    progress: float  # 0..1 along the trajectory's time
+    tip: Pose  # measured X_WT
+    time: float  # robot clock, s
+
+
+@dataclass(frozen=True)
+class GripperFeedback:
+    suction: bool
+    held_object: str | None
+    candidate_object: str | None  # object within the grasp threshold while the timer runs
+
+
+@dataclass(frozen=True)
+class PerceivedObject:
+    """What perception reports of an object, all in the world frame."""
+
+    name: str
+    pose: Pose  # X_WO
+    affordances: tuple[Vector3, ...]
+    key_point: Vector3  # the affordance farthest from the table along the vertical
+    held: bool
+
+
+ValueT = TypeVar("ValueT")
+GoalT = TypeVar("GoalT", contravariant=True)
+FeedbackT = TypeVar("FeedbackT")
+
+
+@dataclass(frozen=True)
+class ActionResult(Generic[ValueT]):
+    """The end of a goal: ``value`` is the final X_WT (Cartesian), the held object's name or
+    None (gripper), or a PerceivedObject (perception)."""
+
+    status: GoalStatus
+    reason: str = ""
+    value: ValueT | None = None
+
+    @property
+    def succeeded(self) -> bool:
+        return self.status is GoalStatus.SUCCEEDED
+
+
+# --- scene and state -------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    """A manipulable object's static attributes (the paper's Table I), in the object's own frame O."""
+
+    name: str
+    color: str
+    size: Vector3  # box extents along O's axes, m
+    centroid: Vector3  # in O, m
+    affordances: tuple[Vector3, ...]  # candidate grasp / reference points in O
+    mesh: tuple[Vector3, ...]  # surface points (corners) in O
+    mass: float = 0.1  # kg
+
+
+@dataclass(frozen=True)
+class AgentSpec:
+    """The robot's static attributes (the paper's Table II)."""
+
+    name: str
+    joint_names: tuple[str, ...]
+    tool_frame: str = "suction_tip"
+
+
+@dataclass(frozen=True)
+class ObjectState:
+    name: str
+    pose: Pose  # X_WO
+    held: bool
+
+
+@dataclass(frozen=True)
+class Observation:
+    """A time-stamped reading of the robot and every object."""
+
+    time: float  # robot clock, s
+    wall_time: float  # UNIX epoch, s
+    tip: Pose  # X_WT
+    joint_positions: tuple[float, ...]
+    suction: bool
+    held_object: str | None
+    objects: tuple[ObjectState, ...] = field(default_factory=tuple)
+
+    def object(self, name: str) -> ObjectState:
+        for state in self.objects:
+            if state.name == name:
+                return state
+        raise KeyError(name)
+
+
+@dataclass(frozen=True)
+class CameraFrame:
+    """A color image (H x W x 3, uint8) from the fixed workspace camera."""
+
+    time: float
+    image: np.ndarray
+
+
+# --- the protocols ---------------------------------------------------------------------------
+
+
+class ActionClient(Protocol[GoalT, FeedbackT, ValueT]):
+    """One low-level controller's action server, seen from the client side."""
+
+    def send_goal(self, goal: GoalT) -> GoalHandle[FeedbackT, ValueT]: ...
+
+
+class Robot(Protocol):
+    """A robot (or its twin) as the skills use it."""
+
+    @property
+    def agent(self) -> AgentSpec: ...
+
+    @property
+    def cartesian(self) -> ActionClient[CartesianGoal, CartesianFeedback, Pose]: ...
+
+    @property
+    def gripper(self) -> ActionClient[GripperGoal, GripperFeedback, str]: ...
+
+    @property
+    def perception(self) -> ActionClient[PerceptionGoal, None, PerceivedObject]: ...
+
+    def objects(self) -> tuple[ObjectSpec, ...]:
+        """The manipulable objects this robot knows."""
+        ...
+
+    def observe(self) -> Observation:
+        """The current state, now."""
+        ...
+
+    def subscribe(self, callback: Callable[[Observation], None]) -> Callable[[], None]:
+        """Deliver observations at a fixed rate and at the end of every goal; returns unsubscribe."""
+        ...
+
+    def stop(self) -> None:
+        """Cancel every goal and hold still where the robot is."""
+        ...
+
+    def snapshot(self) -> Any:
+        """An opaque copy of the whole robot and scene state."""
+        ...
+
+    def restore(self, snapshot: Any) -> None:
+        """Return to a snapshot exactly (cancels running goals first)."""
+        ...
+
+    def camera_frame(self) -> CameraFrame:
+        """A fresh image from the fixed workspace camera."""
+        ...
+
+    def close(self) -> None: ...

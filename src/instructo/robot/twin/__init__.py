@@ -1,0 +1,1 @@
+"""The Drake digital twin of a Franka Panda with a vacuum gripper."""

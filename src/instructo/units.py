@@ -1,0 +1,32 @@
+"""The one place where instruction units (cm, degrees) become SI (m, rad) and back."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+M_PER_CM = 0.01
+
+
+def cm_to_m(value_cm: float) -> float:
+    return value_cm * M_PER_CM
+
+
+def m_to_cm(value_m: float) -> float:
+    return value_m / M_PER_CM
+
+
+def deg_to_rad(value_deg: float) -> float:
+    return math.radians(value_deg)
+
+
+def rad_to_deg(value_rad: float) -> float:
+    return math.degrees(value_rad)
+
+
+def vector_cm_to_m(values_cm: Sequence[float]) -> tuple[float, ...]:
+    return tuple(cm_to_m(v) for v in values_cm)
+
+
+def vector_deg_to_rad(values_deg: Sequence[float]) -> tuple[float, ...]:
+    return tuple(deg_to_rad(v) for v in values_deg)
