@@ -33,7 +33,7 @@ if TYPE_CHECKING:
     from instructo.robot.actions import GoalHandle
 
 
-class GoalStatus(str, enum.Enum):
+class GoalStatus(enum.StrEnum):
     """Lifecycle of a goal; the last four are terminal."""
 
     PENDING = "pending"
