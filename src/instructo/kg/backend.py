@@ -1,0 +1,37 @@
+"""The narrow seam between the graph store and a graph database.
+
+A backend runs Cypher with parameters and returns plain rows; nothing above
+it sees a driver's types. FalkorDB is the one here; a Neo4j backend over the
+official driver implements the same four methods.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+
+@dataclass(frozen=True)
+class QueryResult:
+    rows: list[list[Any]] = field(default_factory=list)
+    nodes_created: int = 0
+
+
+class GraphBackend(Protocol):
+    @property
+    def location(self) -> str:
+        """Where the graph lives, in words a user can act on (a URL or a socket path)."""
+        ...
+
+    def query(self, cypher: str, params: Mapping[str, Any] | None = None) -> QueryResult:
+        """Run one query atomically; raise GraphError or GraphUnavailableError."""
+        ...
+
+    def ensure_index(self, label: str, prop: str) -> None: ...
+
+    def drop_graph(self) -> None:
+        """Delete the whole graph (tests and `instructo reset`)."""
+        ...
+
+    def close(self) -> None: ...

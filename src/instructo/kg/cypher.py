@@ -1,0 +1,228 @@
+"""Every Cypher query instructo runs, in the subset FalkorDB and Neo4j share.
+
+Rules kept here (see DESIGN.md): parameters everywhere; no map properties
+(maps are stored as JSON strings); no nested lists in properties (point lists
+are stored flat, x1, y1, z1, x2, ...); no ``datetime()`` (epoch seconds as
+floats plus an ISO string); no ``EXISTS {}`` and no ``=~``. FalkorDB has no
+uniqueness constraints, so every write that must be unique checks for its
+twin in the same (atomic) query, as ``WITH count(x) AS taken WHERE taken = 0`` (FalkorDB 4.16
+pushes ``WITH x WHERE x IS NULL`` into the OPTIONAL MATCH and lets duplicates through).
+
+Graph shape:
+
+    (:Agent:Entity)   (:Object:Entity)
+    (:Skill)-[:HAS_CHILD {order}]->(:SkillNode)-[:HAS_CHILD {order}]->...   (both also :SkillPart)
+    (:SkillNode)-[:INSTANCE_OF]->(:Skill)         (:Skill)-[:LEARNED_FROM {order}]->(:Tasked)
+    (:Tasked)-[:ASSIGNED_TO]->(:Agent)   (:Tasked)-[:USES]->(:Skill)   (:Tasked)-[:ACTS_ON {role}]->(:Object)
+    (:Observed)-[:OF]->(:Entity)   (:Observed)-[:NEXT]->(:Observed)   (:Entity)-[:LATEST]->(:Observed)
+
+Every node carries an ``element_id`` from one counter, so ids are unique across the graph and
+Tasked ids give the order in which the graph received the tasks.
+"""
+
+SCHEMA_VERSION = 1
+
+#: (label, property) pairs that get an index.
+INDEXES = (
+    ("Entity", "name"),
+    ("Agent", "name"),
+    ("Object", "name"),
+    ("Skill", "name"),
+    ("SkillPart", "element_id"),
+    ("Tasked", "element_id"),
+    ("Tasked", "request_id"),
+    ("Observed", "element_id"),
+)
+
+ENSURE_COUNTER = """
+MERGE (c:Counter {name: 'element'})
+ON CREATE SET c.value = 0
+RETURN c.value
+"""
+
+ENSURE_SCHEMA_VERSION = """
+MERGE (m:Meta {name: 'schema'})
+ON CREATE SET m.version = $version
+RETURN m.version
+"""
+
+# --- agents and objects ------------------------------------------------------------------------
+
+ADD_AGENT = """
+OPTIONAL MATCH (x:Entity {name: $name})
+WITH count(x) AS taken WHERE taken = 0
+MATCH (c:Counter {name: 'element'})
+SET c.value = c.value + 1
+CREATE (a:Agent:Entity {element_id: c.value})
+SET a += $props
+RETURN properties(a)
+"""
+
+ADD_OBJECT = """
+OPTIONAL MATCH (x:Entity {name: $name})
+WITH count(x) AS taken WHERE taken = 0
+MATCH (c:Counter {name: 'element'})
+SET c.value = c.value + 1
+CREATE (o:Object:Entity {element_id: c.value})
+SET o += $props
+RETURN properties(o)
+"""
+
+GET_AGENT = "MATCH (a:Agent {name: $name}) RETURN properties(a)"
+
+LIST_AGENTS = "MATCH (a:Agent) RETURN properties(a) ORDER BY a.element_id"
+
+LIST_OBJECTS = "MATCH (o:Object) RETURN properties(o) ORDER BY o.element_id"
+
+# --- skills ------------------------------------------------------------------------------------
+
+# $nodes: [{index, parent, order, base_skill, props}], parents before children; parent 0 is the
+# skill itself. $size = 1 + size($nodes).
+ADD_SKILL = """
+OPTIONAL MATCH (x:Skill {name: $name})
+WITH count(x) AS taken WHERE taken = 0
+MATCH (c:Counter {name: 'element'})
+SET c.value = c.value + $size
+WITH c.value - $size + 1 AS sid
+CREATE (s:Skill:SkillPart {element_id: sid})
+SET s += $props
+WITH s, sid
+OPTIONAL MATCH (t:Tasked) WHERE t.element_id IN $learned_from
+WITH s, sid, collect(t) AS sources
+FOREACH (t IN sources | CREATE (s)-[:LEARNED_FROM]->(t))
+WITH sid
+UNWIND $nodes AS n
+CREATE (x:SkillNode:SkillPart {element_id: sid + n.index})
+SET x += n.props
+WITH sid, x, n
+OPTIONAL MATCH (b:Skill {name: n.base_skill})
+FOREACH (bb IN CASE WHEN b IS NULL THEN [] ELSE [b] END | CREATE (x)-[:INSTANCE_OF]->(bb))
+WITH sid, x, n
+MATCH (p:SkillPart {element_id: sid + n.parent})
+CREATE (p)-[:HAS_CHILD {order: n.order}]->(x)
+RETURN count(*)
+"""
+
+# Skills without tree nodes (base and meta skills).
+ADD_LEAF_SKILL = """
+OPTIONAL MATCH (x:Skill {name: $name})
+WITH count(x) AS taken WHERE taken = 0
+MATCH (c:Counter {name: 'element'})
+SET c.value = c.value + 1
+CREATE (s:Skill:SkillPart {element_id: c.value})
+SET s += $props
+RETURN properties(s)
+"""
+
+_SKILL_TREE_RETURN = """
+OPTIONAL MATCH (s)-[:HAS_CHILD*1..]->(n:SkillNode)<-[h:HAS_CHILD]-(p)
+RETURN properties(s), collect([p.element_id, h.order, properties(n)])
+"""
+
+LOAD_LIBRARY = "MATCH (s:Skill)" + _SKILL_TREE_RETURN
+
+GET_SKILL = "MATCH (s:Skill {name: $name})" + _SKILL_TREE_RETURN
+
+# --- tasks -------------------------------------------------------------------------------------
+
+# Idempotent on $request_id: a retried insert returns the task it already made.
+FIND_TASK_BY_REQUEST = "MATCH (t:Tasked {request_id: $request_id}) RETURN properties(t)"
+
+INSERT_TASK = """
+OPTIONAL MATCH (x:Tasked {request_id: $request_id})
+WITH count(x) AS taken WHERE taken = 0
+MATCH (a:Agent {name: $agent}), (s:Skill {name: $skill})
+OPTIONAL MATCH (o:Object) WHERE o.name IN $object_names
+WITH a, s, collect(o) AS objs
+WHERE size(objs) = size($object_names)
+MATCH (c:Counter {name: 'element'})
+SET c.value = c.value + 1
+CREATE (t:Tasked {element_id: c.value, name: 'Tasked'})
+SET t += $props
+SET t.kind = s.kind
+CREATE (t)-[:ASSIGNED_TO]->(a)
+CREATE (t)-[:USES]->(s)
+FOREACH (o IN objs | CREATE (t)-[:ACTS_ON {role: $roles[o.name]}]->(o))
+RETURN properties(t)
+"""
+
+GET_TASK = "MATCH (t:Tasked {element_id: $id}) RETURN properties(t)"
+
+POLL_TASKS = """
+MATCH (t:Tasked)
+WHERE t.element_id > $after AND ($agent IS NULL OR t.agent = $agent)
+  AND ($statuses IS NULL OR t.status IN $statuses)
+RETURN properties(t)
+ORDER BY t.element_id
+LIMIT $limit
+"""
+
+UPDATE_TASK_STATUS = """
+MATCH (t:Tasked {element_id: $id})
+WHERE t.status IN $allowed_from
+SET t.status = $status, t.reason = $reason, t.updated = $now
+SET t += $extra
+RETURN properties(t)
+"""
+
+LAST_TASKS = """
+MATCH (t:Tasked)
+WHERE $include_meta OR t.kind <> 'meta'
+RETURN properties(t)
+ORDER BY t.element_id DESC
+LIMIT $n
+"""
+
+TASK_CONTEXT = """
+MATCH (t:Tasked {element_id: $id})-[:ASSIGNED_TO]->(a:Agent)
+MATCH (t)-[:USES]->(s:Skill)
+OPTIONAL MATCH (a)-[:LATEST]->(ao:Observed)
+OPTIONAL MATCH (t)-[r:ACTS_ON]->(o:Object)
+OPTIONAL MATCH (o)-[:LATEST]->(oo:Observed)
+RETURN properties(t), properties(a), properties(ao), properties(s),
+       collect([r.role, properties(o), properties(oo)])
+"""
+
+COUNT_TASKS = "MATCH (t:Tasked) RETURN count(t)"
+
+# --- observations ------------------------------------------------------------------------------
+
+# $chains: one entry per entity, [{entity, rows: [{index, props}] in time order, entity_props}].
+# Each entity's new observations are chained after its previous latest one.
+WRITE_OBSERVATIONS = """
+MATCH (c:Counter {name: 'element'})
+SET c.value = c.value + $count
+WITH c.value - $count AS base
+UNWIND $chains AS ch
+MATCH (e:Entity {name: ch.entity})
+SET e += ch.entity_props
+WITH base, e, ch
+OPTIONAL MATCH (e)-[l:LATEST]->(prev:Observed)
+DELETE l
+WITH base, e, ch, prev
+UNWIND ch.rows AS row
+CREATE (o:Observed {element_id: base + row.index, name: 'Observed'})-[:OF]->(e)
+SET o += row.props
+WITH e, prev, collect(o) AS obs
+WITH e, prev, obs, obs[0] AS first, obs[size(obs) - 1] AS last
+CREATE (e)-[:LATEST]->(last)
+FOREACH (p IN CASE WHEN prev IS NULL THEN [] ELSE [prev] END | CREATE (p)-[:NEXT]->(first))
+FOREACH (i IN range(0, size(obs) - 2) |
+  FOREACH (a IN [obs[i]] | FOREACH (b IN [obs[i + 1]] | CREATE (a)-[:NEXT]->(b))))
+RETURN count(*)
+"""
+
+LATEST_OBSERVATIONS = """
+MATCH (e:Entity)-[:LATEST]->(o:Observed)
+RETURN e.name, properties(o)
+"""
+
+OBSERVATION_HISTORY = """
+MATCH (e:Entity {name: $entity})<-[:OF]-(o:Observed)
+WHERE o.timestamp >= $since
+RETURN properties(o)
+ORDER BY o.element_id
+LIMIT $limit
+"""
+
+COUNT_OBSERVATIONS = "MATCH (o:Observed) RETURN count(o)"

@@ -1,0 +1,90 @@
+"""The FalkorDB backend: the ``falkordb`` client over a unix socket or TCP."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import redis.exceptions
+from falkordb import FalkorDB
+
+from instructo.errors import GraphError, GraphUnavailableError
+from instructo.kg.backend import QueryResult
+
+_UNREACHABLE = (redis.exceptions.ConnectionError, redis.exceptions.TimeoutError, OSError)
+
+
+class FalkorDBBackend:
+    """One graph in one FalkorDB server; thread-safe (the client pools connections)."""
+
+    def __init__(
+        self,
+        graph: str = "instructo",
+        *,
+        unix_socket: str | None = None,
+        host: str = "localhost",
+        port: int = 6379,
+        password: str | None = None,
+        timeout: float = 30.0,
+    ) -> None:
+        common = {"password": password, "socket_timeout": timeout, "socket_connect_timeout": 2.0}
+        if unix_socket:
+            self._location = f"falkordb+unix://{unix_socket}?graph={graph}"
+            connect = {"unix_socket_path": unix_socket, **common}
+        else:
+            self._location = f"falkordb://{host}:{port}/{graph}"
+            connect = {"host": host, "port": port, **common}
+        try:  # the client talks to the server as soon as it is made
+            self._db = FalkorDB(**connect)
+            self._db.connection.ping()
+        except _UNREACHABLE as exc:
+            raise GraphUnavailableError(
+                f"no graph server answers at {self._location} ({exc}). Start one there, or leave "
+                "INSTRUCTO_GRAPH unset to use the embedded server."
+            ) from exc
+        self._graph_name = graph
+        self._graph = self._db.select_graph(graph)
+
+    @property
+    def location(self) -> str:
+        return self._location
+
+    def query(self, cypher: str, params: Mapping[str, Any] | None = None) -> QueryResult:
+        try:
+            result = self._graph.query(cypher, dict(params or {}))
+        except _UNREACHABLE as exc:
+            raise GraphUnavailableError(f"lost the graph server at {self._location}: {exc}") from exc
+        except redis.exceptions.ResponseError as exc:
+            raise GraphError(f"the graph at {self._location} refused a query: {exc}") from exc
+        rows = [[_plain(value) for value in row] for row in result.result_set]
+        return QueryResult(rows=rows, nodes_created=result.nodes_created)
+
+    def ensure_index(self, label: str, prop: str) -> None:
+        existing = self.query("CALL db.indexes() YIELD label, properties RETURN label, properties")
+        if any(row[0] == label and prop in row[1] for row in existing.rows):
+            return
+        try:
+            self.query(f"CREATE INDEX FOR (n:{label}) ON (n.{prop})")
+        except GraphError as exc:  # another process made it first
+            if "already indexed" not in str(exc):
+                raise
+
+    def drop_graph(self) -> None:
+        try:
+            self._graph.delete()
+        except redis.exceptions.ResponseError as exc:
+            if "empty key" not in str(exc) and "Invalid graph operation" not in str(exc):
+                raise GraphError(f"could not delete graph {self._graph_name}: {exc}") from exc
+        self._graph = self._db.select_graph(self._graph_name)
+
+    def close(self) -> None:
+        self._db.connection.close()
+
+
+def _plain(value: Any) -> Any:
+    """Driver values as plain Python: dicts and lists all the way down."""
+    if isinstance(value, Mapping):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_plain(v) for v in value]
+    return value

@@ -1,0 +1,182 @@
+"""Plain, frozen records that go in and out of the knowledge graph.
+
+They mirror the paper's tables: an Agent (Table II), an Object (Table I), a
+Tasked event (Table III), Observed events, and Skills with their trees
+(Fig. 3). Units are SI, frames are the world frame unless a field says
+otherwise.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from instructo.geometry import IDENTITY_QUATERNION, Quaternion, Vector3
+
+
+class TaskStatus(enum.StrEnum):
+    """Where a task is in its life; the last three are terminal."""
+
+    QUEUED = "queued"
+    RUNNING = "running"
+    SUCCEEDED = "succeeded"
+    FAILED = "failed"
+    STOPPED = "stopped"
+
+    @property
+    def terminal(self) -> bool:
+        return self in (TaskStatus.SUCCEEDED, TaskStatus.FAILED, TaskStatus.STOPPED)
+
+
+#: Which status may follow which; everything else is refused by the store.
+ALLOWED_TRANSITIONS: Mapping[TaskStatus, frozenset[TaskStatus]] = {
+    TaskStatus.QUEUED: frozenset({TaskStatus.RUNNING, TaskStatus.FAILED, TaskStatus.STOPPED}),
+    TaskStatus.RUNNING: frozenset({TaskStatus.SUCCEEDED, TaskStatus.FAILED, TaskStatus.STOPPED}),
+}
+
+
+class SkillKind(enum.StrEnum):
+    BASE = "base"  # Cartesian, Gripper, Perception: leaves that talk to the robot
+    COMPOSITE = "composite"  # built-in trees of base skills (pickup_brick, ...)
+    CUSTOM = "custom"  # learned from a sequence of tasks (save_last_n_tasks)
+    META = "meta"  # instructions about the session itself (show_last_n_tasks, undo, ...)
+
+
+@dataclass(frozen=True)
+class AgentRecord:
+    """A robot: the paper's Table II."""
+
+    name: str
+    joint_names: tuple[str, ...] = ()
+    tip_translation: Vector3 = (0.0, 0.0, 0.0)
+    tip_orientation: Quaternion = IDENTITY_QUATERNION
+    element_id: int | None = None
+
+
+@dataclass(frozen=True)
+class ObjectRecord:
+    """A manipulable object: the paper's Table I. Points are in the object's own frame."""
+
+    name: str
+    color: str
+    size: Vector3
+    centroid: Vector3 = (0.0, 0.0, 0.0)
+    affordances: tuple[Vector3, ...] = ()
+    mesh: tuple[Vector3, ...] = ()
+    mass: float = 0.1
+    element_id: int | None = None
+
+
+@dataclass(frozen=True)
+class SkillNode:
+    """One node of a skill's tree (Fig. 3): a base-skill step, a condition, or a sequence.
+
+    ``data`` holds the node's parameters (style, velocity, offsets, object roles) as plain
+    JSON-able values.
+    """
+
+    kind: str  # "step" | "condition" | "sequence"
+    name: str
+    base_skill: str | None = None
+    data: Mapping[str, Any] = field(default_factory=dict)
+    children: tuple[SkillNode, ...] = ()
+
+
+@dataclass(frozen=True)
+class SkillRecord:
+    """A skill in the library. Custom skills name the ``roles`` their objects play."""
+
+    name: str
+    kind: SkillKind
+    signature: str
+    description: str = ""
+    params: Mapping[str, Any] = field(default_factory=dict)
+    roles: tuple[str, ...] = ()
+    children: tuple[SkillNode, ...] = ()
+    learned_from: tuple[int, ...] = ()  # element ids of the tasks it was saved from
+    element_id: int | None = None
+    timestamp: float | None = None
+
+
+@dataclass(frozen=True)
+class TaskRequest:
+    """A new Tasked event as the instruction layer asks for it (already validated there).
+
+    ``objects`` pairs each involved object with the role it plays, in order, e.g.
+    ``(("target", "red"),)``.
+    """
+
+    skill: str
+    signature: str
+    agent: str
+    params: Mapping[str, Any] = field(default_factory=dict)
+    objects: tuple[tuple[str, str], ...] = ()
+    source: str = "python"
+    status: TaskStatus = TaskStatus.QUEUED
+    reason: str = ""
+
+
+@dataclass(frozen=True)
+class TaskRecord:
+    """A Tasked event: the paper's Table III plus its life so far."""
+
+    element_id: int
+    skill: str
+    signature: str
+    agent: str
+    params: Mapping[str, Any]
+    objects: tuple[tuple[str, str], ...]
+    status: TaskStatus
+    reason: str
+    timestamp: float  # UNIX epoch, s, when it was written
+    time_iso: str
+    source: str = "python"
+    started: float | None = None
+    finished: float | None = None
+    result: Mapping[str, Any] = field(default_factory=dict)
+    name: str = "Tasked"
+
+    @property
+    def duration(self) -> float | None:
+        if self.started is None or self.finished is None:
+            return None
+        return self.finished - self.started
+
+    def object_for(self, role: str) -> str | None:
+        return next((name for r, name in self.objects if r == role), None)
+
+
+@dataclass(frozen=True)
+class ObservationRecord:
+    """An Observed event of one entity (the robot or an object) at one time."""
+
+    entity: str
+    timestamp: float  # UNIX epoch, s
+    robot_time: float  # the robot's clock, s
+    translation: Vector3
+    orientation: Quaternion
+    joint_positions: tuple[float, ...] = ()
+    suction: bool | None = None
+    held: bool | None = None
+    held_object: str | None = None
+    element_id: int | None = None
+
+
+@dataclass(frozen=True)
+class ContextObject:
+    role: str
+    record: ObjectRecord
+    latest: ObservationRecord | None
+
+
+@dataclass(frozen=True)
+class TaskContext:
+    """Everything the controller needs to set up a task, found by path traversal."""
+
+    task: TaskRecord
+    agent: AgentRecord
+    agent_latest: ObservationRecord | None
+    skill: SkillRecord
+    objects: tuple[ContextObject, ...]

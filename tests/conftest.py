@@ -1,0 +1,28 @@
+"""Session-wide real servers: one embedded FalkorDB for the whole test run."""
+
+from __future__ import annotations
+
+import uuid
+from collections.abc import Iterator
+
+import pytest
+
+from instructo.kg import EmbeddedServer, GraphStore
+from instructo.kg.falkordb_backend import FalkorDBBackend
+
+
+@pytest.fixture(scope="session")
+def graph_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[EmbeddedServer]:
+    server = EmbeddedServer(tmp_path_factory.mktemp("graph")).start()
+    yield server
+    server.stop()
+
+
+@pytest.fixture
+def store(graph_server: EmbeddedServer) -> Iterator[GraphStore]:
+    """A store on a graph of its own, in the session's server."""
+    backend = FalkorDBBackend(f"test-{uuid.uuid4().hex[:12]}", unix_socket=str(graph_server.socket_path))
+    graph_store = GraphStore(backend)
+    yield graph_store
+    backend.drop_graph()
+    graph_store.close()

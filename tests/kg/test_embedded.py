@@ -1,0 +1,145 @@
+"""The embedded server, for real: shared by two processes, and durable through SIGKILL."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from instructo.errors import GraphUnavailableError, ValidationError
+from instructo.kg import EmbeddedServer, GraphStore, TaskStatus, open_store
+from instructo.kg.embedded import socket_path_for
+from instructo.kg.falkordb_backend import FalkorDBBackend
+
+WRITER = Path(__file__).with_name("writer_process.py")
+
+
+def start_writer(data_dir: Path, graph: str, count: int, delay: float = 0.0) -> subprocess.Popen[str]:
+    writer = subprocess.Popen(
+        [sys.executable, str(WRITER), str(data_dir), graph, str(count), str(delay)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    assert writer.stdout is not None
+    line = writer.stdout.readline().strip()
+    assert line == "ready", f"writer did not start: {line!r} {writer.stderr.read() if writer.stderr else ''}"
+    return writer
+
+
+def test_second_start_reuses_the_running_server(graph_server: EmbeddedServer):
+    again = EmbeddedServer(graph_server.data_dir).start()
+    assert not again.owned and again.pid() == graph_server.pid()
+    again.stop()  # not ours: must leave it running
+    assert FalkorDBBackend("probe", unix_socket=str(graph_server.socket_path)).location
+
+
+def test_stale_socket_file_is_replaced(tmp_path: Path):
+    socket_path_for(tmp_path).write_text("left over by a crash")
+    server = EmbeddedServer(tmp_path).start()
+    try:
+        assert server.owned and server.pid() is not None
+    finally:
+        server.stop()
+    assert not socket_path_for(tmp_path).exists()  # a clean shutdown removes its socket
+
+
+def test_long_data_dir_gets_a_short_socket_path(tmp_path: Path):
+    deep = tmp_path / ("x" * 120)
+    assert len(str(socket_path_for(deep))) <= 100
+
+
+def test_one_process_polls_while_another_writes(graph_server: EmbeddedServer):
+    writer = start_writer(graph_server.data_dir, "two-process", 40, delay=0.005)
+    store = GraphStore(FalkorDBBackend("two-process", unix_socket=str(graph_server.socket_path)))
+    seen: list[int] = []
+    cursor, deadline = 0, time.monotonic() + 30
+    while len(seen) < 40 and time.monotonic() < deadline:
+        for task in store.poll_tasks(cursor):
+            seen.append(task.element_id)
+            cursor = task.element_id
+        time.sleep(0.002)
+    output, errors = writer.communicate(timeout=30)
+    acknowledged = [int(line) for line in output.split() if line.isdigit()]
+    assert writer.returncode == 0, errors
+    assert seen == sorted(seen) and len(set(seen)) == 40  # in order, none twice
+    assert set(seen) >= set(acknowledged)
+    assert all(t.status is TaskStatus.QUEUED for t in store.poll_tasks(0, limit=100))
+    store._backend.drop_graph()
+    store.close()
+
+
+def test_acknowledged_writes_survive_sigkill_of_client_and_server(tmp_path: Path):
+    writer = start_writer(tmp_path, "crash", 100_000)  # starts and owns a server in tmp_path
+    assert writer.stdout is not None
+    acknowledged = [int(writer.stdout.readline()) for _ in range(200)]
+    server_pid = EmbeddedServer(tmp_path).pid()
+    assert server_pid is not None
+    writer.send_signal(signal.SIGKILL)
+    os.kill(server_pid, signal.SIGKILL)
+    output, _ = writer.communicate()
+    # anything the writer printed before it died was acknowledged too
+    acknowledged += [int(line) for line in output.split() if line.isdigit()]
+    _wait_until_gone(server_pid)
+
+    server = EmbeddedServer(tmp_path).start()  # replays the append-only file
+    try:
+        assert server.owned
+        store = GraphStore(FalkorDBBackend("crash", unix_socket=str(server.socket_path)))
+        stored = {t.element_id for t in store.poll_tasks(0, limit=1_000_000)}
+        assert set(acknowledged) <= stored
+        store.close()
+    finally:
+        server.stop()
+
+
+def _wait_until_gone(pid: int, timeout: float = 10.0) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return
+        time.sleep(0.01)
+    raise AssertionError(f"process {pid} did not exit")
+
+
+def test_open_store_starts_and_stops_its_own_server(tmp_path: Path):
+    store = open_store(data_dir=tmp_path)
+    assert store.location.startswith("falkordb+unix://") and store.count_tasks() == 0
+    assert EmbeddedServer(tmp_path)._answers()
+    store.close()
+    assert not EmbeddedServer(tmp_path)._answers()
+
+
+def test_unreachable_server_says_where_it_looked():
+    with pytest.raises(
+        GraphUnavailableError, match=r"no graph server answers at falkordb://127\.0\.0\.1:1/g"
+    ):
+        open_store("falkordb://127.0.0.1:1/g")
+    with pytest.raises(GraphUnavailableError, match="/nonexistent/dir/sock"):
+        open_store("falkordb+unix:///nonexistent/dir/sock?graph=g")
+
+
+def test_environment_variable_selects_the_graph(monkeypatch: pytest.MonkeyPatch):
+    monkeypatch.setenv("INSTRUCTO_GRAPH", "falkordb://127.0.0.1:1/from-env")
+    with pytest.raises(GraphUnavailableError, match="from-env"):
+        open_store()
+
+
+@pytest.mark.parametrize("url", ["neo4j://localhost", "falkordb+unix://", "redis://x:1"])
+def test_unknown_graph_urls_list_the_forms_allowed(url: str):
+    with pytest.raises(ValidationError, match=r"falkordb://host:port/graph"):
+        open_store(url)
+
+
+def test_server_that_cannot_start_reports_its_log(tmp_path: Path):
+    blocker = tmp_path / "not-a-folder"
+    blocker.write_text("")
+    with pytest.raises((GraphUnavailableError, OSError)):
+        EmbeddedServer(blocker).start()

@@ -1,0 +1,295 @@
+from __future__ import annotations
+
+import math
+import time
+
+import pytest
+
+from instructo.errors import ValidationError
+from instructo.kg import (
+    AgentRecord,
+    GraphStore,
+    ObservationRecord,
+    SkillKind,
+    SkillNode,
+    SkillRecord,
+    TaskRequest,
+    TaskStatus,
+)
+
+from .factories import PICKUP, brick
+
+
+def pickup(color: str = "red", **kw) -> TaskRequest:
+    return TaskRequest(
+        skill="pickup_brick",
+        signature=f"pickup_brick({color!r}, offset=3)",
+        agent="panda",
+        params={"offset": 0.03},
+        objects=(("target", f"brick_{color}"),),
+        **kw,
+    )
+
+
+def count(store: GraphStore, cypher: str) -> int:
+    return store._backend.query(cypher).rows[0][0]
+
+
+# --- agents and objects ----------------------------------------------------------------------
+
+
+def test_object_keeps_the_papers_table_one_attributes(store: GraphStore):
+    stored = store.add_object(brick("brick1", "red"))
+    assert stored.element_id is not None
+    assert (stored.name, stored.color, stored.centroid) == ("brick1", "red", (0.0, 0.0, 0.0))
+    assert stored.affordances == ((0.0, 0.0, 0.025), (0.02, 0.0, 0.0))
+    assert len(stored.mesh) == 8 and stored.mesh[-1] == (0.02, 0.02, 0.025)
+    assert store.objects() == [stored]
+
+
+def test_duplicate_names_are_refused_and_change_nothing(scene: GraphStore):
+    before = count(scene, "MATCH (n) RETURN count(n)")
+    with pytest.raises(ValidationError, match="already has an agent or object named 'brick_red'"):
+        scene.add_object(brick("brick_red", "pink"))
+    with pytest.raises(ValidationError, match="'panda'"):
+        scene.add_agent(AgentRecord("panda"))
+    with pytest.raises(ValidationError, match="already has a skill named 'pickup_brick'"):
+        scene.add_skill(PICKUP)
+    assert count(scene, "MATCH (n) RETURN count(n)") == before
+    assert [o.color for o in scene.objects()] == ["red", "green", "blue"]
+
+
+@pytest.mark.parametrize(
+    "bad, message",
+    [
+        (dict(size=(0.04, math.nan, 0.05)), "size must be 3 finite numbers"),
+        (dict(size=(0.04, 0.05)), "size must be 3 finite numbers"),
+        (dict(name=""), "object name must be a non-empty string"),
+        (dict(color=3), "object color must be a non-empty string"),
+        (dict(affordances=((0, 0),)), "each point of affordances"),
+        (dict(mass=-1.0), "mass must be a positive number"),
+    ],
+)
+def test_bad_objects_get_a_clear_error_and_write_nothing(store: GraphStore, bad, message):
+    record = brick("brick1", "red")
+    with pytest.raises(ValidationError, match=message):
+        store.add_object(record.__class__(**{**record.__dict__, **bad}))
+    assert store.objects() == []
+
+
+def test_register_scene_is_idempotent(scene: GraphStore):
+    agent, objects = scene.register_scene(AgentRecord("panda"), [brick("brick_red", "red"), brick("b4", "x")])
+    assert agent.name == "panda" and [o.name for o in objects] == ["brick_red", "b4"]
+    again = scene.register_scene(AgentRecord("panda"), [brick("b4", "x")])
+    assert again[1][0].element_id == objects[1].element_id
+    assert len(scene.objects()) == 4
+
+
+# --- skills ----------------------------------------------------------------------------------
+
+
+def test_skill_tree_round_trips_with_order_and_parameters(scene: GraphStore):
+    stored = scene.skill("pickup_brick")
+    assert stored is not None
+    assert stored.children == PICKUP.children
+    assert stored.params == {"velocity": 0.1, "style": "normal"}
+    steps = scene._backend.query(
+        "MATCH (:Skill {name: 'pickup_brick'})-[:HAS_CHILD*]->(n:SkillNode)-[:INSTANCE_OF]->(b:Skill) "
+        "RETURN n.name, b.name ORDER BY n.element_id"
+    ).rows
+    assert steps == [["Locate", "Perception"], ["Approach", "Cartesian"], ["Up", "Cartesian"]]
+
+
+def test_library_lists_every_skill_in_insertion_order(scene: GraphStore):
+    names = [s.name for s in scene.library()]
+    assert names == ["Cartesian", "Gripper", "Perception", "show_last_n_tasks", "pickup_brick"]
+    assert scene.library()[-1].kind is SkillKind.COMPOSITE
+
+
+def test_custom_skill_links_the_tasks_it_was_learned_from(scene: GraphStore):
+    tasks = [scene.insert_task(pickup(c)) for c in ("red", "green")]
+    custom = SkillRecord(
+        "Twice",
+        SkillKind.CUSTOM,
+        "Twice(mapping)",
+        roles=("brick_red", "brick_green"),
+        children=(SkillNode("step", "s1", "Perception", {"object": "brick_red"}),),
+        learned_from=tuple(t.element_id for t in tasks),
+    )
+    stored = scene.add_skill(custom)
+    assert stored.learned_from == tuple(t.element_id for t in tasks)
+    assert stored.roles == ("brick_red", "brick_green")
+    linked = scene._backend.query(
+        "MATCH (:Skill {name: 'Twice'})-[:LEARNED_FROM]->(t:Tasked) RETURN t.element_id ORDER BY t.element_id"
+    ).rows
+    assert [row[0] for row in linked] == [t.element_id for t in tasks]
+
+
+def test_bad_skill_node_kind_is_refused(scene: GraphStore):
+    bad = SkillRecord("Bad", SkillKind.CUSTOM, "Bad()", children=(SkillNode("loop", "x"),))
+    with pytest.raises(ValidationError, match="skill node kind must be one of"):
+        scene.add_skill(bad)
+    assert scene.skill("Bad") is None
+
+
+# --- tasks -----------------------------------------------------------------------------------
+
+
+def test_insert_links_the_task_to_agent_skill_and_objects(scene: GraphStore):
+    task = scene.insert_task(pickup())
+    assert task.status is TaskStatus.QUEUED and task.name == "Tasked"
+    assert task.signature == "pickup_brick('red', offset=3)"
+    assert abs(task.timestamp - time.time()) < 5 and task.time_iso.startswith("20")
+    linked = scene._backend.query(
+        "MATCH (a:Agent)<-[:ASSIGNED_TO]-(t:Tasked {element_id: $id})-[:USES]->(s:Skill), "
+        "(t)-[r:ACTS_ON]->(o:Object) RETURN a.name, s.name, r.role, o.name",
+        {"id": task.element_id},
+    ).rows
+    assert linked == [["panda", "pickup_brick", "target", "brick_red"]]
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (dict(skill="fly"), r"unknown skill 'fly'; the library has \['Cartesian'"),
+        (dict(agent="ur5"), r"unknown agent 'ur5'; the graph knows \['panda'\]"),
+        (dict(objects=(("target", "brick_pink"),)), r"unknown object\(s\) \['brick_pink'\]"),
+        (dict(params={"offset": math.inf}), "finite numbers"),
+        (dict(params=[1, 2]), "task params must be a mapping"),
+        (dict(objects=(("a", "brick_red"), ("b", "brick_red"))), "one role in a task"),
+        (dict(status=TaskStatus.RUNNING), "a new task may start as"),
+    ],
+)
+def test_bad_tasks_are_refused_and_write_nothing(scene: GraphStore, change, message):
+    counter = count(scene, "MATCH (c:Counter) RETURN c.value")
+    request = pickup()
+    with pytest.raises(ValidationError, match=message):
+        scene.insert_task(request.__class__(**{**request.__dict__, **change}))
+    assert scene.count_tasks() == 0
+    assert count(scene, "MATCH (c:Counter) RETURN c.value") == counter
+
+
+def test_retrying_an_insert_with_the_same_request_id_makes_no_duplicate(scene: GraphStore):
+    first = scene.insert_task(pickup(), request_id="abc")
+    again = scene.insert_task(pickup(), request_id="abc")
+    assert again.element_id == first.element_id and scene.count_tasks() == 1
+
+
+def test_poll_returns_new_tasks_after_the_cursor_in_order(scene: GraphStore):
+    ids = [scene.insert_task(pickup(c)).element_id for c in ("red", "green", "blue")]
+    assert ids == sorted(ids)
+    assert [t.element_id for t in scene.poll_tasks(0)] == ids
+    assert [t.element_id for t in scene.poll_tasks(ids[0])] == ids[1:]
+    assert scene.poll_tasks(ids[-1]) == []
+    assert [t.element_id for t in scene.poll_tasks(0, limit=2)] == ids[:2]
+    assert scene.poll_tasks(0, agent="other") == []
+    scene.update_task(ids[1], TaskStatus.RUNNING)
+    running = scene.poll_tasks(0, statuses=[TaskStatus.RUNNING])
+    assert [t.element_id for t in running] == [ids[1]]
+
+
+def test_status_follows_the_lifecycle(scene: GraphStore):
+    task = scene.insert_task(pickup())
+    started = time.time()
+    running = scene.update_task(task.element_id, TaskStatus.RUNNING, started=started)
+    assert running.status is TaskStatus.RUNNING and running.started == pytest.approx(started)
+    done = scene.update_task(
+        task.element_id,
+        TaskStatus.FAILED,
+        "nothing to grasp",
+        finished=started + 2.5,
+        result={"frame": "frames/1.png"},
+    )
+    assert (done.status, done.reason, done.result) == (
+        TaskStatus.FAILED,
+        "nothing to grasp",
+        {"frame": "frames/1.png"},
+    )
+    assert done.duration == pytest.approx(2.5)
+    with pytest.raises(ValidationError, match=r"task \d+ is failed; it cannot become running"):
+        scene.update_task(task.element_id, TaskStatus.RUNNING)
+    with pytest.raises(ValidationError, match="no task with element id 999999"):
+        scene.update_task(999999, TaskStatus.RUNNING)
+    assert scene.task(task.element_id).status is TaskStatus.FAILED
+
+
+def test_last_tasks_oldest_first_with_or_without_meta(scene: GraphStore):
+    for color in ("red", "green", "blue"):
+        scene.insert_task(pickup(color))
+    scene.insert_task(
+        TaskRequest(
+            "show_last_n_tasks", "show_last_n_tasks(3)", "panda", {"n": 3}, status=TaskStatus.SUCCEEDED
+        )
+    )
+    signatures = [t.signature for t in scene.last_tasks(2)]
+    assert signatures == ["pickup_brick('blue', offset=3)", "show_last_n_tasks(3)"]
+    robot_only = [t.signature for t in scene.last_tasks(2, include_meta=False)]
+    assert robot_only == ["pickup_brick('green', offset=3)", "pickup_brick('blue', offset=3)"]
+    assert scene.last_tasks(0) == []
+    with pytest.raises(ValidationError, match="n must be a whole number"):
+        scene.last_tasks(-1)
+
+
+# --- observations and context ----------------------------------------------------------------
+
+
+def observe(entity: str, robot_time: float, x: float, **kw) -> ObservationRecord:
+    return ObservationRecord(entity, 1.7e9 + robot_time, robot_time, (x, 0.0, 0.025), (0, 0, 0, 1), **kw)
+
+
+def test_observations_chain_per_entity_in_time_order(scene: GraphStore):
+    scene.write_observations(
+        [
+            observe("brick_red", 0.2, 0.2),
+            observe("brick_red", 0.1, 0.1),
+            observe("panda", 0.1, 0.4, suction=False),
+        ]
+    )
+    scene.write_observations([observe("brick_red", 0.3, 0.3, held=True)])
+    chain = scene._backend.query(
+        "MATCH (first:Observed {entity: 'brick_red'}) WHERE NOT ()-[:NEXT]->(first) "
+        "MATCH p = (first)-[:NEXT*0..]->(o:Observed) WITH o, length(p) AS hops "
+        "RETURN o.robot_time ORDER BY hops"
+    ).rows
+    assert [row[0] for row in chain] == [0.1, 0.2, 0.3]
+    latest = scene.latest_observations()
+    assert latest["brick_red"].robot_time == 0.3 and latest["brick_red"].held is True
+    assert latest["panda"].suction is False
+    assert [o.robot_time for o in scene.observation_history("brick_red")] == [0.1, 0.2, 0.3]
+    assert scene.count_observations() == 4
+
+
+def test_observations_of_unknown_entities_are_refused(scene: GraphStore):
+    with pytest.raises(ValidationError, match=r"unknown entities \['ghost'\]"):
+        scene.write_observations([observe("brick_red", 0.1, 0.1), observe("ghost", 0.1, 0.1)])
+    assert scene.count_observations() == 0
+
+
+def test_agent_tip_follows_its_latest_observation(scene: GraphStore):
+    scene.write_observations([observe("panda", 0.1, 0.45, suction=True)])
+    assert scene.agents()[0].tip_translation == (0.45, 0.0, 0.025)
+
+
+def test_task_context_by_traversal(scene: GraphStore):
+    scene.write_observations([observe("brick_red", 0.1, 0.1), observe("panda", 0.1, 0.4, suction=True)])
+    scene.write_observations([observe("brick_red", 0.5, 0.5)])
+    request = TaskRequest(
+        "pickup_brick",
+        "x",
+        "panda",
+        {"offset": 0.03},
+        objects=(("target", "brick_green"), ("reference", "brick_red")),
+    )
+    task = scene.insert_task(request)
+    context = scene.task_context(task.element_id)
+    assert context.task.element_id == task.element_id
+    assert context.agent.name == "panda" and context.agent_latest.suction is True
+    assert context.skill.name == "pickup_brick" and context.skill.params["style"] == "normal"
+    assert [(c.role, c.record.name) for c in context.objects] == [
+        ("target", "brick_green"),
+        ("reference", "brick_red"),
+    ]
+    assert context.objects[0].latest is None
+    assert context.objects[1].latest.robot_time == 0.5
+    with pytest.raises(ValidationError, match="no task with element id"):
+        scene.task_context(10**9)
