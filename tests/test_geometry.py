@@ -7,9 +7,7 @@ from hypothesis import strategies as st
 from instructo.geometry import Pose, normalized_quaternion
 
 finite = st.floats(-10, 10, allow_nan=False)
-quaternions = st.tuples(finite, finite, finite, finite).filter(
-    lambda q: np.linalg.norm(q) > 1e-3
-)
+quaternions = st.tuples(finite, finite, finite, finite).filter(lambda q: np.linalg.norm(q) > 1e-3)
 
 
 @given(st.tuples(finite, finite, finite), quaternions)

@@ -19,9 +19,11 @@ from instructo.kg.falkordb_backend import FalkorDBBackend
 WRITER = Path(__file__).with_name("writer_process.py")
 
 
-def start_writer(data_dir: Path, graph: str, count: int, delay: float = 0.0) -> subprocess.Popen[str]:
+def start_writer(
+    data_dir: Path, graph: str, count: int, delay: float = 0.0, fsync: str = "everysec"
+) -> subprocess.Popen[str]:
     writer = subprocess.Popen(
-        [sys.executable, str(WRITER), str(data_dir), graph, str(count), str(delay)],
+        [sys.executable, str(WRITER), str(data_dir), graph, str(count), str(delay), fsync],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -74,8 +76,9 @@ def test_one_process_polls_while_another_writes(graph_server: EmbeddedServer):
     store.close()
 
 
-def test_acknowledged_writes_survive_sigkill_of_client_and_server(tmp_path: Path):
-    writer = start_writer(tmp_path, "crash", 100_000)  # starts and owns a server in tmp_path
+@pytest.mark.parametrize("fsync", ["everysec", "always"])
+def test_acknowledged_writes_survive_sigkill_of_client_and_server(tmp_path: Path, fsync: str):
+    writer = start_writer(tmp_path, "crash", 100_000, fsync=fsync)  # starts a server in tmp_path
     assert writer.stdout is not None
     acknowledged = [int(writer.stdout.readline()) for _ in range(200)]
     server_pid = EmbeddedServer(tmp_path).pid()

@@ -293,3 +293,15 @@ def test_task_context_by_traversal(scene: GraphStore):
     assert context.objects[1].latest.robot_time == 0.5
     with pytest.raises(ValidationError, match="no task with element id"):
         scene.task_context(10**9)
+
+
+def test_last_tasks_widens_its_window_past_many_meta_tasks(scene: GraphStore):
+    scene.insert_task(pickup("red"))
+    for i in range(9):
+        scene.insert_task(
+            TaskRequest(
+                "show_last_n_tasks", f"show_last_n_tasks({i})", "panda", {"n": i}, status=TaskStatus.SUCCEEDED
+            )
+        )
+    assert [t.signature for t in scene.last_tasks(1, include_meta=False)] == ["pickup_brick('red', offset=3)"]
+    assert [t.seq for t in scene.last_tasks(3)] == [8, 9, 10]

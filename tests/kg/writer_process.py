@@ -1,6 +1,6 @@
 """A second process for the graph tests: writes tasks and prints each acknowledged id.
 
-python writer_process.py DATA_DIR GRAPH COUNT [DELAY_S]
+python writer_process.py DATA_DIR GRAPH COUNT [DELAY_S [FSYNC]]
 """
 
 from __future__ import annotations
@@ -17,7 +17,8 @@ from instructo.kg.store import GraphStore
 def main() -> None:
     data_dir, graph, count = sys.argv[1], sys.argv[2], int(sys.argv[3])
     delay = float(sys.argv[4]) if len(sys.argv) > 4 else 0.0
-    server = EmbeddedServer(data_dir).start()  # reuses the server if one runs
+    fsync = sys.argv[5] if len(sys.argv) > 5 else "everysec"
+    server = EmbeddedServer(data_dir, fsync=fsync).start()  # reuses the server if one runs
     store = GraphStore(FalkorDBBackend(graph, unix_socket=str(server.socket_path)))
     if not store.agents():
         store.add_agent(AgentRecord("panda"))

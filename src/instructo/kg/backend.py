@@ -16,6 +16,7 @@ from typing import Any, Protocol
 class QueryResult:
     rows: list[list[Any]] = field(default_factory=list)
     nodes_created: int = 0
+    columns: list[str] = field(default_factory=list)
 
 
 class GraphBackend(Protocol):
@@ -24,8 +25,12 @@ class GraphBackend(Protocol):
         """Where the graph lives, in words a user can act on (a URL or a socket path)."""
         ...
 
-    def query(self, cypher: str, params: Mapping[str, Any] | None = None) -> QueryResult:
-        """Run one query atomically; raise GraphError or GraphUnavailableError."""
+    def query(
+        self, cypher: str, params: Mapping[str, Any] | None = None, *, read_only: bool = False
+    ) -> QueryResult:
+        """Run one query atomically; raise GraphError or GraphUnavailableError.
+
+        ``read_only`` queries are refused by the server if they try to write."""
         ...
 
     def ensure_index(self, label: str, prop: str) -> None: ...

@@ -31,15 +31,17 @@ def open_store(
     *,
     data_dir: str | os.PathLike[str] | None = None,
     graph: str = DEFAULT_GRAPH,
-    fsync: str = "always",
+    fsync: str | None = None,
 ) -> GraphStore:
     """A store on ``url`` (or ``$INSTRUCTO_GRAPH``), else on the embedded server of ``data_dir``.
 
-    Closing the store stops the embedded server if this call started it.
+    Closing the store stops the embedded server if this call started it. ``fsync`` (or
+    ``$INSTRUCTO_FSYNC``): "everysec" (default) or "always"; see ``instructo.kg.embedded``.
     """
     url = url or os.environ.get("INSTRUCTO_GRAPH") or None
     if url is not None:
         return GraphStore(backend_for_url(url))
+    fsync = fsync or os.environ.get("INSTRUCTO_FSYNC", "everysec")
     server = EmbeddedServer(Path(data_dir) if data_dir is not None else default_data_dir(), fsync=fsync)
     server.start()
     try:

@@ -17,7 +17,8 @@ Graph shape:
     (:Observed)-[:OF]->(:Entity)   (:Observed)-[:NEXT]->(:Observed)   (:Entity)-[:LATEST]->(:Observed)
 
 Every node carries an ``element_id`` from one counter, so ids are unique across the graph and
-Tasked ids give the order in which the graph received the tasks.
+Tasked ids give the order in which the graph received the tasks; Tasked events also carry a
+dense ``seq`` (1, 2, 3, ...).
 """
 
 SCHEMA_VERSION = 1
@@ -30,14 +31,19 @@ INDEXES = (
     ("Skill", "name"),
     ("SkillPart", "element_id"),
     ("Tasked", "element_id"),
+    ("Tasked", "seq"),
     ("Tasked", "request_id"),
     ("Observed", "element_id"),
 )
 
-ENSURE_COUNTER = """
+# 'element' numbers every node; 'task' numbers Tasked events densely (1, 2, 3, ...) so that the
+# last n tasks are an index range, not a sort of all of them.
+ENSURE_COUNTERS = """
 MERGE (c:Counter {name: 'element'})
 ON CREATE SET c.value = 0
-RETURN c.value
+MERGE (t:Counter {name: 'task'})
+ON CREATE SET t.value = 0
+RETURN c.value, t.value
 """
 
 ENSURE_SCHEMA_VERSION = """
@@ -135,15 +141,15 @@ MATCH (a:Agent {name: $agent}), (s:Skill {name: $skill})
 OPTIONAL MATCH (o:Object) WHERE o.name IN $object_names
 WITH a, s, collect(o) AS objs
 WHERE size(objs) = size($object_names)
-MATCH (c:Counter {name: 'element'})
-SET c.value = c.value + 1
-CREATE (t:Tasked {element_id: c.value, name: 'Tasked'})
+MATCH (c:Counter {name: 'element'}), (q:Counter {name: 'task'})
+SET c.value = c.value + 1, q.value = q.value + 1
+CREATE (t:Tasked {element_id: c.value, seq: q.value, name: 'Tasked'})
 SET t += $props
 SET t.kind = s.kind
 CREATE (t)-[:ASSIGNED_TO]->(a)
 CREATE (t)-[:USES]->(s)
 FOREACH (o IN objs | CREATE (t)-[:ACTS_ON {role: $roles[o.name]}]->(o))
-RETURN properties(t)
+RETURN t.element_id, t.seq, t.kind
 """
 
 GET_TASK = "MATCH (t:Tasked {element_id: $id}) RETURN properties(t)"
@@ -165,11 +171,14 @@ SET t += $extra
 RETURN properties(t)
 """
 
+# The newest tasks among the last $window ones; the caller widens the window if it needs more.
 LAST_TASKS = """
+MATCH (q:Counter {name: 'task'})
+WITH q.value - $window AS floor
 MATCH (t:Tasked)
-WHERE $include_meta OR t.kind <> 'meta'
-RETURN properties(t)
-ORDER BY t.element_id DESC
+WHERE t.seq > floor AND ($include_meta OR t.kind <> 'meta')
+RETURN properties(t), floor
+ORDER BY t.seq DESC
 LIMIT $n
 """
 

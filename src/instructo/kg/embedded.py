@@ -6,11 +6,11 @@ pointing at the same data folder reuses the running server instead of
 starting another. The process that started it stops it on ``stop()``; if that
 process is killed the server keeps running and the next start reuses it.
 
-Durability: ``fsync="always"`` (default) makes every acknowledged write
-survive a crash of the process, of the server and of the machine; ``"everysec"``
-is about 3x faster per write and still survives a crash of either process
-(the write reaches the OS before the reply), but may lose the last second on
-power loss.
+Durability: with ``fsync="everysec"`` (default) every acknowledged write
+survives a crash or SIGKILL of the client and of the server (redis writes the
+append-only file before it replies; tested), and at most the last second is at
+risk if the machine itself loses power. ``fsync="always"`` closes that gap too,
+for about 0.3 ms more per write (see bench/kg.py). ``INSTRUCTO_FSYNC`` sets it.
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ def socket_path_for(data_dir: Path) -> Path:
 class EmbeddedServer:
     """A FalkorDB server for one data folder; ``start()`` reuses a running one."""
 
-    def __init__(self, data_dir: str | os.PathLike[str], *, fsync: str = "always") -> None:
+    def __init__(self, data_dir: str | os.PathLike[str], *, fsync: str = "everysec") -> None:
         if fsync not in FSYNC_POLICIES:
             raise ValueError(f"fsync must be one of {FSYNC_POLICIES}, not {fsync!r}")
         self.data_dir = Path(data_dir).resolve()

@@ -6,7 +6,7 @@ from collections.abc import Mapping
 from typing import Any
 
 import redis.exceptions
-from falkordb import FalkorDB
+from falkordb import Edge, FalkorDB, Node
 
 from instructo.errors import GraphError, GraphUnavailableError
 from instructo.kg.backend import QueryResult
@@ -49,15 +49,19 @@ class FalkorDBBackend:
     def location(self) -> str:
         return self._location
 
-    def query(self, cypher: str, params: Mapping[str, Any] | None = None) -> QueryResult:
+    def query(
+        self, cypher: str, params: Mapping[str, Any] | None = None, *, read_only: bool = False
+    ) -> QueryResult:
+        run = self._graph.ro_query if read_only else self._graph.query
         try:
-            result = self._graph.query(cypher, dict(params or {}))
+            result = run(cypher, dict(params or {}))
         except _UNREACHABLE as exc:
             raise GraphUnavailableError(f"lost the graph server at {self._location}: {exc}") from exc
         except redis.exceptions.ResponseError as exc:
             raise GraphError(f"the graph at {self._location} refused a query: {exc}") from exc
         rows = [[_plain(value) for value in row] for row in result.result_set]
-        return QueryResult(rows=rows, nodes_created=result.nodes_created)
+        columns = [str(column[1]) for column in result.header] if result.header else []
+        return QueryResult(rows=rows, nodes_created=result.nodes_created, columns=columns)
 
     def ensure_index(self, label: str, prop: str) -> None:
         existing = self.query("CALL db.indexes() YIELD label, properties RETURN label, properties")
@@ -83,8 +87,14 @@ class FalkorDBBackend:
 
 def _plain(value: Any) -> Any:
     """Driver values as plain Python: dicts and lists all the way down."""
+    if isinstance(value, Node | Edge):
+        return {"labels" if isinstance(value, Node) else "type": _labels(value), **_plain(value.properties)}
     if isinstance(value, Mapping):
         return {k: _plain(v) for k, v in value.items()}
     if isinstance(value, list):
         return [_plain(v) for v in value]
     return value
+
+
+def _labels(value: Node | Edge) -> Any:
+    return list(value.labels) if isinstance(value, Node) else value.relation

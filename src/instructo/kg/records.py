@@ -123,6 +123,7 @@ class TaskRecord:
     """A Tasked event: the paper's Table III plus its life so far."""
 
     element_id: int
+    seq: int  # 1, 2, 3, ... in the order the graph received the tasks
     skill: str
     signature: str
     agent: str

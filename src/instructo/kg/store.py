@@ -54,7 +54,7 @@ class GraphStore:
         """Indexes, the id counter and the schema version (idempotent)."""
         for label, prop in cypher.INDEXES:
             self._backend.ensure_index(label, prop)
-        self._backend.query(cypher.ENSURE_COUNTER)
+        self._backend.query(cypher.ENSURE_COUNTERS)
         (version,), *_ = self._backend.query(
             cypher.ENSURE_SCHEMA_VERSION, {"version": cypher.SCHEMA_VERSION}
         ).rows
@@ -75,6 +75,10 @@ class GraphStore:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+    def cypher(self, query: str, params: Mapping[str, Any] | None = None, *, write: bool = False):
+        """Run a query of the user's own (``instructo graph``); read-only unless ``write``."""
+        return self._backend.query(query, params, read_only=not write)
 
     def drop(self) -> None:
         """Delete every node and edge, then recreate the schema (tests and resets)."""
@@ -227,8 +231,9 @@ class GraphStore:
             "props": props,
         }
         rows = self._backend.query(cypher.INSERT_TASK, params).rows
-        if rows:
-            return _task(rows[0][0])
+        if rows:  # the reply is kept short: the rest of the record is what we sent
+            element_id, seq, kind = rows[0]
+            return _task({**props, "element_id": element_id, "seq": seq, "kind": kind})
         existing = self._backend.query(cypher.FIND_TASK_BY_REQUEST, {"request_id": request_id}).rows
         if existing:
             return _task(existing[0][0])
@@ -306,11 +311,16 @@ class GraphStore:
         )
 
     def last_tasks(self, n: int, *, include_meta: bool = True) -> list[TaskRecord]:
-        """The last ``n`` tasks, oldest first."""
+        """The last ``n`` tasks, oldest first (without meta instructions unless ``include_meta``)."""
         if isinstance(n, bool) or not isinstance(n, int) or n < 0:
             raise ValidationError(f"n must be a whole number >= 0, got {n!r}")
-        rows = self._backend.query(cypher.LAST_TASKS, {"n": n, "include_meta": include_meta}).rows
-        return [_task(row[0]) for row in reversed(rows)]
+        window = n
+        while True:
+            params = {"n": n, "window": window, "include_meta": include_meta}
+            rows = self._backend.query(cypher.LAST_TASKS, params).rows
+            if len(rows) == n or window >= self.count_tasks() or n == 0:
+                return [_task(row[0]) for row in reversed(rows)]
+            window *= 4
 
     def task_context(self, element_id: int) -> TaskContext:
         """The task with its agent, skill, objects and the latest observation of each."""
@@ -533,6 +543,7 @@ def _skill(p: Mapping[str, Any], node_rows: Sequence[Sequence[Any]]) -> SkillRec
 def _task(p: Mapping[str, Any]) -> TaskRecord:
     return TaskRecord(
         element_id=p["element_id"],
+        seq=p["seq"],
         skill=p["skill"],
         signature=p["signature"],
         agent=p["agent"],
