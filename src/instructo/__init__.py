@@ -5,6 +5,7 @@ from instructo.errors import (
     GraphUnavailableError,
     InstructoError,
     RobotError,
+    SkillError,
     TaskFailedError,
     ValidationError,
 )
@@ -16,6 +17,7 @@ __all__ = [
     "GraphUnavailableError",
     "InstructoError",
     "RobotError",
+    "SkillError",
     "TaskFailedError",
     "ValidationError",
     "__version__",

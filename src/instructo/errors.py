@@ -5,6 +5,7 @@
     ├── GraphError                 the knowledge graph refused or failed a query
     │   └── GraphUnavailableError  no graph server could be reached (the message says where we looked)
     ├── RobotError                 the robot (or its twin) could not be built, started or commanded
+    ├── SkillError                 a skill could not be set up from its data (the task fails with this reason)
     └── TaskFailedError            a task did not succeed and the caller asked for strict=True
 
 Foreign errors (redis, Drake, OS) are translated at the boundary with ``raise ... from exc``.
@@ -31,6 +32,10 @@ class GraphUnavailableError(GraphError):
 
 class RobotError(InstructoError):
     """The robot or its digital twin could not do what was asked."""
+
+
+class SkillError(InstructoError):
+    """A skill could not be set up or checked; the message is the task's failure reason."""
 
 
 class TaskFailedError(InstructoError):

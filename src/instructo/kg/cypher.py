@@ -176,7 +176,7 @@ LAST_TASKS = """
 MATCH (q:Counter {name: 'task'})
 WITH q.value - $window AS floor
 MATCH (t:Tasked)
-WHERE t.seq > floor AND ($include_meta OR t.kind <> 'meta')
+WHERE t.seq > floor AND ($include_meta OR NOT t.kind IN ['meta', 'control'])
 RETURN properties(t), floor
 ORDER BY t.seq DESC
 LIMIT $n

@@ -41,7 +41,8 @@ class SkillKind(enum.StrEnum):
     BASE = "base"  # Cartesian, Gripper, Perception: leaves that talk to the robot
     COMPOSITE = "composite"  # built-in trees of base skills (pickup_brick, ...)
     CUSTOM = "custom"  # learned from a sequence of tasks (save_last_n_tasks)
-    META = "meta"  # instructions about the session itself (show_last_n_tasks, undo, ...)
+    META = "meta"  # instructions answered by the API itself (show_last_n_tasks, save_last_n_tasks, ...)
+    CONTROL = "control"  # instructions to the task controller itself (stop, undo)
 
 
 @dataclass(frozen=True)

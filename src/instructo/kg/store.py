@@ -311,7 +311,7 @@ class GraphStore:
         )
 
     def last_tasks(self, n: int, *, include_meta: bool = True) -> list[TaskRecord]:
-        """The last ``n`` tasks, oldest first (without meta instructions unless ``include_meta``)."""
+        """The last ``n`` tasks, oldest first; meta and control instructions only if ``include_meta``."""
         if isinstance(n, bool) or not isinstance(n, int) or n < 0:
             raise ValidationError(f"n must be a whole number >= 0, got {n!r}")
         window = n

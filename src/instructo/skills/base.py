@@ -1,0 +1,181 @@
+"""The three base skills (Table IV) as behaviour trees (Fig. 5).
+
+    <Skill> (Selector, with memory)
+     ├─ <Skill> done?          post-condition: SUCCESS at once if it already holds
+     └─ <Skill> run (Sequence, with memory)
+         ├─ <Skill> ready?     pre-condition: the step's checks hold and its goal can be set up
+         ├─ <Skill> controller sends the goal to the robot's action server; RUNNING until the result
+         └─ <Skill> verified?  post-condition again: the step succeeds only if it now holds
+
+Every leaf's ``update()`` returns at once: robot work runs as an action, polled each tick.
+A leaf that fails writes why on the slot; the task's failure reason is that sentence.
+"""
+
+from __future__ import annotations
+
+import math
+
+import py_trees
+from py_trees.common import Status
+
+from instructo.errors import SkillError
+from instructo.geometry import Pose
+from instructo.robot.actions import GoalHandle
+from instructo.robot.interface import ActionClient, CartesianGoal, GripperGoal, PerceivedObject
+from instructo.skills.execution import RobotView, SkillSlot
+from instructo.skills.steps import CARTESIAN, CONDITIONS, GRIPPER, PERCEPTION
+
+POSITION_TOLERANCE = 0.002  # m: a move has arrived within 2 mm
+ANGLE_TOLERANCE = math.radians(1.0)
+
+
+def check_condition(check: str, view: RobotView) -> str | None:
+    """None if ``check`` holds now, else why not, in words."""
+    if check == "holding":
+        return None if view.holding else "the gripper holds nothing"
+    if check == "not_holding":
+        held = view.observation.held_object
+        return None if held is None else f"the gripper still holds {held}"
+    return f"unknown check {check!r} (known: {sorted(CONDITIONS)})"
+
+
+def post_condition_gap(slot: SkillSlot, view: RobotView) -> str | None:
+    """None if the set-up step's post-condition holds, else what is missing."""
+    step = slot.step
+    assert step is not None and slot.execution is not None
+    goal = slot.goal(view)
+    observation = view.observation
+    if slot.base_skill == CARTESIAN:
+        assert isinstance(goal, CartesianGoal)
+        grasped_early = goal.stop_on_grasp and view.holding
+        if not grasped_early:
+            gap = _pose_gap(observation.tip, goal.target)
+            if gap:
+                return gap
+    elif slot.base_skill == GRIPPER:
+        assert isinstance(goal, GripperGoal)
+        if observation.suction != goal.suction:
+            return f"suction is {'on' if observation.suction else 'off'}"
+        if goal.suction and goal.wait_for_grasp and not view.holding:
+            return "nothing is grasped"
+        if not goal.suction and view.holding:
+            return f"{observation.held_object} is still held"
+    elif slot.base_skill == PERCEPTION:
+        role = step.data["object"]
+        if not isinstance(slot.result_value, PerceivedObject) or role not in slot.execution.perceived:
+            return f"{role!r} not located yet"
+    for check in step.postconditions:
+        gap = check_condition(check, view)
+        if gap:
+            return gap
+    return None
+
+
+def _pose_gap(tip: Pose, target: Pose) -> str | None:
+    distance, angle = tip.distance_to(target), tip.angle_to(target)
+    if distance > POSITION_TOLERANCE or angle > ANGLE_TOLERANCE:
+        return f"the tip is {distance * 1000:.1f} mm and {math.degrees(angle):.1f} deg from its target"
+    return None
+
+
+class PostCondition(py_trees.behaviour.Behaviour):
+    """SUCCESS when the step's post-condition holds; in ``verify`` mode a failure is the step's failure."""
+
+    def __init__(self, name: str, slot: SkillSlot, view: RobotView, *, verify: bool = False) -> None:
+        super().__init__(name)
+        self.slot, self.view, self.verify = slot, view, verify
+
+    def update(self) -> Status:
+        if self.verify:
+            self.view.refresh()  # just after an action's result: read the robot again
+        try:
+            gap = post_condition_gap(self.slot, self.view)
+        except SkillError as exc:
+            gap = str(exc)
+        if gap is None:
+            self.feedback_message = "holds"
+            return Status.SUCCESS
+        self.feedback_message = gap
+        if self.verify:
+            self.slot.failure_reason = f"post-condition not met: {gap}"
+        return Status.FAILURE
+
+
+class PreCondition(py_trees.behaviour.Behaviour):
+    """SUCCESS when the step's checks hold and its goal can be set up from what is known."""
+
+    def __init__(self, name: str, slot: SkillSlot, view: RobotView) -> None:
+        super().__init__(name)
+        self.slot, self.view = slot, view
+
+    def update(self) -> Status:
+        step = self.slot.step
+        assert step is not None
+        for check in step.preconditions:
+            gap = check_condition(check, self.view)
+            if gap:
+                self.slot.failure_reason = f"pre-condition not met: {gap}"
+                self.feedback_message = gap
+                return Status.FAILURE
+        try:
+            self.slot.goal(self.view)
+        except SkillError as exc:
+            self.slot.failure_reason = str(exc)
+            self.feedback_message = str(exc)
+            return Status.FAILURE
+        self.feedback_message = "ready"
+        return Status.SUCCESS
+
+
+class ActionController(py_trees.behaviour.Behaviour):
+    """Sends the step's goal to the robot's action server and follows it to its result."""
+
+    def __init__(self, name: str, slot: SkillSlot, view: RobotView, client: ActionClient) -> None:
+        super().__init__(name)
+        self.slot, self.view, self.client = slot, view, client
+        self.handle: GoalHandle | None = None
+
+    def initialise(self) -> None:
+        self.handle = self.client.send_goal(self.slot.goal(self.view))
+
+    def update(self) -> Status:
+        assert self.handle is not None
+        result = self.handle.result(timeout=0)
+        if result is None:
+            feedback = self.handle.feedback
+            progress = getattr(feedback, "progress", None)
+            self.feedback_message = f"{progress:.0%}" if progress is not None else self.handle.status.value
+            return Status.RUNNING
+        if result.succeeded:
+            self.slot.result_value = result.value
+            if isinstance(result.value, PerceivedObject) and self.slot.step is not None:
+                assert self.slot.execution is not None
+                self.slot.execution.perceived[self.slot.step.data["object"]] = result.value
+            self.feedback_message = "succeeded"
+            return Status.SUCCESS
+        self.slot.failure_reason = f"{self.slot.base_skill} goal {result.status.value}: {result.reason}"
+        self.feedback_message = self.slot.failure_reason
+        return Status.FAILURE
+
+    def terminate(self, new_status: Status) -> None:
+        if new_status == Status.INVALID and self.handle is not None and not self.handle.done():
+            self.handle.cancel()  # interrupted (stop, or a higher priority took over)
+        if new_status == Status.INVALID:
+            self.handle = None
+
+
+def base_skill_tree(slot: SkillSlot, view: RobotView, client: ActionClient) -> py_trees.behaviour.Behaviour:
+    """Fig. 5 for one base skill."""
+    name = slot.base_skill
+    run = py_trees.composites.Sequence(
+        f"{name} run",
+        memory=True,
+        children=[
+            PreCondition(f"{name} ready?", slot, view),
+            ActionController(f"{name} controller", slot, view, client),
+            PostCondition(f"{name} verified?", slot, view, verify=True),
+        ],
+    )
+    return py_trees.composites.Selector(
+        name, memory=True, children=[PostCondition(f"{name} done?", slot, view), run]
+    )

@@ -1,0 +1,164 @@
+"""The state a task's run shares between the controller and its skills (no global blackboard).
+
+``Execution`` is one task's run: its steps, Algorithm 1's step counter, what
+perception found per role, and how it ends. ``SkillSlot`` is where the
+controller sets up the step a base skill runs next; its ``enabled`` flag is
+the chooser's flag for that base skill. ``RobotView`` holds the robot and the
+observation taken at the start of each tick, so every condition in one tick
+sees the same state.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from instructo.errors import SkillError
+from instructo.robot.interface import (
+    CartesianGoal,
+    GripperGoal,
+    Observation,
+    PerceivedObject,
+    PerceptionGoal,
+    Robot,
+)
+from instructo.skills import targets
+from instructo.skills.steps import CARTESIAN, GRIPPER, PERCEPTION, Step
+
+
+@dataclass(frozen=True)
+class StepResult:
+    index: int
+    base_skill: str
+    name: str
+    status: str  # "succeeded" | "failed"
+    reason: str
+    duration: float  # s, wall clock
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "index": self.index,
+            "base_skill": self.base_skill,
+            "name": self.name,
+            "status": self.status,
+            "reason": self.reason,
+            "duration": round(self.duration, 4),
+        }
+
+
+@dataclass
+class Execution:
+    """One task's run through its steps (Algorithm 1's Task and Data, and its counter)."""
+
+    task_id: int
+    signature: str
+    steps: Sequence[Step]
+    roles: Mapping[str, str]  # role -> object name
+    params: Mapping[str, Any] = field(default_factory=dict)
+    step: int = 0  # Algorithm 1's counter: the next step to set up
+    completed: int = 0
+    failure: str | None = None
+    perceived: dict[str, PerceivedObject] = field(default_factory=dict)
+    results: list[StepResult] = field(default_factory=list)
+
+    @property
+    def remaining(self) -> int:
+        """The paper's n: base skills still to run; the Custom Skill subtree runs while n > 0."""
+        return 0 if self.failure else len(self.steps) - self.completed
+
+    @property
+    def succeeded(self) -> bool:
+        return self.failure is None and self.completed == len(self.steps)
+
+    def fail(self, reason: str) -> None:
+        if self.failure is None:
+            self.failure = reason
+
+
+class RobotView:
+    """The robot, and one observation per tick that every condition of that tick reads."""
+
+    def __init__(self, robot: Robot) -> None:
+        self.robot = robot
+        self.observation: Observation = robot.observe()
+
+    def refresh(self) -> Observation:
+        self.observation = self.robot.observe()
+        return self.observation
+
+    @property
+    def holding(self) -> bool:
+        return self.observation.held_object is not None
+
+
+class SkillSlot:
+    """The set-up of one base skill: the step it runs next and the task it belongs to.
+
+    ``set_up`` is the paper's SetUpTask: it raises this base skill's chooser flag.
+    """
+
+    def __init__(self, base_skill: str) -> None:
+        self.base_skill = base_skill
+        self.step: Step | None = None
+        self.execution: Execution | None = None
+        self.failure_reason: str | None = None
+        self.result_value: Any = None
+        self._goal: Any = None
+        self._started = 0.0
+
+    @property
+    def enabled(self) -> bool:
+        return self.step is not None
+
+    def set_up(self, step: Step, execution: Execution) -> None:
+        self.step, self.execution = step, execution
+        self.failure_reason, self.result_value, self._goal = None, None, None
+        self._started = time.monotonic()
+
+    def clear(self) -> None:
+        self.step = self.execution = None
+        self._goal = None
+
+    def goal(self, view: RobotView) -> CartesianGoal | GripperGoal | PerceptionGoal:
+        """The goal for the set-up step, resolved once per set-up from perception and the tip now."""
+        if self._goal is None:
+            step, execution = self._require()
+            if self.base_skill == PERCEPTION:
+                self._goal = targets.perception_goal(step.data, execution.roles)
+            elif self.base_skill == GRIPPER:
+                self._goal = targets.gripper_goal(step.data)
+            elif self.base_skill == CARTESIAN:
+                speed = float(execution.params.get("velocity", targets.DEFAULT_SPEED))
+                self._goal = targets.cartesian_goal(
+                    step.data, tip=view.observation.tip, perceived=execution.perceived, speed=speed
+                )
+            else:
+                raise SkillError(f"no base skill {self.base_skill!r}")
+        return self._goal
+
+    def finish(self, succeeded: bool) -> None:
+        """Record the step's end on its execution and lower the flag."""
+        step, execution = self._require()
+        reason = "" if succeeded else (self.failure_reason or f"{step.name} failed")
+        execution.results.append(
+            StepResult(
+                execution.step - 1,
+                self.base_skill,
+                step.name,
+                "succeeded" if succeeded else "failed",
+                reason,
+                time.monotonic() - self._started,
+            )
+        )
+        if succeeded:
+            execution.completed += 1
+        else:
+            execution.fail(f"step {execution.step}/{len(execution.steps)} '{step.name}' failed: {reason}")
+        self.clear()
+
+    def _require(self) -> tuple[Step, Execution]:
+        if self.step is None or self.execution is None:
+            raise SkillError(f"the {self.base_skill} skill was ticked without being set up")
+        return self.step, self.execution

@@ -1,0 +1,172 @@
+"""The built-in skill library, written into the graph at the first session on it.
+
+Base skills are the leaves (Table IV); the paper's four pick-and-place skills
+are trees of base-skill steps whose data refer to the call's parameters
+(``{"param": "offset"}``) and to the roles objects play. Meta and control
+entries make every instruction a Tasked event linked to a Skill, as in the
+paper's Table III (``Show_last_n_tasks()``). Skills the user saves join the
+same library as custom skills; the controller reads them all from the graph.
+
+Parameters of the skills' own nodes (style, velocities, timeouts) are the
+defaults a call can override.
+"""
+
+from __future__ import annotations
+
+from instructo.errors import ValidationError
+from instructo.kg.records import SkillKind, SkillNode, SkillRecord
+from instructo.kg.store import GraphStore
+from instructo.skills.steps import CARTESIAN, CONDITIONS, GRIPPER, PERCEPTION
+
+
+def _step(name: str, base_skill: str, **data: object) -> SkillNode:
+    return SkillNode("step", name, base_skill, data)
+
+
+def _check(check: str) -> SkillNode:
+    return SkillNode("condition", CONDITIONS[check], data={"check": check})
+
+
+_OFFSET_UP = [0.0, 0.0, {"param": "offset"}]
+_OFFSET_DOWN = [0.0, 0.0, {"param": "offset", "scale": -1.0}]
+
+BASE_SKILLS = (
+    SkillRecord(
+        CARTESIAN, SkillKind.BASE, "Cartesian(target, speed)", "Move the end effector in Cartesian space"
+    ),
+    SkillRecord(GRIPPER, SkillKind.BASE, "Gripper(suction)", "Open or close the vacuum gripper"),
+    SkillRecord(PERCEPTION, SkillKind.BASE, "Perception(object)", "Locate the affordances of an object"),
+)
+
+COMPOSITE_SKILLS = (
+    SkillRecord(
+        "pickup_brick",
+        SkillKind.COMPOSITE,
+        "pickup_brick(obj, offset=3)",
+        "Locate the brick, bring the suction tip offset cm above its key point, descend with suction "
+        "on until it is grasped, rise offset cm; succeeds only if holding.",
+        params={"style": "normal", "velocity": 0.10, "approach_velocity": 0.03, "grasp_timeout": 2.0},
+        roles=("target",),
+        children=(
+            _step("Locate", PERCEPTION, object="target"),
+            _step(
+                "Approach",
+                CARTESIAN,
+                target={
+                    "frame": "object",
+                    "object": "target",
+                    "offset": _OFFSET_UP,
+                    "style": {"param": "style"},
+                },
+            ),
+            _step("Suction on", GRIPPER, suction=True),
+            _step(
+                "Descend",
+                CARTESIAN,
+                target={
+                    "frame": "object",
+                    "object": "target",
+                    "offset": [0.0, 0.0, 0.0],
+                    "style": {"param": "style"},
+                },
+                speed={"param": "approach_velocity"},
+                stop_on_grasp=True,
+            ),
+            _step("Grasp", GRIPPER, suction=True, wait_for_grasp=True, timeout={"param": "grasp_timeout"}),
+            SkillNode(
+                "sequence",
+                "Pick up",
+                children=(
+                    _check("holding"),
+                    _step("Move up", CARTESIAN, target={"frame": "tip", "translation": _OFFSET_UP}),
+                    _check("holding"),
+                ),
+            ),
+        ),
+    ),
+    SkillRecord(
+        "drop_brick",
+        SkillKind.COMPOSITE,
+        "drop_brick(orientation=[0, 0, 0], offset=3)",
+        "Rotate the held brick (degrees, about world axes through the tip), lower it offset cm, "
+        "release it, rise offset cm.",
+        params={"velocity": 0.06, "release_timeout": 2.0},
+        children=(
+            _check("holding"),
+            _step(
+                "Lower",
+                CARTESIAN,
+                target={"frame": "tip", "translation": _OFFSET_DOWN, "rotation": {"param": "orientation"}},
+            ),
+            _step("Release", GRIPPER, suction=False, timeout={"param": "release_timeout"}),
+            _step("Rise", CARTESIAN, target={"frame": "tip", "translation": _OFFSET_UP}),
+        ),
+    ),
+    SkillRecord(
+        "move_hand",
+        SkillKind.COMPOSITE,
+        "move_hand(orientation=[0, 0, 0], translation=[0, 0, 0])",
+        "Move the tip by translation (cm, world axes) and rotate it by orientation (degrees, "
+        "roll-pitch-yaw about world axes through the tip).",
+        params={"velocity": 0.10},
+        children=(
+            _step(
+                "Move hand",
+                CARTESIAN,
+                target={
+                    "frame": "tip",
+                    "translation": {"param": "translation"},
+                    "rotation": {"param": "orientation"},
+                },
+            ),
+        ),
+    ),
+    SkillRecord(
+        "move_by_object",
+        SkillKind.COMPOSITE,
+        "move_by_object(obj, translation=[0, 0, 0])",
+        "Put the tip at the object's key point plus translation (cm, world axes), keeping the tip's "
+        "orientation: a move relative to a reference object.",
+        params={"velocity": 0.10},
+        roles=("reference",),
+        children=(
+            _step("Locate", PERCEPTION, object="reference"),
+            _step(
+                "Move by object",
+                CARTESIAN,
+                target={
+                    "frame": "object",
+                    "object": "reference",
+                    "offset": {"param": "translation"},
+                    "style": "keep",
+                },
+            ),
+        ),
+    ),
+)
+
+META_SKILLS = (
+    SkillRecord("show_last_n_tasks", SkillKind.META, "show_last_n_tasks(n=10)", "List the last n tasks"),
+    SkillRecord(
+        "save_last_n_tasks", SkillKind.META, "save_last_n_tasks(name, n)", "Save the last n tasks as a skill"
+    ),
+    SkillRecord("skills", SkillKind.META, "skills()", "List the skill library"),
+    SkillRecord("state", SkillKind.META, "state()", "Report the robot and objects"),
+    SkillRecord("stop", SkillKind.CONTROL, "stop()", "Interrupt the running task and hold still"),
+    SkillRecord("undo", SkillKind.CONTROL, "undo()", "Restore the scene to before the last task"),
+)
+
+BUILT_IN = (*BASE_SKILLS, *COMPOSITE_SKILLS, *META_SKILLS)
+
+
+def ensure_library(store: GraphStore) -> list[SkillRecord]:
+    """Add the built-in skills the graph lacks; return the whole library (user skills too)."""
+    known = {s.name for s in store.library()}
+    for skill in BUILT_IN:
+        if skill.name not in known:
+            try:
+                store.add_skill(skill)
+            except ValidationError:
+                if store.skill(skill.name) is None:  # not a race with another session: a real error
+                    raise
+    return store.library()

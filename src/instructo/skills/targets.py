@@ -1,0 +1,100 @@
+"""From step data to robot goals: where the tip should go, computed at run time from perception.
+
+Object-centric targets are recomputed from the object's perceived key point
+every time a step runs, never stored as the absolute poses of the day a skill
+was recorded.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from pydrake.math import RollPitchYaw, RotationMatrix
+
+from instructo.errors import SkillError
+from instructo.geometry import Pose
+from instructo.robot.interface import CartesianGoal, GripperGoal, PerceivedObject, PerceptionGoal
+
+DEFAULT_SPEED = 0.10  # m/s
+OBLIQUE_TILT = math.radians(30.0)
+
+
+def perception_goal(data: Mapping[str, Any], roles: Mapping[str, str]) -> PerceptionGoal:
+    return PerceptionGoal(object_name=object_for_role(data["object"], roles))
+
+
+def gripper_goal(data: Mapping[str, Any]) -> GripperGoal:
+    return GripperGoal(
+        suction=bool(data["suction"]),
+        wait_for_grasp=bool(data.get("wait_for_grasp", False)),
+        timeout=float(data.get("timeout", 2.0)),
+    )
+
+
+def cartesian_goal(
+    data: Mapping[str, Any],
+    *,
+    tip: Pose,
+    perceived: Mapping[str, PerceivedObject],
+    speed: float = DEFAULT_SPEED,
+) -> CartesianGoal:
+    """The goal for a Cartesian step, given the tip pose X_WT now and what perception found."""
+    return CartesianGoal(
+        target=target_pose(data["target"], tip=tip, perceived=perceived),
+        speed=float(data.get("speed", speed)),
+        stop_on_grasp=bool(data.get("stop_on_grasp", False)),
+    )
+
+
+def target_pose(target: Mapping[str, Any], *, tip: Pose, perceived: Mapping[str, PerceivedObject]) -> Pose:
+    X_WT = tip.to_rigid_transform()
+    frame = target["frame"]
+    if frame == "world":
+        return Pose(tuple(target["translation"]), tuple(target.get("orientation", (0, 0, 0, 1))))
+    rotation = RotationMatrix(RollPitchYaw(np.asarray(target.get("rotation", (0, 0, 0)), dtype=float)))
+    if frame == "tip":
+        p_WT = X_WT.translation() + np.asarray(target.get("translation", (0, 0, 0)), dtype=float)
+        return _pose(rotation @ X_WT.rotation(), p_WT)
+    if frame == "object":
+        role = target["object"]
+        if role not in perceived:
+            raise SkillError(f"no perception of {role!r} before this move; perceive it first")
+        seen = perceived[role]
+        p_WT = np.asarray(seen.key_point) + np.asarray(target.get("offset", (0, 0, 0)), dtype=float)
+        style = target.get("style", "keep")
+        R_WT = X_WT.rotation() if style == "keep" else normal_orientation(seen.pose, X_WT.rotation())
+        if style == "oblique":
+            R_WT = R_WT @ RotationMatrix.MakeXRotation(OBLIQUE_TILT)
+        return _pose(rotation @ R_WT, p_WT)
+    raise SkillError(f"unknown target frame {frame!r}")
+
+
+def normal_orientation(X_WO: Pose, R_WT_now: RotationMatrix) -> RotationMatrix:
+    """Tip orientation with the suction normal to the object's upward face, yaw nearest the tip's now.
+
+    The tip frame's identity points the suction straight down, so the tip's z axis must equal
+    the face's outward normal; its x axis is the object axis in that face closest to the tip's
+    current x axis (a box face has four such choices; the nearest saves wrist motion).
+    """
+    R_WO = X_WO.to_rigid_transform().rotation().matrix()
+    axes = [sign * R_WO[:, i] for i in range(3) for sign in (1.0, -1.0)]
+    z = max(axes, key=lambda a: a[2])
+    x_now = R_WT_now.matrix()[:, 0]
+    in_face = [a for a in axes if abs(float(np.dot(a, z))) < 0.5]
+    x = max(in_face, key=lambda a: float(np.dot(a, x_now)))
+    y = np.cross(z, x)
+    return RotationMatrix(np.column_stack([x, y, z]))
+
+
+def object_for_role(role: str, roles: Mapping[str, str]) -> str:
+    if role not in roles:
+        raise SkillError(f"this step needs an object for role {role!r}; the task gives {dict(roles)}")
+    return roles[role]
+
+
+def _pose(R_WT: RotationMatrix, p_WT: np.ndarray) -> Pose:
+    q = R_WT.ToQuaternion()
+    return Pose(tuple(float(v) for v in p_WT), (q.x(), q.y(), q.z(), q.w()))

@@ -1,0 +1,139 @@
+"""The control loop's bookkeeping against the real graph (a kinematic fake robot keeps it fast;
+the same behaviour on the Drake twin is in test_on_twin.py)."""
+
+from __future__ import annotations
+
+import pytest
+
+from instructo.controller.loop import TaskController
+from instructo.kg import AgentRecord, GraphStore, ObjectRecord, TaskRequest, TaskStatus
+from instructo.skills.library import ensure_library
+
+from ..fakes import FakeRobot
+
+
+@pytest.fixture
+def graph(store: GraphStore) -> GraphStore:
+    store.add_agent(AgentRecord("panda"))
+    store.add_object(ObjectRecord("red", "red", (0.04, 0.04, 0.05)))
+    ensure_library(store)
+    return store
+
+
+def request(skill: str, signature: str, params: dict | None = None, objects=()) -> TaskRequest:
+    return TaskRequest(skill, signature, "panda", params or {}, tuple(objects))
+
+
+PICKUP = request("pickup_brick", "pickup_brick('red', offset=3)", {"offset": 0.03}, [("target", "red")])
+MOVE = request(
+    "move_hand", "move_hand(translation=[0, 0, 5])", {"translation": [0, 0, 0.05], "orientation": [0, 0, 0]}
+)
+
+
+def run_until_idle(controller: TaskController, cycles: int = 200) -> None:
+    for _ in range(cycles):
+        controller.cycle()
+        if controller.status().running_task is None and not controller.queue:
+            return
+    raise AssertionError("controller did not go idle")
+
+
+def test_tasks_run_in_order_and_every_status_lands_in_the_graph(graph: GraphStore, tmp_path):
+    robot = FakeRobot(ticks=1)
+    controller = TaskController(graph, robot, agent="panda", frames_dir=tmp_path)
+    controller.reload_library()
+    first, second = graph.insert_task(PICKUP), graph.insert_task(MOVE)
+    run_until_idle(controller)
+    done = [graph.task(first.element_id), graph.task(second.element_id)]
+    assert [t.status for t in done] == [TaskStatus.SUCCEEDED, TaskStatus.SUCCEEDED]
+    assert done[0].started < done[0].finished <= done[1].started
+    assert [s["name"] for s in done[0].result["steps"]] == [
+        "Locate",
+        "Approach",
+        "Suction on",
+        "Descend",
+        "Grasp",
+        "Move up",
+    ]
+    assert (tmp_path / done[0].result["frame"]).exists()
+    assert robot.held == "red"
+    assert controller.tick_log[0].task_seq == first.seq  # the per-tick log
+    assert "Task controller" in controller.tree_ascii() and "digraph" in controller.tree_dot()
+
+
+def test_a_failing_skill_fails_its_task_with_a_reason_and_the_queue_goes_on(graph: GraphStore):
+    robot = FakeRobot(ticks=1)
+    robot.graspable.clear()  # nothing will stick to the suction cup
+    controller = TaskController(graph, robot, agent="panda")
+    controller.reload_library()
+    failing, after = graph.insert_task(PICKUP), graph.insert_task(MOVE)
+    run_until_idle(controller)
+    failed = graph.task(failing.element_id)
+    assert failed.status is TaskStatus.FAILED
+    assert failed.reason == "step 5/6 'Grasp' failed: Gripper goal aborted: nothing to grasp"
+    assert graph.task(after.element_id).status is TaskStatus.SUCCEEDED
+
+
+def test_stop_interrupts_the_running_task_and_cancels_the_queue(graph: GraphStore):
+    robot = FakeRobot(ticks=10**9)  # goals that never finish by themselves
+    controller = TaskController(graph, robot, agent="panda")
+    controller.reload_library()
+    running, queued = graph.insert_task(MOVE), graph.insert_task(PICKUP)
+    for _ in range(3):
+        controller.cycle()
+    assert graph.task(running.element_id).status is TaskStatus.RUNNING
+    goal = robot.cartesian.active
+    stop = graph.insert_task(request("stop", "stop()"))
+    controller.cycle()  # within one tick
+    assert graph.task(running.element_id).status is TaskStatus.STOPPED
+    assert goal.cancel_requested and robot.stops >= 1
+    assert graph.task(queued.element_id).status is TaskStatus.STOPPED
+    stop_done = graph.task(stop.element_id)
+    assert stop_done.status is TaskStatus.SUCCEEDED
+    assert stop_done.reason == f"stopped task #{running.seq}; cancelled queued tasks #{queued.seq}"
+    robot.ticks = 1
+    after = graph.insert_task(MOVE)  # the next instruction runs normally
+    run_until_idle(controller)
+    assert graph.task(after.element_id).status is TaskStatus.SUCCEEDED
+
+
+def test_restart_fails_the_interrupted_task_and_carries_on_with_the_queue(graph: GraphStore):
+    interrupted, waiting = graph.insert_task(MOVE), graph.insert_task(PICKUP)
+    graph.update_task(interrupted.element_id, TaskStatus.RUNNING)  # a controller died here
+    controller = TaskController(graph, FakeRobot(ticks=1), agent="panda")
+    controller.reload_library()
+    failed = controller.recover()
+    assert [t.element_id for t in failed] == [interrupted.element_id]
+    assert graph.task(interrupted.element_id).reason.startswith("interrupted: the controller stopped")
+    run_until_idle(controller)
+    assert graph.task(waiting.element_id).status is TaskStatus.SUCCEEDED
+
+
+def test_undo_restores_the_state_before_the_last_task(graph: GraphStore):
+    robot = FakeRobot(ticks=1)
+    controller = TaskController(graph, robot, agent="panda")
+    controller.reload_library()
+    before = robot.snapshot()
+    moved = graph.insert_task(MOVE)
+    run_until_idle(controller)
+    assert robot.snapshot() != before
+    undo = graph.insert_task(request("undo", "undo()"))
+    run_until_idle(controller)
+    assert robot.snapshot() == before
+    record = graph.task(undo.element_id)
+    assert record.status is TaskStatus.SUCCEEDED and record.result["undid"] == moved.seq
+    again = graph.insert_task(request("undo", "undo()"))
+    run_until_idle(controller)
+    assert graph.task(again.element_id).reason.startswith("nothing to undo")
+
+
+def test_unknown_skill_in_the_graph_fails_without_moving(graph: GraphStore):
+    robot = FakeRobot(ticks=1)
+    controller = TaskController(graph, robot, agent="panda")
+    controller.reload_library()
+    graph._backend.query("MATCH (s:Skill {name: 'move_hand'}) SET s.kind = 'meta'")
+    task = graph.insert_task(MOVE)
+    controller.reload_library()
+    run_until_idle(controller)
+    assert graph.task(task.element_id).reason.endswith("is a meta instruction; the controller runs none")
+    assert robot.cartesian.goals == []

@@ -1,0 +1,85 @@
+from __future__ import annotations
+
+import pytest
+
+from instructo.errors import ValidationError
+from instructo.kg.records import SkillNode
+from instructo.skills.library import COMPOSITE_SKILLS
+from instructo.skills.steps import Step, bind_tree, flatten, substitute, validate_step
+
+PICKUP = next(s for s in COMPOSITE_SKILLS if s.name == "pickup_brick")
+DROP = next(s for s in COMPOSITE_SKILLS if s.name == "drop_brick")
+
+
+def test_pickup_flattens_to_base_steps_with_holding_checks():
+    steps = flatten(PICKUP.children, {**PICKUP.params, "offset": 0.03})
+    assert [(s.base_skill, s.name) for s in steps] == [
+        ("Perception", "Locate"),
+        ("Cartesian", "Approach"),
+        ("Gripper", "Suction on"),
+        ("Cartesian", "Descend"),
+        ("Gripper", "Grasp"),
+        ("Cartesian", "Move up"),
+    ]
+    assert steps[4].postconditions == ("holding",)  # Holding? before Move up
+    assert steps[5].postconditions == ("holding",)  # and after it
+    assert steps[1].data["target"]["offset"] == [0.0, 0.0, 0.03]
+    assert steps[1].data["target"]["style"] == "normal"
+    for step in steps:
+        validate_step(step)
+
+
+def test_leading_condition_becomes_a_precondition():
+    steps = flatten(DROP.children, {**DROP.params, "offset": 0.02, "orientation": [0.0, 0.0, 1.0]})
+    assert steps[0].preconditions == ("holding",)
+    assert steps[0].data["target"]["translation"] == [0.0, 0.0, -0.02]
+    assert steps[0].data["target"]["rotation"] == [0.0, 0.0, 1.0]
+
+
+def test_missing_parameter_is_named():
+    with pytest.raises(ValidationError, match=r"needs parameter 'offset'; it was given \["):
+        flatten(PICKUP.children, PICKUP.params)
+
+
+def test_substitute_scales_and_recurses():
+    assert substitute({"a": [{"param": "x", "scale": -2}], "b": {"param": "y"}}, {"x": 1.5, "y": "s"}) == {
+        "a": [-3.0],
+        "b": "s",
+    }
+
+
+def test_bind_tree_renames_roles_and_fills_parameters():
+    bound = bind_tree(PICKUP.children, {**PICKUP.params, "offset": 0.05}, {"target": "yellow"})
+    steps = flatten(bound)
+    assert steps[0].data == {"object": "yellow"}
+    assert steps[1].data["target"]["object"] == "yellow" and steps[1].data["target"]["offset"][2] == 0.05
+    assert steps[0].roles() == ("yellow",) and steps[1].roles() == ("yellow",)
+
+
+@pytest.mark.parametrize(
+    "step, message",
+    [
+        (Step("Teleport", "x"), "base skills are"),
+        (Step("Perception", "x", {}), "needs 'object'"),
+        (Step("Gripper", "x", {"suction": "yes"}), "needs 'suction': true or false"),
+        (Step("Cartesian", "x", {"target": {"frame": "moon"}}), "'frame' must be one of"),
+        (
+            Step("Cartesian", "x", {"target": {"frame": "tip", "translation": [0, 0]}}),
+            "'translation' must be 3",
+        ),
+        (Step("Cartesian", "x", {"target": {"frame": "tip"}, "speed": -1}), "'speed' must be a positive"),
+        (
+            Step("Cartesian", "x", {"target": {"frame": "object", "object": "a", "style": "sideways"}}),
+            "'style'",
+        ),
+        (Step("Gripper", "x", {"suction": True}, ("levitating",)), "known checks"),
+    ],
+)
+def test_invalid_steps_are_refused_with_what_is_allowed(step: Step, message: str):
+    with pytest.raises(ValidationError, match=message):
+        validate_step(step)
+
+
+def test_a_tree_of_only_conditions_is_refused():
+    with pytest.raises(ValidationError, match="nothing to do"):
+        flatten((SkillNode("condition", "Holding?", data={"check": "holding"}),))
