@@ -53,9 +53,7 @@ def setup(store: GraphStore) -> None:
     store.add_agent(AgentRecord("panda", joint_names=tuple(f"panda_joint{i}" for i in range(1, 8))))
     for color in COLORS:
         store.add_object(
-            ObjectRecord(
-                color, color, (0.04, 0.04, 0.05), affordances=((0, 0, 0.025),), mesh=((0.02, 0.02, 0.025),)
-            )
+            ObjectRecord(color, color, (0.04, 0.04, 0.05), affordances=((0, 0, 0.025),), mesh=((0.02, 0.02, 0.025),))
         )
     store.add_skill(SkillRecord("pickup_brick", SkillKind.COMPOSITE, "pickup_brick(obj, offset=cm)"))
 
@@ -81,9 +79,7 @@ class Grower:
                 self.robot_time += 0.1
                 now = time.time()
                 for entity in ENTITIES:
-                    batch.append(
-                        ObservationRecord(entity, now, self.robot_time, (0.5, 0.1, 0.025), (0, 0, 0, 1))
-                    )
+                    batch.append(ObservationRecord(entity, now, self.robot_time, (0.5, 0.1, 0.025), (0, 0, 0, 1)))
             start = time.perf_counter()
             self.observations += self.store.write_observations(batch)
             self.write_seconds += time.perf_counter() - start

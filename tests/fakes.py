@@ -17,6 +17,7 @@ from instructo.robot.interface import (
     CameraFrame,
     CartesianGoal,
     GripperGoal,
+    ObjectSpec,
     ObjectState,
     Observation,
     PerceivedObject,
@@ -59,8 +60,8 @@ class FakeRobot:
         self.tip = Pose((0.45, 0.0, 0.30))
         self.suction = False
         self.held: str | None = None
-        self.objects = dict(objects or {"red": (0.55, 0.20, 0.025)})
-        self.graspable = set(self.objects)
+        self.positions = dict(objects or {"red": (0.55, 0.20, 0.025)})
+        self.graspable = set(self.positions)
         self.fail_next: dict[str, str] = {}
         self.cartesian = FakeServer(self, "cartesian")
         self.gripper = FakeServer(self, "gripper")
@@ -81,19 +82,25 @@ class FakeRobot:
             if not goal.suction:
                 self.held = None
             elif goal.wait_for_grasp:
-                near = [n for n in self.graspable if n in self.objects]
+                near = [n for n in self.graspable if n in self.positions]
                 if not near:
                     handle.abort("nothing to grasp")
                     return
                 self.held = near[0]
             handle.succeed(self.held)
         elif isinstance(goal, PerceptionGoal):
-            if goal.object_name not in self.objects:
+            if goal.object_name not in self.positions:
                 handle.reject(f"unknown object {goal.object_name!r}")
                 return
-            x, y, z = self.objects[goal.object_name]
+            x, y, z = self.positions[goal.object_name]
             top = (x, y, z + 0.025)
             handle.succeed(PerceivedObject(goal.object_name, Pose((x, y, z)), (top,), top, False))
+
+    def objects(self) -> tuple[ObjectSpec, ...]:
+        return tuple(
+            ObjectSpec(n, n, (0.04, 0.04, 0.05), (0.0, 0.0, 0.0), ((0.0, 0.0, 0.025),), ((0.02, 0.02, 0.025),))
+            for n in self.positions
+        )
 
     def observe(self) -> Observation:
         return Observation(
@@ -103,7 +110,7 @@ class FakeRobot:
             joint_positions=(0.0,) * 7,
             suction=self.suction,
             held_object=self.held,
-            objects=tuple(ObjectState(n, Pose(p), n == self.held) for n, p in self.objects.items()),
+            objects=tuple(ObjectState(n, Pose(p), n == self.held) for n, p in self.positions.items()),
         )
 
     def subscribe(self, callback: Callable[[Observation], None]) -> Callable[[], None]:

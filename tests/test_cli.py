@@ -26,21 +26,14 @@ def test_graph_command_prints_query_rows(tmp_path: Path, capsys: pytest.CaptureF
 def test_graph_command_is_read_only_unless_asked(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
     assert main(["graph", "--data-dir", str(tmp_path), "CREATE (:Note {text: $t})", "--param", 't="hi"']) == 2
     assert "read-only" in capsys.readouterr().err
-    assert (
-        main(
-            ["graph", "--data-dir", str(tmp_path), "--write", "CREATE (:Note {text: $t})", "--param", "t=hi"]
-        )
-        == 0
-    )
+    assert main(["graph", "--data-dir", str(tmp_path), "--write", "CREATE (:Note {text: $t})", "--param", "t=hi"]) == 0
     assert main(["graph", "--data-dir", str(tmp_path), "--json", "MATCH (n:Note) RETURN n.text AS text"]) == 0
     assert capsys.readouterr().out.strip().endswith('{"text": "hi"}')
 
 
 def test_unreachable_graph_is_reported_plainly(capsys: pytest.CaptureFixture[str]):
     assert main(["graph", "--graph", "falkordb://127.0.0.1:1/x", "RETURN 1"]) == 2
-    assert capsys.readouterr().err.startswith(
-        "instructo: no graph server answers at falkordb://127.0.0.1:1/x"
-    )
+    assert capsys.readouterr().err.startswith("instructo: no graph server answers at falkordb://127.0.0.1:1/x")
 
 
 def test_format_table_aligns_columns():

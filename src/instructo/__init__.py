@@ -1,5 +1,31 @@
-"""instructo: program robot manipulators by instructions."""
+"""instructo: program robot manipulators by instructions.
 
+    from instructo import *            # a default session: embedded graph + simulated Panda
+    pickup_brick('red', offset=3)       # offsets and translations in cm, angles in degrees
+    move_by_object('blue', translation=[0, 0, 8])
+    drop_brick(offset=3)
+    save_last_n_tasks('PileBrickOnBrick', 3)
+    do_skill_from_library('PileBrickOnBrick', {'red': 'green', 'blue': 'yellow'})
+    show_last_n_tasks(10)
+
+The same commands are methods of ``Session``.
+"""
+
+from instructo.api import (
+    Session,
+    TaskResult,
+    do_skill_from_library,
+    drop_brick,
+    move_by_object,
+    move_hand,
+    pickup_brick,
+    save_last_n_tasks,
+    show_last_n_tasks,
+    skills,
+    state,
+    stop,
+    undo,
+)
 from instructo.errors import (
     GraphError,
     GraphUnavailableError,
@@ -12,13 +38,26 @@ from instructo.errors import (
 
 __version__ = "0.1.0"
 
+#: What ``from instructo import *`` gives: the commands, the session, the errors.
 __all__ = [
     "GraphError",
     "GraphUnavailableError",
     "InstructoError",
     "RobotError",
+    "Session",
     "SkillError",
     "TaskFailedError",
+    "TaskResult",
     "ValidationError",
-    "__version__",
+    "do_skill_from_library",
+    "drop_brick",
+    "move_by_object",
+    "move_hand",
+    "pickup_brick",
+    "save_last_n_tasks",
+    "show_last_n_tasks",
+    "skills",
+    "state",
+    "stop",
+    "undo",
 ]

@@ -30,9 +30,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="instructo", description="Program robot manipulators by instructions."
-    )
+    parser = argparse.ArgumentParser(prog="instructo", description="Program robot manipulators by instructions.")
     commands = parser.add_subparsers(metavar="COMMAND")
 
     graph = commands.add_parser(

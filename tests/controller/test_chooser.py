@@ -45,9 +45,7 @@ def test_one_flag_runs_exactly_that_skill(name: str):
     execution = raise_flags(tree, [name])
     tree.tick()
     assert chooser(tree).status == Status.RUNNING
-    sent = {
-        server: len(getattr(robot, server.lower()).goals) for server in ("Cartesian", "Gripper", "Perception")
-    }
+    sent = {server: len(getattr(robot, server.lower()).goals) for server in ("Cartesian", "Gripper", "Perception")}
     assert sent == {n: int(n == name) for n in sent}
     while chooser(tree).status == Status.RUNNING:
         tree.tick()
@@ -63,10 +61,7 @@ def test_two_or_three_flags_are_refused_loudly(names: list[str]):
     tree.tick()
     xor = chooser(tree).children[0]
     assert chooser(tree).status == Status.FAILURE
-    assert (
-        xor.feedback_message
-        == f"chooser refused: flags {', '.join(names)} are all raised; exactly one may be"
-    )
+    assert xor.feedback_message == f"chooser refused: flags {', '.join(names)} are all raised; exactly one may be"
     assert execution.failure == xor.feedback_message
     assert not any(slot.enabled for slot in tree.slots.values())
     assert robot.cartesian.goals == robot.gripper.goals == robot.perception.goals == []

@@ -11,9 +11,7 @@ from instructo.skills.steps import Step
 from ..fakes import FakeRobot
 
 LOOK = Step("Perception", "Locate", {"object": "target"})
-ABOVE = Step(
-    "Cartesian", "Above", {"target": {"frame": "object", "object": "target", "offset": [0, 0, 0.03]}}
-)
+ABOVE = Step("Cartesian", "Above", {"target": {"frame": "object", "object": "target", "offset": [0, 0, 0.03]}})
 SUCK = Step("Gripper", "Suction on", {"suction": True})
 
 

@@ -25,9 +25,7 @@ def request(skill: str, signature: str, params: dict | None = None, objects=()) 
 
 
 PICKUP = request("pickup_brick", "pickup_brick('red', offset=3)", {"offset": 0.03}, [("target", "red")])
-MOVE = request(
-    "move_hand", "move_hand(translation=[0, 0, 5])", {"translation": [0, 0, 0.05], "orientation": [0, 0, 0]}
-)
+MOVE = request("move_hand", "move_hand(translation=[0, 0, 5])", {"translation": [0, 0, 0.05], "orientation": [0, 0, 0]})
 
 
 def run_until_idle(controller: TaskController, cycles: int = 200) -> None:

@@ -4,9 +4,7 @@ from __future__ import annotations
 
 from instructo.kg import ObjectRecord, SkillKind, SkillNode, SkillRecord
 
-BRICK_CORNERS = tuple(
-    (sx * 0.02, sy * 0.02, sz * 0.025) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)
-)
+BRICK_CORNERS = tuple((sx * 0.02, sy * 0.02, sz * 0.025) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1))
 
 
 def brick(name: str, color: str) -> ObjectRecord:

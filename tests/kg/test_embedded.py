@@ -121,9 +121,7 @@ def test_open_store_starts_and_stops_its_own_server(tmp_path: Path):
 
 
 def test_unreachable_server_says_where_it_looked():
-    with pytest.raises(
-        GraphUnavailableError, match=r"no graph server answers at falkordb://127\.0\.0\.1:1/g"
-    ):
+    with pytest.raises(GraphUnavailableError, match=r"no graph server answers at falkordb://127\.0\.0\.1:1/g"):
         open_store("falkordb://127.0.0.1:1/g")
     with pytest.raises(GraphUnavailableError, match="/nonexistent/dir/sock"):
         open_store("falkordb+unix:///nonexistent/dir/sock?graph=g")

@@ -217,9 +217,7 @@ def test_last_tasks_oldest_first_with_or_without_meta(scene: GraphStore):
     for color in ("red", "green", "blue"):
         scene.insert_task(pickup(color))
     scene.insert_task(
-        TaskRequest(
-            "show_last_n_tasks", "show_last_n_tasks(3)", "panda", {"n": 3}, status=TaskStatus.SUCCEEDED
-        )
+        TaskRequest("show_last_n_tasks", "show_last_n_tasks(3)", "panda", {"n": 3}, status=TaskStatus.SUCCEEDED)
     )
     signatures = [t.signature for t in scene.last_tasks(2)]
     assert signatures == ["pickup_brick('blue', offset=3)", "show_last_n_tasks(3)"]
@@ -299,9 +297,7 @@ def test_last_tasks_widens_its_window_past_many_meta_tasks(scene: GraphStore):
     scene.insert_task(pickup("red"))
     for i in range(9):
         scene.insert_task(
-            TaskRequest(
-                "show_last_n_tasks", f"show_last_n_tasks({i})", "panda", {"n": i}, status=TaskStatus.SUCCEEDED
-            )
+            TaskRequest("show_last_n_tasks", f"show_last_n_tasks({i})", "panda", {"n": i}, status=TaskStatus.SUCCEEDED)
         )
     assert [t.signature for t in scene.last_tasks(1, include_meta=False)] == ["pickup_brick('red', offset=3)"]
     assert [t.seq for t in scene.last_tasks(3)] == [8, 9, 10]

@@ -11,9 +11,7 @@ from instructo.skills.steps import flatten
 LIBRARY = {s.name: s for s in BUILT_IN}
 
 
-def task(
-    seq: int, skill: str, signature: str, params: dict, objects=(), status=TaskStatus.SUCCEEDED
-) -> TaskRecord:
+def task(seq: int, skill: str, signature: str, params: dict, objects=(), status=TaskStatus.SUCCEEDED) -> TaskRecord:
     return TaskRecord(
         element_id=100 + seq,
         seq=seq,

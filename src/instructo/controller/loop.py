@@ -242,18 +242,14 @@ class TaskController:
             validate_step(step)
         self._snapshot = self.robot.snapshot()
         params = {**skill.params, **task.params}
-        self.tree.current.execution = Execution(
-            task.element_id, task.signature, steps, dict(_roles(task)), params
-        )
+        self.tree.current.execution = Execution(task.element_id, task.signature, steps, dict(_roles(task)), params)
 
     def _steps(self, task: TaskRecord, skill: SkillRecord) -> list[Step]:
         if skill.kind is SkillKind.BASE:
             return [Step(skill.name, skill.name, dict(task.params))]
         if skill.kind in (SkillKind.COMPOSITE, SkillKind.CUSTOM):
             return flatten(skill.children, {**skill.params, **task.params})
-        raise ValidationError(
-            f"{task.signature} is a {skill.kind.value} instruction; the controller runs none"
-        )
+        raise ValidationError(f"{task.signature} is a {skill.kind.value} instruction; the controller runs none")
 
     def _tick(self) -> None:
         assert self._task is not None
@@ -266,9 +262,7 @@ class TaskController:
         if self._first_tick_latency is None:
             self._first_tick_latency = time.time() - self._task.timestamp
         leaf = self.tree.running_leaf()
-        selected = (
-            leaf.name if leaf is not None else self.tree.root.tip().name if self.tree.root.tip() else ""
-        )
+        selected = leaf.name if leaf is not None else self.tree.root.tip().name if self.tree.root.tip() else ""
         self.tick_log.append(
             TickRecord(
                 self._ticks,
@@ -314,9 +308,7 @@ class TaskController:
         self._flush_observations(force=True)
         self._task = None
         try:
-            record = self.store.update_task(
-                task.element_id, status, reason, finished=time.time(), result=result
-            )
+            record = self.store.update_task(task.element_id, status, reason, finished=time.time(), result=result)
         except ValidationError as exc:  # stopped from elsewhere meanwhile
             self._note(f"could not record the end of task {task.seq}: {exc}")
             return

@@ -25,9 +25,7 @@ class GraphBackend(Protocol):
         """Where the graph lives, in words a user can act on (a URL or a socket path)."""
         ...
 
-    def query(
-        self, cypher: str, params: Mapping[str, Any] | None = None, *, read_only: bool = False
-    ) -> QueryResult:
+    def query(self, cypher: str, params: Mapping[str, Any] | None = None, *, read_only: bool = False) -> QueryResult:
         """Run one query atomically; raise GraphError or GraphUnavailableError.
 
         ``read_only`` queries are refused by the server if they try to write."""

@@ -154,6 +154,8 @@ RETURN t.element_id, t.seq, t.kind
 
 GET_TASK = "MATCH (t:Tasked {element_id: $id}) RETURN properties(t)"
 
+GET_TASK_BY_SEQ = "MATCH (t:Tasked {seq: $seq}) RETURN properties(t)"
+
 POLL_TASKS = """
 MATCH (t:Tasked)
 WHERE t.element_id > $after AND ($agent IS NULL OR t.agent = $agent)

@@ -168,8 +168,7 @@ class EmbeddedServer:
             if self._process is not None and self._process.poll() is not None:
                 raise GraphUnavailableError(
                     f"the embedded graph server exited with code {self._process.returncode} "
-                    f"while starting in {self.data_dir}; its log {self.log_path} says:\n"
-                    + _tail(self.log_path)
+                    f"while starting in {self.data_dir}; its log {self.log_path} says:\n" + _tail(self.log_path)
                 )
             if self._state() == "ready":
                 return

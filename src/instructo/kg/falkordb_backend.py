@@ -49,9 +49,7 @@ class FalkorDBBackend:
     def location(self) -> str:
         return self._location
 
-    def query(
-        self, cypher: str, params: Mapping[str, Any] | None = None, *, read_only: bool = False
-    ) -> QueryResult:
+    def query(self, cypher: str, params: Mapping[str, Any] | None = None, *, read_only: bool = False) -> QueryResult:
         run = self._graph.ro_query if read_only else self._graph.query
         try:
             result = run(cypher, dict(params or {}))

@@ -55,9 +55,7 @@ class GraphStore:
         for label, prop in cypher.INDEXES:
             self._backend.ensure_index(label, prop)
         self._backend.query(cypher.ENSURE_COUNTERS)
-        (version,), *_ = self._backend.query(
-            cypher.ENSURE_SCHEMA_VERSION, {"version": cypher.SCHEMA_VERSION}
-        ).rows
+        (version,), *_ = self._backend.query(cypher.ENSURE_SCHEMA_VERSION, {"version": cypher.SCHEMA_VERSION}).rows
         if version != cypher.SCHEMA_VERSION:
             raise GraphError(
                 f"the graph at {self.location} has schema version {version}; this instructo "
@@ -256,6 +254,12 @@ class GraphStore:
             raise ValidationError(f"no task with element id {element_id}")
         return _task(rows[0][0])
 
+    def task_by_seq(self, seq: int) -> TaskRecord:
+        rows = self._backend.query(cypher.GET_TASK_BY_SEQ, {"seq": _int(seq, "task number")}).rows
+        if not rows:
+            raise ValidationError(f"no task #{seq}")
+        return _task(rows[0][0])
+
     def poll_tasks(
         self,
         after: int = 0,
@@ -306,8 +310,7 @@ class GraphStore:
             return _task(rows[0][0])
         current = self.task(element_id)  # raises for an unknown id
         raise ValidationError(
-            f"task {element_id} is {current.status.value}; it cannot become {status.value} "
-            f"(only from {allowed_from})"
+            f"task {element_id} is {current.status.value}; it cannot become {status.value} (only from {allowed_from})"
         )
 
     def last_tasks(self, n: int, *, include_meta: bool = True) -> list[TaskRecord]:
@@ -386,9 +389,7 @@ class GraphStore:
         rows = self._backend.query(cypher.LATEST_OBSERVATIONS).rows
         return {name: _observation(props) for name, props in rows}
 
-    def observation_history(
-        self, entity: str, *, since: float = 0.0, limit: int = 1000
-    ) -> list[ObservationRecord]:
+    def observation_history(self, entity: str, *, since: float = 0.0, limit: int = 1000) -> list[ObservationRecord]:
         params = {"entity": entity, "since": float(since), "limit": _int(limit, "limit")}
         rows = self._backend.query(cypher.OBSERVATION_HISTORY, params).rows
         return [_observation(row[0]) for row in rows]
@@ -459,9 +460,7 @@ def _flatten_tree(children: Sequence[SkillNode]) -> list[dict[str, Any]]:
     def visit(nodes: Sequence[SkillNode], parent: int) -> None:
         for order, node in enumerate(nodes):
             if node.kind not in _SKILL_NODE_KINDS:
-                raise ValidationError(
-                    f"skill node kind must be one of {_SKILL_NODE_KINDS}, got {node.kind!r}"
-                )
+                raise ValidationError(f"skill node kind must be one of {_SKILL_NODE_KINDS}, got {node.kind!r}")
             index = len(out) + 1
             props = {
                 "kind": node.kind,

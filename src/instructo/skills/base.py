@@ -25,8 +25,10 @@ from instructo.robot.interface import ActionClient, CartesianGoal, GripperGoal, 
 from instructo.skills.execution import RobotView, SkillSlot
 from instructo.skills.steps import CARTESIAN, CONDITIONS, GRIPPER, PERCEPTION
 
-POSITION_TOLERANCE = 0.002  # m: a move has arrived within 2 mm
-ANGLE_TOLERANCE = math.radians(1.0)
+# A move has arrived within these; a little looser than a robot's own goal tolerance (2 mm), so that
+# a goal the robot reports reached is verified as reached after it settles.
+POSITION_TOLERANCE = 0.0025  # m
+ANGLE_TOLERANCE = math.radians(1.5)
 
 
 def check_condition(check: str, view: RobotView) -> str | None:
@@ -176,6 +178,4 @@ def base_skill_tree(slot: SkillSlot, view: RobotView, client: ActionClient) -> p
             PostCondition(f"{name} verified?", slot, view, verify=True),
         ],
     )
-    return py_trees.composites.Selector(
-        name, memory=True, children=[PostCondition(f"{name} done?", slot, view), run]
-    )
+    return py_trees.composites.Selector(name, memory=True, children=[PostCondition(f"{name} done?", slot, view), run])

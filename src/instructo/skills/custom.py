@@ -33,9 +33,7 @@ def skill_from_tasks(
     unfinished = [t for t in tasks if t.status is not TaskStatus.SUCCEEDED]
     if unfinished:
         listed = "; ".join(f"#{t.seq} {t.signature} is {t.status.value}" for t in unfinished)
-        raise ValidationError(
-            f"only succeeded tasks can become a skill, and {listed}; save fewer tasks or redo them"
-        )
+        raise ValidationError(f"only succeeded tasks can become a skill, and {listed}; save fewer tasks or redo them")
     children: list[SkillNode] = []
     roles: list[str] = []
     for task in tasks:

@@ -31,9 +31,7 @@ _OFFSET_UP = [0.0, 0.0, {"param": "offset"}]
 _OFFSET_DOWN = [0.0, 0.0, {"param": "offset", "scale": -1.0}]
 
 BASE_SKILLS = (
-    SkillRecord(
-        CARTESIAN, SkillKind.BASE, "Cartesian(target, speed)", "Move the end effector in Cartesian space"
-    ),
+    SkillRecord(CARTESIAN, SkillKind.BASE, "Cartesian(target, speed)", "Move the end effector in Cartesian space"),
     SkillRecord(GRIPPER, SkillKind.BASE, "Gripper(suction)", "Open or close the vacuum gripper"),
     SkillRecord(PERCEPTION, SkillKind.BASE, "Perception(object)", "Locate the affordances of an object"),
 )
@@ -147,11 +145,7 @@ COMPOSITE_SKILLS = (
 
 META_SKILLS = (
     SkillRecord("show_last_n_tasks", SkillKind.META, "show_last_n_tasks(n=10)", "List the last n tasks"),
-    SkillRecord(
-        "save_last_n_tasks", SkillKind.META, "save_last_n_tasks(name, n)", "Save the last n tasks as a skill"
-    ),
-    SkillRecord("skills", SkillKind.META, "skills()", "List the skill library"),
-    SkillRecord("state", SkillKind.META, "state()", "Report the robot and objects"),
+    SkillRecord("save_last_n_tasks", SkillKind.META, "save_last_n_tasks(name, n)", "Save the last n tasks as a skill"),
     SkillRecord("stop", SkillKind.CONTROL, "stop()", "Interrupt the running task and hold still"),
     SkillRecord("undo", SkillKind.CONTROL, "undo()", "Restore the scene to before the last task"),
 )

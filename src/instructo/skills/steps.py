@@ -154,9 +154,7 @@ def validate_step(step: Step) -> None:
         _require(isinstance(data.get("object"), str), step, "Perception data needs 'object': a role name")
     elif step.base_skill == GRIPPER:
         _require(isinstance(data.get("suction"), bool), step, "Gripper data needs 'suction': true or false")
-        _require(
-            _positive(data.get("timeout", 2.0)), step, "Gripper 'timeout' must be a positive number of s"
-        )
+        _require(_positive(data.get("timeout", 2.0)), step, "Gripper 'timeout' must be a positive number of s")
     else:
         target = data.get("target")
         _require(isinstance(target, Mapping), step, "Cartesian data needs a 'target' mapping")
@@ -164,22 +162,14 @@ def validate_step(step: Step) -> None:
         _require(frame in TARGET_FRAMES, step, f"target 'frame' must be one of {TARGET_FRAMES}")
         if frame == "object":
             _require(isinstance(target.get("object"), str), step, "an object target needs 'object': a role")
-            _require(
-                _vector(target.get("offset", [0, 0, 0]), 3), step, "'offset' must be 3 finite numbers (m)"
-            )
+            _require(_vector(target.get("offset", [0, 0, 0]), 3), step, "'offset' must be 3 finite numbers (m)")
             _require(target.get("style", "keep") in STYLES, step, f"'style' must be one of {STYLES}")
         if frame in ("tip", "world"):
-            _require(
-                _vector(target.get("translation", [0, 0, 0]), 3), step, "'translation' must be 3 numbers (m)"
-            )
+            _require(_vector(target.get("translation", [0, 0, 0]), 3), step, "'translation' must be 3 numbers (m)")
         if frame in ("tip", "object"):
-            _require(
-                _vector(target.get("rotation", [0, 0, 0]), 3), step, "'rotation' must be 3 numbers (rad)"
-            )
+            _require(_vector(target.get("rotation", [0, 0, 0]), 3), step, "'rotation' must be 3 numbers (rad)")
         if frame == "world":
-            _require(
-                _vector(target.get("orientation", [0, 0, 0, 1]), 4), step, "'orientation' must be 4 numbers"
-            )
+            _require(_vector(target.get("orientation", [0, 0, 0, 1]), 4), step, "'orientation' must be 4 numbers")
         _require(_positive(data.get("speed", 0.1)), step, "'speed' must be a positive number of m/s")
 
 
@@ -197,6 +187,4 @@ def _vector(value: Any, n: int) -> bool:
 
 
 def _positive(value: Any) -> bool:
-    return (
-        isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value) and value > 0
-    )
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value) and value > 0

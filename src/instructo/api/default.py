@@ -1,0 +1,60 @@
+"""The default session behind ``from instructo import *``: started on first use, closed at exit.
+
+Its data folder is ``$INSTRUCTO_DATA_DIR`` or ``./.instructo/``; its graph is
+``$INSTRUCTO_GRAPH`` or the embedded one; its robot is the Drake twin.
+"""
+
+from __future__ import annotations
+
+import atexit
+import functools
+import threading
+from collections.abc import Callable
+from typing import Any
+
+from instructo.api.session import Session
+
+_session: Session | None = None
+_lock = threading.Lock()
+
+
+def default_session() -> Session:
+    """The default session, started on first use."""
+    global _session
+    with _lock:
+        if _session is None or _session._closed:
+            _session = Session()
+            atexit.register(close_default_session)
+        return _session
+
+
+def close_default_session() -> None:
+    global _session
+    with _lock:
+        if _session is not None:
+            _session.close()
+            _session = None
+
+
+def _on_default(name: str) -> Callable[..., Any]:
+    method = getattr(Session, name)
+
+    @functools.wraps(method)
+    def call(*args: Any, **kwargs: Any) -> Any:
+        return getattr(default_session(), name)(*args, **kwargs)
+
+    call.__wrapped__ = method  # type: ignore[attr-defined]
+    return call
+
+
+pickup_brick = _on_default("pickup_brick")
+drop_brick = _on_default("drop_brick")
+move_hand = _on_default("move_hand")
+move_by_object = _on_default("move_by_object")
+save_last_n_tasks = _on_default("save_last_n_tasks")
+do_skill_from_library = _on_default("do_skill_from_library")
+show_last_n_tasks = _on_default("show_last_n_tasks")
+stop = _on_default("stop")
+undo = _on_default("undo")
+skills = _on_default("skills")
+state = _on_default("state")

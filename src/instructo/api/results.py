@@ -1,0 +1,118 @@
+"""What instruction calls return: plain, frozen data with a readable face."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from instructo.kg.records import TaskRecord
+
+
+@dataclass(frozen=True, repr=False)
+class TaskResult:
+    """The outcome of one instruction: status, reason, duration, and the camera frame after it."""
+
+    seq: int
+    element_id: int
+    signature: str
+    status: str  # queued | running | succeeded | failed | stopped
+    reason: str
+    duration: float | None  # s, wall clock, from start to finish
+    timestamp: float  # when the graph received it, UNIX epoch s
+    frame: Path | None = None  # PNG of the workspace camera after the step
+    steps: tuple[Mapping[str, Any], ...] = ()
+    details: Mapping[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def from_record(cls, task: TaskRecord, frames_dir: Path | None) -> TaskResult:
+        frame = None
+        name = task.result.get("frame")
+        if name and frames_dir is not None and (frames_dir / name).exists():
+            frame = frames_dir / name
+        details = {k: v for k, v in task.result.items() if k not in ("frame", "steps")}
+        return cls(
+            seq=task.seq,
+            element_id=task.element_id,
+            signature=task.signature,
+            status=task.status.value,
+            reason=task.reason,
+            duration=task.duration,
+            timestamp=task.timestamp,
+            frame=frame,
+            steps=tuple(task.result.get("steps", ())),
+            details=details,
+        )
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "succeeded"
+
+    def image(self) -> Any:
+        """The camera frame as an H x W x 3 uint8 array (None if there is none)."""
+        if self.frame is None:
+            return None
+        import numpy as np
+        from PIL import Image
+
+        return np.asarray(Image.open(self.frame).convert("RGB"))
+
+    def _repr_png_(self) -> bytes | None:  # notebooks show the frame
+        return self.frame.read_bytes() if self.frame is not None else None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "seq": self.seq,
+            "element_id": self.element_id,
+            "signature": self.signature,
+            "status": self.status,
+            "reason": self.reason,
+            "duration": self.duration,
+            "timestamp": self.timestamp,
+            "frame": str(self.frame) if self.frame else None,
+            "steps": [dict(s) for s in self.steps],
+            "details": dict(self.details),
+        }
+
+    def __str__(self) -> str:
+        text = f"#{self.seq} {self.signature}: {self.status}"
+        if self.reason:
+            text += f": {self.reason}"
+        if self.duration is not None:
+            text += f" ({self.duration:.1f} s)"
+        return text
+
+    def __repr__(self) -> str:
+        return f"<TaskResult {self}>"
+
+
+class Table(list):
+    """A list of plain dicts that shows itself as an aligned table."""
+
+    def __init__(self, rows: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> None:
+        super().__init__(dict(r) for r in rows)
+        self.columns = list(columns)
+
+    def __str__(self) -> str:
+        return format_rows(self, self.columns)
+
+    def __repr__(self) -> str:
+        return str(self)
+
+
+def format_rows(rows: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> str:
+    cells = [list(columns)] + [[_cell(row.get(c)) for c in columns] for row in rows]
+    widths = [max(len(r[i]) for r in cells) for i in range(len(columns))]
+    lines = ["  ".join(v.ljust(w) for v, w in zip(r, widths, strict=True)).rstrip() for r in cells]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines) if rows else lines[0] + "\n(none)"
+
+
+def _cell(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return f"{value:.1f}"
+    text = str(value)
+    return text if len(text) <= 70 else text[:67] + "..."

@@ -1,0 +1,417 @@
+"""A programming session: the graph, the robot (or its twin) and the task controller, wired once.
+
+Every instruction is validated, written to the graph as a Tasked event, run
+by the controller, and (by default) waited for. A session with ``robot=None``
+only talks to the graph: a controller elsewhere (``instructo serve``, another
+process) runs its tasks.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+from collections.abc import Mapping
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+from instructo.api import commands
+from instructo.api.commands import Instruction, ObjectCatalog
+from instructo.api.results import Table, TaskResult, format_rows
+from instructo.api.text import parse as parse_instructions
+from instructo.errors import RobotError, TaskFailedError, ValidationError
+from instructo.kg import open_store
+from instructo.kg.connect import default_data_dir
+from instructo.kg.records import AgentRecord, ObjectRecord, SkillKind, SkillRecord, TaskRequest, TaskStatus
+from instructo.robot.interface import Robot
+from instructo.skills.custom import skill_from_tasks
+from instructo.skills.library import ensure_library
+
+log = logging.getLogger("instructo")
+
+_WAITABLE = {
+    "pickup_brick",
+    "drop_brick",
+    "move_hand",
+    "move_by_object",
+    "do_skill_from_library",
+    "stop",
+    "undo",
+}
+_STRICTABLE = _WAITABLE - {"stop"}
+
+STILL_QUEUED_HINT_S = 15.0
+
+
+class Session:
+    """Instructions for one robot, through one knowledge graph.
+
+    ``data_dir``: where the embedded graph, model caches and camera frames live (default
+    ``./.instructo/``). ``graph``: an external graph URL instead of the embedded one.
+    ``robot``: ``"twin"`` (the Drake digital twin, started here), a ``Robot`` object, or None
+    (run nothing here; a controller elsewhere serves the graph).
+    """
+
+    def __init__(
+        self,
+        data_dir: str | Path | None = None,
+        graph: str | None = None,
+        robot: str | Robot | None = "twin",
+        *,
+        scene: str | Path | None = None,
+        realtime: float | None = None,
+        meshcat: bool = False,
+        agent: str | None = None,
+        source: str = "python",
+    ) -> None:
+        self.data_dir = Path(data_dir) if data_dir is not None else default_data_dir()
+        self.frames_dir = self.data_dir / "frames"
+        self.source = source
+        self._closed = False
+        self.robot: Robot | None = None
+        self.controller: Any = None
+        self.store = open_store(graph, data_dir=self.data_dir)
+        try:
+            self.robot = self._make_robot(robot, scene, realtime, meshcat)
+            if self.robot is not None:
+                spec = self.robot.agent
+                observation = self.robot.observe()
+                self.store.register_scene(
+                    AgentRecord(spec.name, spec.joint_names, observation.tip.translation, observation.tip.orientation),
+                    [_object_record(o) for o in self.robot.objects()],
+                )
+                self.agent = spec.name
+            else:
+                self.agent = agent or self._only_agent()
+            self.library: dict[str, SkillRecord] = {s.name: s for s in ensure_library(self.store)}
+            self.catalog = ObjectCatalog(self.store.objects())
+            if self.robot is not None:
+                from instructo.controller.loop import TaskController
+
+                self.controller = TaskController(
+                    self.store, self.robot, agent=self.agent, frames_dir=self.frames_dir
+                ).start()
+        except BaseException:
+            self.close()
+            raise
+
+    # --- the paper's instructions ------------------------------------------------------------
+
+    def pickup_brick(self, obj: str, offset: float = 3, *, wait: bool = True, strict: bool = False) -> TaskResult:
+        """Pick up a brick (by color or name): approach ``offset`` cm above its key point, descend with
+        suction on until grasped, rise ``offset`` cm. Succeeds only if holding."""
+        return self._run(lambda: commands.pickup_brick(self.catalog, obj, offset), wait, strict)
+
+    def drop_brick(
+        self,
+        orientation: list[float] = (0, 0, 0),
+        offset: float = 3,
+        *,
+        wait: bool = True,
+        strict: bool = False,
+    ) -> TaskResult:
+        """Rotate the held brick by ``orientation`` (degrees, roll-pitch-yaw about world axes through
+        the tip), lower it ``offset`` cm, release it, rise ``offset`` cm."""
+        return self._run(lambda: commands.drop_brick(orientation, offset), wait, strict)
+
+    def move_hand(
+        self,
+        orientation: list[float] = (0, 0, 0),
+        translation: list[float] = (0, 0, 0),
+        *,
+        wait: bool = True,
+        strict: bool = False,
+    ) -> TaskResult:
+        """Move the tip by ``translation`` (cm, world axes: x forward, y left, z up) and rotate it by
+        ``orientation`` (degrees, roll-pitch-yaw about world axes through the tip)."""
+        return self._run(lambda: commands.move_hand(orientation, translation), wait, strict)
+
+    def move_by_object(
+        self, obj: str, translation: list[float] = (0, 0, 0), *, wait: bool = True, strict: bool = False
+    ) -> TaskResult:
+        """Put the tip at the object's key point plus ``translation`` (cm, world axes), keeping the
+        tip's orientation."""
+        return self._run(lambda: commands.move_by_object(self.catalog, obj, translation), wait, strict)
+
+    def do_skill_from_library(
+        self, name: str, mapping: Mapping[str, str] | None = None, *, wait: bool = True, strict: bool = False
+    ) -> TaskResult:
+        """Run a saved skill with its objects substituted: ``{'yellow': 'orange', 'red': 'green'}``."""
+        self._refresh_library(name)
+        return self._run(
+            lambda: commands.do_skill_from_library(self.catalog, self.library, name, mapping), wait, strict
+        )
+
+    def save_last_n_tasks(self, name: str, n: int) -> TaskResult:
+        """Save the last ``n`` robot tasks as the object-centric skill ``name``."""
+        self._refresh_library()
+        instruction = commands.save_last_n_tasks(self.library, name, n)
+        tasks = self.store.last_tasks(instruction.params["n"], include_meta=False)
+        if len(tasks) < instruction.params["n"]:
+            raise ValidationError(f"the history holds only {len(tasks)} robot tasks; cannot save {n}")
+        colors = {o.name: o.color for o in self.catalog.objects.values()}
+        skill = skill_from_tasks(name, tasks, self.library, colors=colors)
+        stored = self.store.add_skill(skill)
+        self.library[stored.name] = stored
+        steps = len(stored.children)
+        record = self._record_meta(
+            instruction,
+            f"saved {name} from tasks {', '.join(f'#{t.seq}' for t in tasks)}; roles {', '.join(stored.roles)}",
+        )
+        log.info("saved skill %s (%d tasks, roles %s)", name, steps, ", ".join(stored.roles))
+        return record
+
+    def show_last_n_tasks(self, n: int = 10) -> Table:
+        """Print the last ``n`` tasks and return them as dicts, oldest first."""
+        instruction = commands.show_last_n_tasks(n)
+        tasks = self.store.last_tasks(instruction.params["n"])
+        rows = [
+            {
+                "seq": t.seq,
+                "time": datetime.fromtimestamp(t.timestamp).strftime("%H:%M:%S"),
+                "signature": t.signature,
+                "status": t.status.value,
+                "duration": t.duration,
+                "reason": t.reason,
+                "timestamp": t.timestamp,
+            }
+            for t in tasks
+        ]
+        table = Table(rows, ["seq", "time", "signature", "status", "duration", "reason"])
+        print(format_rows(rows, table.columns))
+        self._record_meta(instruction, f"showed {len(rows)} tasks")
+        return table
+
+    # --- control ---------------------------------------------------------------------------
+
+    def stop(self, *, wait: bool = True) -> TaskResult:
+        """Interrupt the running task (and cancel queued ones); the robot holds still."""
+        return self._run(lambda: commands.control("stop"), wait, strict=False)
+
+    def undo(self, *, wait: bool = True, strict: bool = False) -> TaskResult:
+        """Restore the robot and scene to before the last task."""
+        return self._run(lambda: commands.control("undo"), wait, strict)
+
+    def execute(self, text: str, *, wait: bool = True, strict: bool = False) -> list[Any]:
+        """Run instructions given as text (parsed, never executed as Python); one result per call.
+
+        Everything is parsed and checked before the first call runs."""
+        calls = parse_instructions(text)
+        results = []
+        for call in calls:
+            method = getattr(self, call.name)
+            arguments = call.bound()
+            if call.name in _WAITABLE:
+                arguments |= {"wait": wait}
+            if call.name in _STRICTABLE:
+                arguments |= {"strict": strict}
+            results.append(method(**arguments))
+        return results
+
+    # --- looking -----------------------------------------------------------------------------
+
+    def skills(self) -> Table:
+        """The skill library with signatures."""
+        self._refresh_library()
+        rows = [
+            {
+                "name": s.name,
+                "kind": s.kind.value,
+                "signature": s.signature,
+                "description": s.description,
+                "roles": list(s.roles),
+            }
+            for s in self.library.values()
+            if s.kind is not SkillKind.BASE
+        ]
+        return Table(rows, ["name", "kind", "signature", "description"])
+
+    def state(self) -> dict[str, Any]:
+        """The robot and every object, as plain data in metres, world frame."""
+        if self.robot is not None:
+            observation = self.robot.observe()
+            objects = {s.name: {"pose": s.pose, "held": s.held} for s in observation.objects}
+            robot = {
+                "tip_translation": list(observation.tip.translation),
+                "tip_orientation": list(observation.tip.orientation),
+                "vacuum": observation.suction,
+                "held_object": observation.held_object,
+                "joint_positions": list(observation.joint_positions),
+                "time": observation.time,
+            }
+            poses = {name: (o["pose"].translation, o["pose"].orientation, o["held"]) for name, o in objects.items()}
+        else:
+            latest = self.store.latest_observations()
+            agent = latest.get(self.agent)
+            robot = {
+                "tip_translation": list(agent.translation) if agent else None,
+                "tip_orientation": list(agent.orientation) if agent else None,
+                "vacuum": bool(agent.suction) if agent else None,
+                "held_object": agent.held_object if agent else None,
+                "joint_positions": list(agent.joint_positions) if agent else None,
+                "time": agent.robot_time if agent else None,
+            }
+            poses = {n: (o.translation, o.orientation, bool(o.held)) for n, o in latest.items() if n != self.agent}
+        return {
+            "robot": robot,
+            "objects": {
+                name: {
+                    "color": self.catalog.objects[name].color if name in self.catalog.objects else name,
+                    "centroid": list(translation),
+                    "orientation": list(orientation),
+                    "held": held,
+                }
+                for name, (translation, orientation, held) in poses.items()
+            },
+        }
+
+    def result(self, seq_or_result: int | TaskResult) -> TaskResult:
+        """A task's result now, by its sequence number."""
+        seq = seq_or_result.seq if isinstance(seq_or_result, TaskResult) else seq_or_result
+        return TaskResult.from_record(self.store.task_by_seq(seq), self.frames_dir)
+
+    def wait(self, result: TaskResult, timeout: float | None = None, *, strict: bool = False) -> TaskResult:
+        """Wait until a queued task ends (Ctrl-C stops the robot)."""
+        return self._wait(result.element_id, timeout, strict)
+
+    def tree(self) -> str:
+        """The controller's behaviour tree with each node's status (local sessions)."""
+        if self.controller is None:
+            raise RobotError("this session runs no controller; ask the process that serves the robot")
+        return self.controller.tree_ascii()
+
+    @property
+    def meshcat_url(self) -> str | None:
+        return getattr(self.robot, "meshcat_url", None)
+
+    # --- life ------------------------------------------------------------------------------
+
+    def close(self) -> None:
+        """Stop what this session started: controller, twin, embedded graph server."""
+        if self._closed:
+            return
+        self._closed = True
+        if self.controller is not None:
+            self.controller.close()
+        if self.robot is not None:
+            self.robot.close()
+        self.store.close()
+
+    def __enter__(self) -> Session:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        robot = type(self.robot).__name__ if self.robot is not None else "no robot here"
+        return f"<Session {self.agent} on {self.store.location}, {robot}>"
+
+    # --- internals ---------------------------------------------------------------------------
+
+    def _run(self, make: Any, wait: bool, strict: bool) -> TaskResult:
+        if self._closed:
+            raise RobotError("this session is closed; start a new Session()")
+        try:
+            instruction: Instruction = make()
+        except ValidationError:
+            self.catalog = ObjectCatalog(self.store.objects())  # a newly added object, perhaps
+            instruction = make()
+        task = self.store.insert_task(
+            TaskRequest(
+                instruction.skill,
+                instruction.signature,
+                self.agent,
+                instruction.params,
+                instruction.objects,
+                source=self.source,
+            )
+        )
+        if not wait:
+            return TaskResult.from_record(task, self.frames_dir)
+        return self._wait(task.element_id, None, strict)
+
+    def _wait(self, element_id: int, timeout: float | None, strict: bool) -> TaskResult:
+        start = time.monotonic()
+        hinted = False
+        try:
+            while True:
+                task = self.store.task(element_id)
+                if task.status.terminal:
+                    break
+                waited = time.monotonic() - start
+                if timeout is not None and waited > timeout:
+                    return TaskResult.from_record(task, self.frames_dir)
+                if not hinted and task.status is TaskStatus.QUEUED and waited > STILL_QUEUED_HINT_S:
+                    hinted = True
+                    log.warning(
+                        "task #%d is still queued after %.0f s: is a controller running for %s on %s?",
+                        task.seq,
+                        waited,
+                        self.agent,
+                        self.store.location,
+                    )
+                time.sleep(0.02)
+        except KeyboardInterrupt:
+            self.stop(wait=False)
+            raise
+        result = TaskResult.from_record(task, self.frames_dir)
+        if not result.ok:
+            if strict:
+                raise TaskFailedError(str(result), status=result.status, reason=result.reason)
+            log.warning("%s", result)
+        return result
+
+    def _record_meta(self, instruction: Instruction, reason: str) -> TaskResult:
+        task = self.store.insert_task(
+            TaskRequest(
+                instruction.skill,
+                instruction.signature,
+                self.agent,
+                instruction.params,
+                source=self.source,
+                status=TaskStatus.SUCCEEDED,
+                reason=reason,
+            )
+        )
+        return TaskResult.from_record(task, self.frames_dir)
+
+    def _refresh_library(self, name: str | None = None) -> None:
+        if name is None or name not in self.library:
+            self.library = {s.name: s for s in self.store.library()}
+
+    def _only_agent(self) -> str:
+        agents = [a.name for a in self.store.agents()]
+        if len(agents) != 1:
+            raise ValidationError(
+                f"the graph at {self.store.location} has agents {agents or 'none'}; pass agent= one of them"
+                if agents
+                else f"the graph at {self.store.location} knows no robot yet; start one with "
+                "Session(robot='twin') or `instructo serve`"
+            )
+        return agents[0]
+
+    def _make_robot(self, robot: Any, scene: Any, realtime: float | None, meshcat: bool) -> Robot | None:
+        if robot is None:
+            return None
+        if robot == "twin":
+            from instructo.robot.twin import DrakeTwin, TwinConfig
+
+            cache = os.environ.get("INSTRUCTO_CACHE") or self.data_dir / "cache"
+            return DrakeTwin(TwinConfig(scene=scene, cache_dir=cache, realtime_rate=realtime, meshcat=meshcat))
+        if isinstance(robot, str):
+            raise ValidationError(f"robot must be 'twin', a Robot object or None, not {robot!r}")
+        return robot
+
+
+def _object_record(spec: Any) -> ObjectRecord:
+    return ObjectRecord(
+        name=spec.name,
+        color=spec.color,
+        size=spec.size,
+        centroid=spec.centroid,
+        affordances=spec.affordances,
+        mesh=spec.mesh,
+        mass=spec.mass,
+    )

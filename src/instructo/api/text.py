@@ -1,0 +1,138 @@
+"""Instructions as text, parsed and never executed as Python.
+
+Only calls of the registered commands with literal arguments are accepted:
+``pickup_brick('red', offset=3)``, several on separate lines or separated by
+``;``. Anything else (imports, names, attribute access, arithmetic beyond a
+negative number, loops, ...) is refused with a message naming what is allowed.
+"""
+
+from __future__ import annotations
+
+import ast
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from instructo.errors import ValidationError
+
+#: Command name -> the Session method's parameter names, in order.
+COMMANDS: dict[str, tuple[str, ...]] = {
+    "pickup_brick": ("obj", "offset"),
+    "drop_brick": ("orientation", "offset"),
+    "move_hand": ("orientation", "translation"),
+    "move_by_object": ("obj", "translation"),
+    "save_last_n_tasks": ("name", "n"),
+    "do_skill_from_library": ("name", "mapping"),
+    "show_last_n_tasks": ("n",),
+    "stop": (),
+    "undo": (),
+    "skills": (),
+    "state": (),
+}
+MAX_TEXT = 2000
+
+
+@dataclass(frozen=True)
+class Call:
+    """One parsed instruction: a command and its literal arguments."""
+
+    name: str
+    args: tuple[Any, ...] = ()
+    kwargs: dict[str, Any] = field(default_factory=dict)
+
+    def bound(self) -> dict[str, Any]:
+        """The arguments by parameter name."""
+        params = COMMANDS[self.name]
+        if len(self.args) > len(params):
+            raise ValidationError(
+                f"{self.name} takes at most {len(params)} positional arguments ({', '.join(params) or 'none'}), "
+                f"got {len(self.args)}"
+            )
+        named = dict(zip(params, self.args, strict=False))
+        for key, value in self.kwargs.items():
+            if key not in params:
+                raise ValidationError(
+                    f"{self.name} has no argument {key!r}; its arguments: {', '.join(params) or 'none'}"
+                )
+            if key in named:
+                raise ValidationError(f"{self.name} got {key!r} twice")
+            named[key] = value
+        return named
+
+
+def allowed() -> str:
+    return ", ".join(f"{name}({', '.join(params)})" for name, params in COMMANDS.items())
+
+
+def parse(text: str) -> list[Call]:
+    """The calls in ``text``; raises ValidationError saying what is allowed."""
+    if not isinstance(text, str):
+        raise ValidationError(f"an instruction is text, got {type(text).__name__}")
+    if len(text) > MAX_TEXT:
+        raise ValidationError(f"an instruction is at most {MAX_TEXT} characters, got {len(text)}")
+    if not text.strip():
+        raise ValidationError(f"an empty instruction; allowed: {allowed()}")
+    try:
+        tree = ast.parse(text, mode="exec")
+    except SyntaxError as exc:
+        raise ValidationError(
+            f"not a valid instruction ({exc.msg}); write calls like pickup_brick('red', offset=3)"
+        ) from None
+    calls = [_call(statement) for statement in tree.body]
+    if not calls:
+        raise ValidationError(f"no instruction found; allowed: {allowed()}")
+    return calls
+
+
+def _call(statement: ast.stmt) -> Call:
+    if not isinstance(statement, ast.Expr) or not isinstance(statement.value, ast.Call):
+        raise _refuse(f"{type(statement).__name__.lower()} statements are not instructions")
+    node = statement.value
+    if not isinstance(node.func, ast.Name):
+        raise _refuse("only plain command names may be called (no attribute access)")
+    if node.func.id not in COMMANDS:
+        raise _refuse(f"unknown command {node.func.id!r}")
+    args = tuple(_literal(a) for a in node.args)
+    kwargs: dict[str, Any] = {}
+    for keyword in node.keywords:
+        if keyword.arg is None:
+            raise _refuse("**kwargs are not allowed")
+        kwargs[keyword.arg] = _literal(keyword.value)
+    call = Call(node.func.id, args, kwargs)
+    call.bound()  # wrong argument names fail here, before anything runs
+    return call
+
+
+def _literal(node: ast.expr) -> Any:
+    if isinstance(node, ast.Starred):
+        raise _refuse("*args are not allowed")
+    try:
+        value = ast.literal_eval(node)
+    except (ValueError, TypeError, SyntaxError, MemoryError, RecursionError):
+        raise _refuse(
+            f"arguments must be literals (numbers, strings, lists, dicts), not {ast.unparse(node)[:60]!r}"
+        ) from None
+    if isinstance(value, set | bytes | complex) or _has(value, (set, bytes, complex)):
+        raise _refuse("arguments must be numbers, strings, lists or dicts")
+    return value
+
+
+def _has(value: Any, kinds: tuple[type, ...]) -> bool:
+    if isinstance(value, kinds):
+        return True
+    if isinstance(value, list | tuple):
+        return any(_has(v, kinds) for v in value)
+    if isinstance(value, dict):
+        return any(_has(k, kinds) or _has(v, kinds) for k, v in value.items())
+    return False
+
+
+def _refuse(why: str) -> ValidationError:
+    return ValidationError(f"{why}; allowed: {allowed()} with literal arguments")
+
+
+def format_calls(calls: Sequence[Call]) -> list[str]:
+    """Calls back as text, in the API's own syntax."""
+    from instructo.api.commands import call_signature
+
+    return [call_signature(c.name, list(c.args), c.kwargs) for c in calls]
