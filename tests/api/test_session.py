@@ -80,9 +80,8 @@ def test_a_saved_skill_survives_a_restart(tmp_path: Path):
         first.save_last_n_tasks("Lift", 1)
     with Session(data_dir=tmp_path, robot=FakeRobot(OBJECTS, ticks=1)) as second:
         assert second.do_skill_from_library("Lift").ok
-        assert [t["signature"] for t in second.show_last_n_tasks(3)][
-            0
-        ] == "move_hand(orientation=[0, 0, 0], translation=[0, 0, 5])"
+        first_task = second.show_last_n_tasks(3)[0]
+        assert first_task["signature"] == "move_hand(orientation=[0, 0, 0], translation=[0, 0, 5])"
 
 
 def test_state_is_plain_data_in_metres(session: Session):
