@@ -1,4 +1,4 @@
-"""The ``instructo`` command: ``instructo graph QUERY`` now; demo and serve join it later.
+"""The ``instructo`` command: ``demo`` (the paper's experiment) and ``graph`` (Cypher from the shell).
 
 Only instructo's own errors are caught, and printed plainly with exit code 2.
 """
@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -33,6 +34,19 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="instructo", description="Program robot manipulators by instructions.")
     commands = parser.add_subparsers(metavar="COMMAND")
 
+    demo = commands.add_parser(
+        "demo",
+        help="run the paper's AlignBrick experiment on the Drake twin and write a report",
+        description="Move the tall bricks 10 cm to the right of the short ones: teach one brick, save the "
+        "instructions as the skill AlignBrick, apply it to the other two. Writes frames, a contact sheet "
+        "and a report (Markdown and HTML).",
+    )
+    demo.add_argument("--out", default="demo-output", help="where to write the report (default demo-output/)")
+    demo.add_argument("--data-dir", help="data folder: graph, caches, frames (default ./.instructo)")
+    demo.add_argument("--meshcat", action="store_true", help="open a live 3-D view on localhost")
+    demo.add_argument("--realtime", type=float, metavar="RATE", help="pace the twin (1.0: real time)")
+    demo.set_defaults(run=_run_demo)
+
     graph = commands.add_parser(
         "graph",
         help="run a Cypher query on the knowledge graph and print the rows",
@@ -50,6 +64,26 @@ def build_parser() -> argparse.ArgumentParser:
 def _graph_location_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--data-dir", help="data folder of the embedded graph (default ./.instructo)")
     parser.add_argument("--graph", help="external graph URL, e.g. falkordb://host:6379/instructo")
+
+
+def _run_demo(args: argparse.Namespace) -> int:
+    from instructo.api.session import Session
+    from instructo.demo import run_align_brick, write_report
+
+    print("Starting the twin and the knowledge graph (the first run converts the Panda model) ...")
+    with Session(data_dir=args.data_dir, meshcat=args.meshcat, realtime=args.realtime) as session:
+        if session.meshcat_url:
+            print(f"3-D view: {session.meshcat_url}")
+        run = run_align_brick(session)
+    paths = write_report(run, args.out)
+    for brick in run.bricks:
+        verdict = "ok" if brick.ok else "MISSED"
+        tilt = math.degrees(brick.tilt)
+        print(f"  {brick.name:7s} {brick.error * 100:5.2f} cm from its goal, tilt {tilt:4.1f} deg: {verdict}")
+    print(f"Report: {paths['html']} (and {paths['markdown'].name}, {paths['contact_sheet'].name})")
+    verdict = "Done" if run.ok else "FAILED"
+    print(f"{verdict}: {run.wall_time:.0f} s wall time, real-time factor {run.real_time_factor:.2f}")
+    return 0 if run.ok else 1
 
 
 def _run_graph(args: argparse.Namespace) -> int:
