@@ -26,3 +26,24 @@ def store(graph_server: EmbeddedServer) -> Iterator[GraphStore]:
     yield graph_store
     backend.drop_graph()
     graph_store.close()
+
+
+@pytest.fixture(scope="session")
+def session_twin():
+    """One real Drake twin per test run, with a snapshot of its start."""
+    from instructo.robot.twin import DrakeTwin, TwinConfig
+
+    twin = DrakeTwin(TwinConfig())
+    try:
+        yield twin, twin.snapshot()
+    finally:
+        twin.close()
+
+
+@pytest.fixture
+def twin(session_twin):
+    """The session's twin, back at the start: arm at home, bricks where the scene puts them."""
+    twin, start = session_twin
+    twin.stop()
+    twin.restore(start)
+    return twin

@@ -49,8 +49,8 @@ class Session:
 
     ``data_dir``: where the embedded graph, model caches and camera frames live (default
     ``./.instructo/``). ``graph``: an external graph URL instead of the embedded one.
-    ``robot``: ``"twin"`` (the Drake digital twin, started here), a ``Robot`` object, or None
-    (run nothing here; a controller elsewhere serves the graph).
+    ``robot``: ``"twin"`` (the Drake digital twin, started here), a ``Robot`` object (yours to
+    close), or None (run nothing here; a controller elsewhere serves the graph).
     """
 
     def __init__(
@@ -70,6 +70,7 @@ class Session:
         self.source = source
         self._closed = False
         self.robot: Robot | None = None
+        self._owns_robot = robot == "twin"  # a Robot object passed in is the caller's to close
         self.controller: Any = None
         self.store = open_store(graph, data_dir=self.data_dir)
         try:
@@ -294,7 +295,7 @@ class Session:
         self._closed = True
         if self.controller is not None:
             self.controller.close()
-        if self.robot is not None:
+        if self.robot is not None and self._owns_robot:
             self.robot.close()
         self.store.close()
 

@@ -87,7 +87,10 @@ def run_align_brick(session: Session, progress: Callable[[str], None] = print) -
     goals = dict(getattr(getattr(robot, "scene", None), "targets", {}) or {})
     if robot is None or not goals:
         raise RobotError("the AlignBrick demo needs the Drake twin with a scene that has targets")
-    clock = getattr(robot, "time", lambda: 0.0)
+
+    def clock() -> float:  # the robot's own clock, where it has one (the twin's simulated time)
+        return float(getattr(robot, "time", 0.0))
+
     start_image = robot.camera_frame().image
     started, robot_started = time.perf_counter(), clock()
     steps: list[StepRecord] = []

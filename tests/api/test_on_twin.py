@@ -1,0 +1,95 @@
+"""The instruction API on the real Drake twin: the paper's commands, skills from history, undo, stop."""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+
+import pytest
+
+from instructo import Session, ValidationError
+from instructo.demo.align_brick import tilt_of
+from instructo.geometry import Pose
+
+
+@pytest.fixture
+def session(tmp_path, twin):
+    with Session(data_dir=tmp_path, robot=twin) as s:
+        yield s
+
+
+def horizontal(a, b) -> float:
+    return math.hypot(a[0] - b[0], a[1] - b[1])
+
+
+def test_stacking_red_on_blue_with_the_papers_commands(session: Session, twin):
+    assert session.pickup_brick("red", offset=3).ok
+    assert session.state()["objects"]["red"]["held"] is True
+    assert session.move_by_object("blue", translation=[0, 0, 8]).ok
+    dropped = session.drop_brick(offset=3)
+    assert dropped.ok, dropped.reason
+    state = session.state()["objects"]
+    red, blue = state["red"], state["blue"]
+    assert not red["held"]
+    assert horizontal(red["centroid"], blue["centroid"]) < 0.01
+    assert red["centroid"][2] == pytest.approx(0.075, abs=0.003)  # on top of a 5 cm brick
+    assert math.degrees(tilt_of(twin.observe().object("red").pose)) < 5
+
+
+def test_move_hand_moves_and_turns_the_tip_in_world_axes(session: Session):
+    before = session.state()["robot"]["tip_translation"]
+    assert session.move_hand(orientation=[0, 0, -90], translation=[0, 10, -5]).ok
+    tip = session.state()["robot"]
+    assert tip["tip_translation"] == pytest.approx([before[0], before[1] + 0.10, before[2] - 0.05], abs=0.0025)
+    assert math.degrees(Pose((0, 0, 0), tip["tip_orientation"]).angle_to(Pose())) == pytest.approx(90, abs=1.5)
+
+
+def test_validation_errors_change_nothing_in_the_graph(session: Session, twin):
+    nodes = session.store.cypher("MATCH (n) RETURN count(n)").rows[0][0]
+    for bad in (
+        lambda: session.pickup_brick("pink"),
+        lambda: session.move_hand(translation=[0, 0, 500]),
+        lambda: session.move_by_object("red", translation="up"),
+        lambda: session.save_last_n_tasks("9lives", 1),
+        lambda: session.do_skill_from_library("NoSuchSkill", {"red": "blue"}),
+    ):
+        with pytest.raises(ValidationError):
+            bad()
+    assert session.store.cypher("MATCH (n) RETURN count(n)").rows[0][0] == nodes
+
+
+def test_a_saved_skill_applied_with_a_mapping_moves_the_other_brick(session: Session, twin):
+    goals = twin.scene.targets
+    assert session.pickup_brick("yellow", offset=3).ok
+    assert session.move_by_object("red", translation=[0, -10, 8]).ok
+    assert session.drop_brick(offset=3).ok
+    assert session.save_last_n_tasks("AlignBrick", 3).ok
+    run = session.do_skill_from_library("AlignBrick", {"yellow": "orange", "red": "green"})
+    assert run.ok, run.reason
+    for name in ("yellow", "orange"):
+        pose = twin.observe().object(name).pose
+        assert horizontal(pose.translation, goals[name]) < 0.01
+        assert math.degrees(tilt_of(pose)) < 5
+
+
+def test_undo_returns_the_exact_previous_state(session: Session):
+    before = session.state()
+    assert session.pickup_brick("green", offset=3).ok
+    assert session.state() != before
+    undone = session.undo()
+    assert undone.ok and "pickup_brick('green', offset=3)" in undone.reason
+    after = session.state()
+    assert after["objects"] == before["objects"]
+    assert after["robot"]["tip_translation"] == before["robot"]["tip_translation"]
+
+
+def test_stop_from_another_thread_ends_a_running_move(session: Session):
+    result: dict = {}
+    worker = threading.Thread(target=lambda: result.update(r=session.move_hand(translation=[0, -40, 0])))
+    worker.start()
+    time.sleep(1.5)
+    stop = session.stop()
+    worker.join(30)
+    assert stop.ok and result["r"].status == "stopped"
+    assert session.move_hand(translation=[0, 0, 2]).ok

@@ -1,0 +1,138 @@
+"""The task controller on the real Drake twin and the real graph."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from instructo import Session
+from instructo.controller.loop import TaskController
+from instructo.kg import GraphStore, SkillKind, SkillNode, SkillRecord, TaskRequest, TaskStatus
+from instructo.kg.records import AgentRecord, ObjectRecord
+from instructo.skills.library import ensure_library
+
+CONTROLLER_PROCESS = Path(__file__).with_name("controller_process.py")
+
+
+def step(name: str, base: str, **data) -> SkillNode:
+    return SkillNode("step", name, base, data)
+
+
+LIFT_RED = SkillRecord(
+    "LiftRed",
+    SkillKind.CUSTOM,
+    "LiftRed()",
+    roles=("red",),
+    children=(
+        step("Locate", "Perception", object="red"),
+        step("Above", "Cartesian", target={"frame": "object", "object": "red", "offset": [0, 0, 0.04]}),
+        step("Suction on", "Gripper", suction=True),
+        step("Down", "Cartesian", target={"frame": "object", "object": "red", "offset": [0, 0, 0]},
+             speed=0.03, stop_on_grasp=True),
+        step("Grasp", "Gripper", suction=True, wait_for_grasp=True),
+        SkillNode("condition", "Holding?", data={"check": "holding"}),
+        step("Lift", "Cartesian", target={"frame": "tip", "translation": [0, 0, 0.10]}),
+    ),
+)
+
+
+@pytest.fixture
+def graph(store: GraphStore, twin) -> GraphStore:
+    tip = twin.observe().tip
+    store.register_scene(
+        AgentRecord(twin.agent.name, twin.agent.joint_names, tip.translation, tip.orientation),
+        [ObjectRecord(o.name, o.color, o.size, o.centroid, o.affordances, o.mesh, o.mass) for o in twin.objects()],
+    )
+    ensure_library(store)
+    return store
+
+
+@pytest.fixture
+def controller(graph: GraphStore, twin, tmp_path: Path):
+    running = TaskController(graph, twin, agent="panda", frames_dir=tmp_path / "frames").start()
+    yield running
+    running.close()
+
+
+def wait_for(store: GraphStore, element_id: int, statuses, timeout: float = 120.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        task = store.task(element_id)
+        if task.status in statuses:
+            return task
+        time.sleep(0.01)
+    raise AssertionError(f"task {element_id} stayed {store.task(element_id).status}")
+
+
+DONE = (TaskStatus.SUCCEEDED, TaskStatus.FAILED, TaskStatus.STOPPED)
+
+
+def test_a_custom_skill_of_base_skills_runs_and_the_graph_holds_every_event(graph, controller, twin):
+    graph.add_skill(LIFT_RED)
+    red_before = twin.observe().object("red").pose
+    task = graph.insert_task(TaskRequest("LiftRed", "do_skill_from_library('LiftRed', {})", "panda", {},
+                                         (("red", "red"),)))
+    done = wait_for(graph, task.element_id, DONE)
+    assert done.status is TaskStatus.SUCCEEDED, done.reason
+    assert done.started is not None and done.finished > done.started
+    assert [s["name"] for s in done.result["steps"]] == ["Locate", "Above", "Suction on", "Down", "Grasp", "Lift"]
+    assert done.result["frame"].endswith(".png")
+    red = twin.observe().object("red")
+    assert red.held and red.pose.translation[2] - red_before.translation[2] == pytest.approx(0.10, abs=0.003)
+    # observations reached the graph, chained per entity, the latest showing the brick held
+    assert graph.count_observations() > 0
+    assert graph.latest_observations()["red"].held is True
+    # the per-tick log shows each base skill selected, in order
+    selected = [r.selected.split()[0] for r in controller.tick_log if r.task_seq == task.seq and r.selected]
+    order = list(dict.fromkeys(s for s in selected if s in ("Perception", "Cartesian", "Gripper")))
+    assert order == ["Perception", "Cartesian", "Gripper"]
+
+
+def test_stop_interrupts_a_move_within_a_tick_and_the_arm_holds_still(graph, controller, twin):
+    move = graph.insert_task(TaskRequest("move_hand", "move_hand(translation=[0, 30, 0])", "panda",
+                                         {"translation": [0.0, 0.3, 0.0], "orientation": [0, 0, 0]}))
+    wait_for(graph, move.element_id, (TaskStatus.RUNNING,))
+    time.sleep(1.0)  # well into the move
+    stop = graph.insert_task(TaskRequest("stop", "stop()", "panda"))
+    stopped_at = time.monotonic()
+    stopped = wait_for(graph, move.element_id, DONE, timeout=10)
+    latency = time.monotonic() - stopped_at
+    assert stopped.status is TaskStatus.STOPPED and latency < 0.5
+    assert wait_for(graph, stop.element_id, DONE).status is TaskStatus.SUCCEEDED
+    held = twin.observe().tip
+    time.sleep(0.5)
+    assert twin.observe().tip.distance_to(held) < 0.001
+    assert held.translation[1] < 0.25  # it did not finish the move
+    after = graph.insert_task(TaskRequest("move_hand", "move_hand(translation=[0, 0, 2])", "panda",
+                                          {"translation": [0.0, 0.0, 0.02], "orientation": [0, 0, 0]}))
+    assert wait_for(graph, after.element_id, DONE).status is TaskStatus.SUCCEEDED
+
+
+def test_a_controller_killed_mid_task_is_recovered_by_the_next(tmp_path: Path, twin):
+    process = subprocess.Popen(
+        [sys.executable, str(CONTROLLER_PROCESS), str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert process.stdout.readline().strip() == "ready", process.stderr.read()
+        with Session(data_dir=tmp_path, robot=None) as client:
+            long = client.move_hand(translation=[0, 30, 0], wait=False)
+            waiting = client.move_hand(translation=[0, 0, 3], wait=False)
+            wait_for(client.store, long.element_id, (TaskStatus.RUNNING,))
+            process.send_signal(signal.SIGKILL)
+            process.communicate()
+            assert client.store.task(long.element_id).status is TaskStatus.RUNNING  # nobody finished it
+            with Session(data_dir=tmp_path, robot=twin):  # a new controller on the same graph
+                interrupted = client.store.task(long.element_id)
+                assert interrupted.status is TaskStatus.FAILED
+                assert interrupted.reason.startswith("interrupted: the controller stopped")
+                assert client.wait(waiting).ok
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.communicate()
