@@ -1,0 +1,208 @@
+"""One recipe that builds the twin's diagram from a scene and a config (and never mutates either).
+
+    pose source --X_WT_desired--> differential IK --q--> interpolator --(q, v)--> plant (PD in SAP)
+    plant --body_poses--> vacuum gripper          scene graph --query--> workspace camera
+                                                  scene graph --> Meshcat (optional)
+
+The arm is position-controlled by the plant's own implicit PD actuators
+(joint stiffness below; effort limits from the URDF) with gravity switched
+off for the Panda: ideal gravity compensation, as on the real robot.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import (
+    AddCompliantHydroelasticProperties,
+    AddContactMaterial,
+    AddRigidHydroelasticProperties,
+    Box,
+    Meshcat,
+    MeshcatParams,
+    ProximityProperties,
+    SceneGraph,
+)
+from pydrake.math import RigidTransform
+from pydrake.multibody.inverse_kinematics import DifferentialInverseKinematicsIntegrator
+from pydrake.multibody.plant import (
+    AddMultibodyPlant,
+    CoulombFriction,
+    MultibodyPlant,
+    MultibodyPlantConfig,
+)
+from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains, RigidBody, SpatialInertia
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder
+from pydrake.systems.primitives import StateInterpolatorWithDiscreteDerivative
+from pydrake.systems.sensors import RgbdSensor
+from pydrake.visualization import AddDefaultVisualization
+
+from instructo.errors import RobotError
+from instructo.geometry import Pose
+from instructo.robot.twin.camera import add_workspace_camera
+from instructo.robot.twin.config import TwinConfig
+from instructo.robot.twin.grasp_lock import GraspLock, add_grasp_lock
+from instructo.robot.twin.kinematics import ArmKinematics
+from instructo.robot.twin.panda_model import X_HT, PandaParts, add_panda
+from instructo.robot.twin.pose_source import MinimumJerkPoseSource
+from instructo.robot.twin.scene import BrickSpec, Scene, TableSpec
+from instructo.robot.twin.vacuum import VacuumGripper
+
+__all__ = ["Station", "build_station"]
+
+# Joint stiffness (N m / rad) of the implicit PD; damping makes each joint near critical for ~0.5 kg m^2.
+_STIFFNESS = (2000.0, 2000.0, 2000.0, 2000.0, 500.0, 500.0, 500.0)
+_EFFECTIVE_INERTIA = 0.5
+_BRICK_MODULUS = 5e6  # Pa, hydroelastic modulus of the (compliant) bricks
+_DISSIPATION = 3.0  # s/m, Hunt-Crossley
+_FRICTION = CoulombFriction(static_friction=0.8, dynamic_friction=0.6)
+
+
+@dataclass(frozen=True)
+class Station:
+    """The built diagram and handles on its parts."""
+
+    scene: Scene
+    diagram: Diagram
+    plant: MultibodyPlant
+    scene_graph: SceneGraph
+    panda: PandaParts
+    bricks: tuple[RigidBody, ...]  # in scene order
+    grasp_lock: GraspLock
+    pose_source: MinimumJerkPoseSource
+    diff_ik: DifferentialInverseKinematicsIntegrator
+    interpolator: StateInterpolatorWithDiscreteDerivative
+    vacuum: VacuumGripper
+    camera: RgbdSensor
+    kinematics: ArmKinematics
+    home_positions: np.ndarray  # q at the scene's home tip pose
+    meshcat: Meshcat | None
+
+    def set_initial_state(self, root_context: Context) -> None:
+        """Arm at home, bricks where the scene puts them, nothing held, controllers at rest."""
+        plant_context = self.plant.GetMyMutableContextFromRoot(root_context)
+        self.plant.SetPositions(plant_context, self.panda.instance, self.home_positions)
+        self.plant.SetVelocities(plant_context, self.panda.instance, np.zeros(len(self.home_positions)))
+        for spec, body in zip(self.scene.bricks, self.bricks, strict=True):
+            self.plant.SetFreeBodyPose(plant_context, body, spec.initial_pose.to_rigid_transform())
+        self.grasp_lock.initialize(plant_context)
+        self.diff_ik.SetPositions(self.diff_ik.GetMyMutableContextFromRoot(root_context), self.home_positions)
+        self.interpolator.set_initial_position(
+            self.interpolator.GetMyMutableContextFromRoot(root_context), self.home_positions
+        )
+        home = Pose.from_rigid_transform(self.kinematics.tip_pose(self.home_positions))
+        self.pose_source.hold(self.pose_source.GetMyMutableContextFromRoot(root_context), home)
+
+
+def build_station(scene: Scene, config: TwinConfig, panda_urdf: Path) -> Station:
+    builder = DiagramBuilder()
+    # 1. The plant and scene graph: discrete SAP plant with the configured contact model.
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(
+            time_step=config.time_step,
+            contact_model=config.contact_model,
+            discrete_contact_approximation=config.contact_approximation,
+        ),
+        builder,
+    )
+    # 2. Models: the Panda with its tool (gravity compensated), the table, the bricks, the grasp lock.
+    panda = add_panda(plant, panda_urdf, scene.tool)
+    plant.set_gravity_enabled(panda.instance, False)
+    _add_table(plant, scene.table)
+    bricks = tuple(_add_brick(plant, brick) for brick in scene.bricks)
+    grasp_lock = add_grasp_lock(plant, panda.hand, bricks)
+    # 3. Actuators: implicit PD position control on every arm joint (gains before Finalize).
+    for index in range(plant.num_actuators()):  # GetJointActuatorIndices(instance) is empty before Finalize
+        actuator = plant.get_mutable_joint_actuator(JointActuatorIndex(index))
+        if actuator.model_instance() != panda.instance:
+            continue
+        kp = _STIFFNESS[int(actuator.joint().name()[-1]) - 1]
+        actuator.set_controller_gains(PdControllerGains(p=kp, d=2.0 * np.sqrt(kp * _EFFECTIVE_INERTIA)))
+    # 4. Finalize the plant.
+    plant.Finalize()
+    # 5. Controllers: minimum-jerk pose source -> differential IK -> (q, v) -> the arm's PD.
+    kinematics = ArmKinematics(panda_urdf, scene.tool, config.control_period)
+    home_positions = kinematics.solve_ik(scene.home_tip.to_rigid_transform())
+    if home_positions is None:
+        raise RobotError(
+            f"scene {scene.name!r}: the home tip pose {scene.home_tip} is out of the Panda's reach"
+        )
+    pose_source = builder.AddSystem(MinimumJerkPoseSource(scene.home_tip, lookahead=config.control_period))
+    diff_ik = builder.AddSystem(
+        DifferentialInverseKinematicsIntegrator(
+            kinematics.plant, kinematics.tip_frame, config.control_period, kinematics.params
+        )
+    )
+    diff_ik.set_name("differential_ik")
+    interpolator = builder.AddSystem(
+        StateInterpolatorWithDiscreteDerivative(
+            len(home_positions), config.control_period, suppress_initial_transient=True
+        )
+    )
+    interpolator.set_name("desired_state")
+    builder.Connect(pose_source.get_output_port(), diff_ik.GetInputPort("X_AE_desired"))
+    builder.Connect(diff_ik.get_output_port(), interpolator.get_input_port())
+    builder.Connect(interpolator.get_output_port(), plant.get_desired_state_input_port(panda.instance))
+    # 6. The vacuum gripper's grasp model, fed by the plant's body poses.
+    vacuum = builder.AddSystem(
+        VacuumGripper(
+            scene.grasp,
+            int(panda.hand.index()),
+            X_HT(scene.tool),
+            [int(body.index()) for body in bricks],
+            [brick.size for brick in scene.bricks],
+            config.control_period,
+        )
+    )
+    builder.Connect(plant.get_body_poses_output_port(), vacuum.get_input_port())
+    # 7. Sensors and views: the fixed workspace camera; Meshcat on localhost when asked for.
+    camera = add_workspace_camera(builder, scene_graph, scene.camera)
+    meshcat = None
+    if config.meshcat:
+        meshcat = Meshcat(MeshcatParams(host="localhost"))
+        AddDefaultVisualization(builder, meshcat=meshcat)
+    # 8. Build.
+    diagram = builder.Build()
+    diagram.set_name(f"instructo_twin_{scene.name}")
+    return Station(
+        scene=scene,
+        diagram=diagram,
+        plant=plant,
+        scene_graph=scene_graph,
+        panda=panda,
+        bricks=bricks,
+        grasp_lock=grasp_lock,
+        pose_source=pose_source,
+        diff_ik=diff_ik,
+        interpolator=interpolator,
+        vacuum=vacuum,
+        camera=camera,
+        kinematics=kinematics,
+        home_positions=home_positions,
+        meshcat=meshcat,
+    )
+
+
+def _add_table(plant: MultibodyPlant, table: TableSpec) -> None:
+    instance = plant.AddModelInstance("table")
+    body = plant.AddRigidBody("table", instance, SpatialInertia.SolidBoxWithMass(20.0, *table.size))
+    x, y = table.center_xy
+    plant.WeldFrames(plant.world_frame(), body.body_frame(), RigidTransform([x, y, -table.size[2] / 2.0]))
+    rigid = ProximityProperties()
+    AddRigidHydroelasticProperties(0.05, rigid)
+    AddContactMaterial(dissipation=_DISSIPATION, friction=_FRICTION, properties=rigid)
+    plant.RegisterCollisionGeometry(body, RigidTransform(), Box(*table.size), "table", rigid)
+    plant.RegisterVisualGeometry(body, RigidTransform(), Box(*table.size), "table", np.array(table.rgba))
+
+
+def _add_brick(plant: MultibodyPlant, brick: BrickSpec) -> RigidBody:
+    instance = plant.AddModelInstance(brick.name)
+    body = plant.AddRigidBody(brick.name, instance, SpatialInertia.SolidBoxWithMass(brick.mass, *brick.size))
+    compliant = ProximityProperties()
+    AddCompliantHydroelasticProperties(min(brick.size) / 2.0, _BRICK_MODULUS, compliant)
+    AddContactMaterial(dissipation=_DISSIPATION, friction=_FRICTION, properties=compliant)
+    plant.RegisterCollisionGeometry(body, RigidTransform(), Box(*brick.size), brick.name, compliant)
+    plant.RegisterVisualGeometry(body, RigidTransform(), Box(*brick.size), brick.name, np.array(brick.rgba))
+    return body

@@ -1,0 +1,221 @@
+"""The simulation and everything read from or written to it; used by the twin's simulation thread only.
+
+The engine owns the Drake ``Simulator`` and its context. Time advances only
+through ``advance``; everything else reads the state (poses, vacuum) or
+makes the few run-time changes the twin needs (start a path, hold still,
+switch suction, apply the vacuum's grasp decision, snapshot and restore).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import SceneGraph
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import Context, Parameters, System
+from pydrake.systems.sensors import RgbdSensor
+
+from instructo.geometry import Pose
+from instructo.robot.interface import ObjectState, Observation
+from instructo.robot.twin.builder import Station
+from instructo.robot.twin.config import TwinConfig
+from instructo.robot.twin.trajectory import MinimumJerkPose
+
+__all__ = ["Engine", "TwinSnapshot"]
+
+_MOVING_SPEED = 1e-3  # m/s (bricks) and rad/s (arm joints, brick rotation): below this, at rest
+
+
+@dataclass(frozen=True, eq=False)
+class TwinSnapshot:
+    """An opaque copy of the whole twin state: the clock, every system's discrete and abstract state
+    (plant positions and velocities, controllers, vacuum, the motion under way) and the plant's
+    parameters (joint locks, active grasp welds). The scene graph's own state is left out: it holds
+    only what the plant's poses and the scene (fixed at build time) determine, plus the renderer."""
+
+    time: float  # robot clock at the snapshot, s
+    _systems: tuple[tuple[str, tuple[np.ndarray, ...], tuple[AbstractValue, ...], Parameters | None], ...]
+    _owner: int
+
+
+class Engine:
+    def __init__(self, station: Station, config: TwinConfig) -> None:
+        self.station = station
+        self.config = config
+        self.simulator = Simulator(station.diagram)
+        self.context = self.simulator.get_mutable_context()
+        station.set_initial_state(self.context)
+        self.simulator.Initialize()
+        s = station
+        self._plant_context = s.plant.GetMyMutableContextFromRoot(self.context)
+        self._pose_context = s.pose_source.GetMyMutableContextFromRoot(self.context)
+        self._ik_context = s.diff_ik.GetMyMutableContextFromRoot(self.context)
+        self._interp_context = s.interpolator.GetMyMutableContextFromRoot(self.context)
+        self._vacuum_context = s.vacuum.GetMyMutableContextFromRoot(self.context)
+        self._camera_context = s.camera.GetMyContextFromRoot(self.context)
+        self._ticks = 0
+
+    # --- time ----------------------------------------------------------------------------
+
+    @property
+    def time(self) -> float:
+        return self.context.get_time()
+
+    def advance(self) -> None:
+        """Advance one control period, then carry out the vacuum's grasp decision."""
+        period = self.config.control_period
+        self.simulator.AdvanceTo((round(self.time / period) + 1) * period)
+        self.apply_grasp_decision()
+
+    # --- reading -------------------------------------------------------------------------
+
+    def arm_positions(self) -> np.ndarray:
+        return self.station.plant.GetPositions(self._plant_context, self.station.panda.instance)
+
+    def commanded_positions(self) -> np.ndarray:
+        return self.station.diff_ik.get_output_port().Eval(self._ik_context)
+
+    def tip_pose(self) -> Pose:
+        """Measured X_WT."""
+        return Pose.from_rigid_transform(self.station.panda.tip_frame.CalcPoseInWorld(self._plant_context))
+
+    def path(self) -> MinimumJerkPose:
+        return self.station.pose_source.trajectory(self._pose_context)
+
+    def desired_tip(self) -> Pose:
+        """Commanded X_WT now."""
+        return self.path().pose(self.time)
+
+    def brick_pose(self, index: int) -> Pose:
+        body = self.station.bricks[index]
+        return Pose.from_rigid_transform(self.station.plant.EvalBodyPoseInWorld(self._plant_context, body))
+
+    def held(self) -> int | None:
+        """The brick locked to the tool now."""
+        return self.station.grasp_lock.attached(self._plant_context)
+
+    def suction(self) -> bool:
+        return self.station.vacuum.suction(self._vacuum_context)
+
+    def candidate(self) -> int | None:
+        return self.station.vacuum.candidate(self._vacuum_context)
+
+    def distances(self) -> np.ndarray:
+        """Suction tip to every brick's surface, m."""
+        return self.station.vacuum.distances(self._vacuum_context)
+
+    def moving(self) -> bool:
+        """Does the arm or a free brick still move faster than 1 mm/s (1 mrad/s)?"""
+        plant = self.station.plant
+        if (
+            np.max(np.abs(plant.GetVelocities(self._plant_context, self.station.panda.instance)))
+            > _MOVING_SPEED
+        ):
+            return True
+        held = self.held()
+        for index, body in enumerate(self.station.bricks):
+            if index == held:
+                continue
+            V = plant.EvalBodySpatialVelocityInWorld(self._plant_context, body)
+            if (
+                np.linalg.norm(V.translational()) > _MOVING_SPEED
+                or np.linalg.norm(V.rotational()) > _MOVING_SPEED
+            ):
+                return True
+        return False
+
+    def observation(self) -> Observation:
+        held = self.held()
+        names = self.station.scene.brick_names
+        return Observation(
+            time=self.time,
+            wall_time=time.time(),
+            tip=self.tip_pose(),
+            joint_positions=tuple(float(q) for q in self.arm_positions()),
+            suction=self.suction(),
+            held_object=None if held is None else names[held],
+            objects=tuple(
+                ObjectState(name, self.brick_pose(index), index == held) for index, name in enumerate(names)
+            ),
+        )
+
+    def render(self) -> np.ndarray:
+        """A color image (H x W x 3 uint8) from the workspace camera, rendered now."""
+        image = self.station.camera.color_image_output_port().Eval(self._camera_context)
+        return np.array(image.data[:, :, :3], dtype=np.uint8, copy=True)
+
+    # --- writing -------------------------------------------------------------------------
+
+    def start_path(self, path: MinimumJerkPose) -> None:
+        self.station.pose_source.set_trajectory(self._pose_context, path)
+
+    def hold_here(self) -> None:
+        """Hold the arm where it is now: controllers reset to the measured joint positions."""
+        q = self.arm_positions()
+        self.station.diff_ik.SetPositions(self._ik_context, q)
+        self.station.interpolator.set_initial_position(self._interp_context, q)
+        here = Pose.from_rigid_transform(self.station.kinematics.tip_pose(q))
+        self.station.pose_source.hold(self._pose_context, here)
+
+    def set_suction(self, on: bool) -> None:
+        self.station.vacuum.set_suction(self._vacuum_context, on)
+
+    def apply_grasp_decision(self) -> None:
+        """Make the plant's lock agree with the vacuum model's decision."""
+        wanted = self.station.vacuum.held(self._vacuum_context)
+        if wanted == self.held():
+            return
+        if wanted is None:
+            self.station.grasp_lock.release(self._plant_context)
+        else:
+            self.station.grasp_lock.attach(self._plant_context, wanted)
+
+    # --- snapshots -----------------------------------------------------------------------
+
+    def snapshot(self) -> TwinSnapshot:
+        systems = []
+        for system in self._stateful_systems():
+            context = system.GetMyContextFromRoot(self.context)
+            discrete = tuple(
+                context.get_discrete_state(i).get_value().copy()
+                for i in range(context.num_discrete_state_groups())
+            )
+            abstract = tuple(
+                context.get_abstract_state(i).Clone() for i in range(context.num_abstract_states())
+            )
+            parameters = context.get_parameters().Clone() if _has_parameters(context) else None
+            systems.append((system.get_name(), discrete, abstract, parameters))
+        return TwinSnapshot(self.time, tuple(systems), id(self))
+
+    def restore(self, snapshot: TwinSnapshot) -> None:
+        if snapshot._owner != id(self):
+            raise ValueError("this snapshot was taken of another twin")
+        self.context.SetTime(snapshot.time)
+        for system, (name, discrete, abstract, parameters) in zip(
+            self._stateful_systems(), snapshot._systems, strict=True
+        ):
+            assert system.get_name() == name
+            context = system.GetMyMutableContextFromRoot(self.context)
+            for i, value in enumerate(discrete):
+                context.SetDiscreteState(i, value)
+            for i, value in enumerate(abstract):
+                context.get_mutable_abstract_state(i).SetFrom(value)
+            if parameters is not None:
+                context.get_mutable_parameters().SetFrom(parameters)
+        self.simulator.Initialize()  # the simulator refuses to go on from a clock it did not set
+        if self.path().t_end > self.time:  # a motion was under way: its goal is gone, so hold
+            self.hold_here()
+
+    def _stateful_systems(self) -> list[System]:
+        return [
+            system
+            for system in self.station.diagram.GetSystems()
+            if not isinstance(system, SceneGraph) and not isinstance(system, RgbdSensor)
+        ]
+
+
+def _has_parameters(context: Context) -> bool:
+    return context.num_numeric_parameter_groups() > 0 or context.num_abstract_parameters() > 0

@@ -1,0 +1,230 @@
+"""The low-level controllers' goals as they run in the twin: check, start, tick, finish.
+
+Each run wraps one ``GoalHandle``. ``start`` checks the goal against the
+scene and the current state and either rejects it (with a reason in words)
+or starts it; ``tick`` runs after every control period of robot time and
+ends the goal when it is done, blocked, out of time or cancelled. Nothing
+here raises for a bad goal: every way a goal can fail is a result.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from instructo.geometry import Pose
+from instructo.robot.actions import GoalHandle
+from instructo.robot.interface import (
+    CartesianFeedback,
+    CartesianGoal,
+    GripperFeedback,
+    GripperGoal,
+    PerceivedObject,
+    PerceptionGoal,
+)
+from instructo.robot.twin.engine import Engine
+from instructo.robot.twin.perception import perceive
+from instructo.robot.twin.trajectory import MinimumJerkPose, move_duration
+
+__all__ = ["CartesianRun", "GripperRun", "run_perception"]
+
+_TABLE_MARGIN = 0.001  # m: a held brick may end this far into the (compliant) contact, no more
+
+
+def _finite(*values: float) -> bool:
+    return all(math.isfinite(v) for v in values)
+
+
+def _mm(metres: float) -> str:
+    return f"{metres * 1000:.1f} mm"
+
+
+@dataclass
+class CartesianRun:
+    handle: GoalHandle[CartesianFeedback, Pose]
+    path: MinimumJerkPose | None = None
+    server: str = field(default="cartesian", init=False)
+
+    def start(self, engine: Engine) -> None:
+        goal = self.handle.goal
+        reason = self._check(engine, goal)
+        if reason is None:
+            start = engine.desired_tip()
+            duration = move_duration(start, goal.target, goal.speed, goal.angular_speed)
+            path = MinimumJerkPose(start, goal.target, engine.time, duration)
+            dry = engine.station.kinematics.dry_run(engine.commanded_positions(), path)
+            config = engine.config
+            if dry.position_error > config.position_tolerance or dry.angle_error > config.angle_tolerance:
+                reason = (
+                    f"unreachable: following a straight path from the current pose, the Panda stops "
+                    f"{_mm(dry.position_error)} and {math.degrees(dry.angle_error):.1f} deg short of "
+                    f"{_fmt(goal.target)} (joint limits or reach)"
+                )
+        if reason is not None:
+            self.handle.reject(reason)
+            return
+        self.path = path
+        engine.start_path(path)
+        self.handle.start()
+
+    def _check(self, engine: Engine, goal: object) -> str | None:
+        if not isinstance(goal, CartesianGoal):
+            return f"the cartesian server takes a CartesianGoal, not {type(goal).__name__}"
+        config = engine.config
+        target = goal.target
+        if not _finite(*target.translation, *target.orientation, goal.speed, goal.angular_speed):
+            return f"the goal has a non-finite number: {goal}"
+        if not 0 < goal.speed <= config.max_speed:
+            return f"speed must be in (0, {config.max_speed}] m/s, got {goal.speed}"
+        if not 0 < goal.angular_speed <= config.max_angular_speed:
+            return f"angular_speed must be in (0, {config.max_angular_speed}] rad/s, got {goal.angular_speed}"
+        z = target.translation[2]
+        if z < 0:
+            return f"the target puts the suction tip {_mm(-z)} inside the table (z = {z:.3f} m < 0)"
+        workspace = engine.station.scene.workspace
+        if not workspace.contains(target.translation):
+            return f"the target {_fmt(target)} is outside the workspace {workspace.min} .. {workspace.max} m"
+        held = engine.held()
+        if held is not None:
+            lowest = _lowest_corner_at(engine, held, target)
+            if lowest < -_TABLE_MARGIN:
+                name = engine.station.scene.bricks[held].name
+                return f"the held brick {name!r} would be pushed {_mm(-lowest)} into the table"
+        return None
+
+    def tick(self, engine: Engine) -> None:
+        handle, path = self.handle, self.path
+        assert path is not None
+        tip = engine.tip_pose()
+        now = engine.time
+        handle.publish_feedback(CartesianFeedback(path.progress(now), tip, now))
+        if handle.cancel_requested:
+            engine.hold_here()
+            handle.preempt("cancelled", tip)
+            return
+        held = engine.held()
+        if handle.goal.stop_on_grasp and held is not None:
+            engine.hold_here()
+            handle.succeed(tip, f"stopped on grasping {engine.station.scene.bricks[held].name!r}")
+            return
+        config = engine.config
+        lag = tip.distance_to(path.pose(now))
+        if lag > config.blocked_error:
+            engine.hold_here()
+            handle.abort(
+                f"blocked: the tool is {_mm(lag)} off its path at {path.progress(now):.0%} of the move "
+                "(pushing against something?)",
+                tip,
+            )
+            return
+        if now < path.t_end - 1e-9:
+            return
+        error, angle = tip.distance_to(path.goal), tip.angle_to(path.goal)
+        if error <= config.position_tolerance and angle <= config.angle_tolerance:
+            handle.succeed(tip)
+        elif now >= path.t_end + config.converge_time - 1e-9:
+            engine.hold_here()
+            handle.abort(
+                f"blocked: the tool stopped {_mm(error)} and {math.degrees(angle):.1f} deg from the target "
+                "(pushing against something?)",
+                tip,
+            )
+
+    def preempt(self, engine: Engine, reason: str) -> None:
+        engine.hold_here()
+        self.handle.preempt(reason, engine.tip_pose())
+
+
+@dataclass
+class GripperRun:
+    handle: GoalHandle[GripperFeedback, str]
+    t0: float = 0.0
+    server: str = field(default="gripper", init=False)
+
+    def start(self, engine: Engine) -> None:
+        goal = self.handle.goal
+        if not isinstance(goal, GripperGoal):
+            self.handle.reject(f"the gripper server takes a GripperGoal, not {type(goal).__name__}")
+            return
+        if not (_finite(goal.timeout) and goal.timeout > 0):
+            self.handle.reject(f"timeout must be a positive number of seconds, got {goal.timeout}")
+            return
+        self.t0 = engine.time
+        engine.set_suction(goal.suction)
+        self.handle.start()
+        self._publish(engine)
+        if goal.suction and not goal.wait_for_grasp:
+            self.handle.succeed(self._held_name(engine), "suction on")
+        elif not goal.suction and engine.held() is None:
+            self.handle.succeed(None, "suction off")
+
+    def tick(self, engine: Engine) -> None:
+        goal, handle = self.handle.goal, self.handle
+        self._publish(engine)
+        if handle.cancel_requested:
+            handle.preempt("cancelled", self._held_name(engine))
+            return
+        held = self._held_name(engine)
+        if goal.suction:
+            if held is not None:
+                handle.succeed(held, f"holding {held!r}")
+            elif engine.time - self.t0 >= goal.timeout - 1e-9:
+                distances = engine.distances()
+                nearest = int(np.argmin(distances))
+                name = engine.station.scene.bricks[nearest].name
+                handle.abort(
+                    f"nothing to grasp within {goal.timeout:g} s: the nearest object, {name!r}, is "
+                    f"{_mm(max(float(distances[nearest]), 0.0))} from the suction tip"
+                )
+        elif held is None:
+            handle.succeed(None, "released")
+
+    def preempt(self, engine: Engine, reason: str) -> None:
+        self.handle.preempt(reason, self._held_name(engine))
+
+    def _publish(self, engine: Engine) -> None:
+        candidate = engine.candidate()
+        names = engine.station.scene.brick_names
+        self.handle.publish_feedback(
+            GripperFeedback(
+                engine.suction(), self._held_name(engine), None if candidate is None else names[candidate]
+            )
+        )
+
+    @staticmethod
+    def _held_name(engine: Engine) -> str | None:
+        held = engine.held()
+        return None if held is None else engine.station.scene.bricks[held].name
+
+
+def run_perception(engine: Engine, handle: GoalHandle[None, PerceivedObject]) -> None:
+    """Perception answers at once: succeeded with a PerceivedObject, or rejected."""
+    goal = handle.goal
+    if not isinstance(goal, PerceptionGoal):
+        handle.reject(f"the perception server takes a PerceptionGoal, not {type(goal).__name__}")
+        return
+    names = engine.station.scene.brick_names
+    if goal.object_name not in names:
+        handle.reject(f"unknown object {goal.object_name!r}; known: {', '.join(names)}")
+        return
+    index = names.index(goal.object_name)
+    handle.start()
+    spec = engine.station.scene.bricks[index].object_spec
+    handle.succeed(perceive(spec, engine.brick_pose(index), engine.held() == index))
+
+
+def _lowest_corner_at(engine: Engine, held: int, target: Pose) -> float:
+    """Lowest z in W of the held brick's corners if the tool were at ``target``."""
+    X_WT = engine.tip_pose().to_rigid_transform()
+    X_WB = engine.brick_pose(held).to_rigid_transform()
+    X_TB = X_WT.InvertAndCompose(X_WB)
+    X_WB_target = target.to_rigid_transform() @ X_TB
+    corners = np.array(engine.station.scene.bricks[held].object_spec.mesh).T
+    return float(np.min((X_WB_target.rotation().matrix() @ corners)[2] + X_WB_target.translation()[2]))
+
+
+def _fmt(pose: Pose) -> str:
+    x, y, z = pose.translation
+    return f"({x:.3f}, {y:.3f}, {z:.3f}) m"

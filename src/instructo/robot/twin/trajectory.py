@@ -1,0 +1,84 @@
+"""Minimum-jerk motion in Cartesian space (Flash and Hogan, 1985), position and orientation.
+
+The path scale is the quintic ``s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5`` of
+normalised time ``tau = (t - t0) / T``: its first and second derivatives are
+zero at both ends, so velocity and acceleration are zero at start and goal.
+Position moves on the straight line, orientation on the great arc (slerp),
+both by ``s``. Times in s, positions in m, angles in rad, quaternions (x, y, z, w).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from instructo.geometry import Pose
+
+__all__ = ["MinimumJerkPose", "min_jerk_scale", "move_duration", "slerp"]
+
+
+def min_jerk_scale(tau: float) -> tuple[float, float, float]:
+    """``(s, ds/dtau, d2s/dtau2)`` at ``tau``, clamped to [0, 1]."""
+    t = min(max(tau, 0.0), 1.0)
+    s = t**3 * (10.0 - 15.0 * t + 6.0 * t * t)
+    ds = 30.0 * t * t * (1.0 - t) ** 2
+    dds = 60.0 * t * (1.0 - t) * (1.0 - 2.0 * t)
+    return s, ds, dds
+
+
+def slerp(q0: np.ndarray, q1: np.ndarray, s: float) -> np.ndarray:
+    """Spherical interpolation of unit quaternions (x, y, z, w) along the shorter arc."""
+    q0 = np.asarray(q0, dtype=float)
+    q1 = np.asarray(q1, dtype=float)
+    dot = float(np.dot(q0, q1))
+    if dot < 0.0:
+        q1, dot = -q1, -dot
+    if dot > 0.9995:  # nearly equal: normalised lerp is exact to machine precision here
+        q = q0 + s * (q1 - q0)
+        return q / np.linalg.norm(q)
+    theta = math.acos(dot)
+    return (math.sin((1.0 - s) * theta) * q0 + math.sin(s * theta) * q1) / math.sin(theta)
+
+
+def move_duration(start: Pose, goal: Pose, speed: float, angular_speed: float, minimum: float = 0.1) -> float:
+    """The move's duration in s: the slower of translation at ``speed`` (m/s, average) and rotation at
+    ``angular_speed`` (rad/s, average), at least ``minimum``."""
+    return max(start.distance_to(goal) / speed, start.angle_to(goal) / angular_speed, minimum)
+
+
+@dataclass(frozen=True)
+class MinimumJerkPose:
+    """X_WT(t) from ``start`` at ``t0`` to ``goal`` at ``t0 + duration``; constant outside."""
+
+    start: Pose
+    goal: Pose
+    t0: float
+    duration: float
+
+    @classmethod
+    def hold(cls, pose: Pose, t: float) -> MinimumJerkPose:
+        return cls(pose, pose, t, 0.0)
+
+    @property
+    def t_end(self) -> float:
+        return self.t0 + self.duration
+
+    def progress(self, t: float) -> float:
+        """Normalised time in [0, 1]."""
+        if self.duration <= 0.0:
+            return 1.0
+        return min(max((t - self.t0) / self.duration, 0.0), 1.0)
+
+    def position(self, t: float) -> np.ndarray:
+        s, _, _ = min_jerk_scale(self.progress(t))
+        p0 = np.asarray(self.start.translation)
+        return p0 + s * (np.asarray(self.goal.translation) - p0)
+
+    def orientation(self, t: float) -> np.ndarray:
+        s, _, _ = min_jerk_scale(self.progress(t))
+        return slerp(np.asarray(self.start.orientation), np.asarray(self.goal.orientation), s)
+
+    def pose(self, t: float) -> Pose:
+        return Pose(tuple(self.position(t)), tuple(self.orientation(t)))

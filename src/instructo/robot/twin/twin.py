@@ -1,0 +1,425 @@
+"""``DrakeTwin``: the digital twin behind the robot action interface.
+
+Threading and time. One simulation thread owns the Drake simulator (it
+builds the diagram too, so the renderer's EGL context lives there); every
+other thread talks to it through a request queue, so Drake is only ever
+touched from that thread. ``send_goal`` queues the goal and returns its
+handle at once; ``observe``, ``stop``, ``snapshot``, ``restore`` and
+``camera_frame`` queue a request and wait for its answer (they run directly
+when called on the simulation thread, e.g. from a goal's done callback).
+
+Robot time advances in control periods (10 ms) while any goal is active,
+then for ``settle_time`` after every goal and on while the arm or a free
+brick still moves (up to ``max_settle_time``); otherwise the thread sleeps on
+a condition variable and time stands still (no busy CPU). With
+``realtime_rate`` set, the thread paces robot time to the wall clock; with
+None it runs as fast as it can. Observations go to subscribers every
+1 / ``observation_rate`` s of robot time while time advances, after every
+goal and after a restore, from a separate delivery thread so that a slow
+subscriber never stalls the simulation. Goal done-callbacks run on the
+simulation thread: keep them short.
+
+Concurrency rule: each server runs one goal at a time; a goal sent while
+another is active on the same server is REJECTED with a reason naming the
+active goal (cancel it first). The cartesian and gripper servers run side by
+side (switch suction on, then descend with ``stop_on_grasp``).
+"""
+
+from __future__ import annotations
+
+import gc
+import logging
+import queue
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from concurrent.futures import Future
+from pathlib import Path
+from typing import Any, Generic, TypeVar
+
+from instructo.errors import RobotError
+from instructo.geometry import Pose
+from instructo.robot.actions import GoalHandle
+from instructo.robot.interface import (
+    AgentSpec,
+    CameraFrame,
+    CartesianFeedback,
+    CartesianGoal,
+    GoalStatus,
+    GripperFeedback,
+    GripperGoal,
+    ObjectSpec,
+    Observation,
+    PerceivedObject,
+    PerceptionGoal,
+)
+from instructo.robot.twin.builder import Station, build_station
+from instructo.robot.twin.config import TwinConfig
+from instructo.robot.twin.engine import Engine, TwinSnapshot
+from instructo.robot.twin.goals import CartesianRun, GripperRun, run_perception
+from instructo.robot.twin.panda_model import ARM_JOINTS, prepare_panda_model
+from instructo.robot.twin.scene import Scene, load_scene
+
+__all__ = ["DrakeTwin"]
+
+log = logging.getLogger(__name__)
+
+GoalT = TypeVar("GoalT")
+FeedbackT = TypeVar("FeedbackT")
+ValueT = TypeVar("ValueT")
+Run = CartesianRun | GripperRun
+# A queued request: a function to run on the simulation thread and who waits for it
+# (a future for calls, the goal's handle for submitted goals).
+_Request = tuple[Callable[[], Any], "Future[Any] | GoalHandle[Any, Any]"]
+
+
+class _Server(Generic[GoalT, FeedbackT, ValueT]):
+    """One action server's client side: ``send_goal`` returns a handle at once."""
+
+    def __init__(self, twin: DrakeTwin, name: str) -> None:
+        self._twin = twin
+        self.name = name
+
+    def send_goal(self, goal: GoalT) -> GoalHandle[FeedbackT, ValueT]:
+        handle: GoalHandle[FeedbackT, ValueT] = GoalHandle(goal, self.name)
+        self._twin._submit(handle)
+        return handle
+
+    def __repr__(self) -> str:
+        return f"<{self.name} server of {self._twin!r}>"
+
+
+class DrakeTwin:
+    """A simulated Franka Panda with a vacuum gripper, bricks and a fixed camera; implements ``Robot``."""
+
+    def __init__(self, config: TwinConfig | None = None) -> None:
+        started = time.perf_counter()
+        self.config = config if config is not None else TwinConfig()
+        self.scene: Scene = load_scene(self.config.scene_path)
+        model = prepare_panda_model(self.config.cache_path)
+        self.model_converted = model.converted  # True: this start converted the Panda's meshes
+        self._agent = AgentSpec(name="panda", joint_names=ARM_JOINTS, tool_frame="suction_tip")
+        self._cartesian: _Server[CartesianGoal, CartesianFeedback, Pose] = _Server(self, "cartesian")
+        self._gripper: _Server[GripperGoal, GripperFeedback, str] = _Server(self, "gripper")
+        self._perception: _Server[PerceptionGoal, None, PerceivedObject] = _Server(self, "perception")
+        self._cv = threading.Condition()
+        self._requests: deque[_Request] = deque()
+        self._runs: dict[str, Run] = {}
+        self._closed = False
+        self._settle_until = 0.0
+        self._settle_limit = 0.0
+        self._next_observation = 0.0
+        self._pace_anchor: tuple[float, float] | None = None  # (wall, robot time) while paced
+        self._subscribers: dict[int, Callable[[Observation], None]] = {}
+        self._subscriber_ids = iter(range(1, 1 << 62))
+        self._outbox: queue.SimpleQueue[Observation | None] = queue.SimpleQueue()
+        self._meshcat_url: str | None = None
+        self._final_time = 0.0
+        ready: Future[None] = Future()
+        self._thread = threading.Thread(
+            target=self._main, args=(model.urdf, ready), name="instructo-twin-sim", daemon=True
+        )
+        self._delivery = threading.Thread(
+            target=self._deliver, name="instructo-twin-observations", daemon=True
+        )
+        self._thread.start()
+        try:
+            ready.result()
+        except BaseException:
+            self._thread.join()
+            raise
+        self._delivery.start()
+        self.startup_seconds = time.perf_counter() - started  # wall time the constructor took
+
+    def __repr__(self) -> str:
+        return f"<DrakeTwin scene={self.scene.name!r}{' closed' if self._closed else ''}>"
+
+    def __enter__(self) -> DrakeTwin:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # --- Robot ---------------------------------------------------------------------------
+
+    @property
+    def agent(self) -> AgentSpec:
+        return self._agent
+
+    @property
+    def cartesian(self) -> _Server[CartesianGoal, CartesianFeedback, Pose]:
+        return self._cartesian
+
+    @property
+    def gripper(self) -> _Server[GripperGoal, GripperFeedback, str]:
+        return self._gripper
+
+    @property
+    def perception(self) -> _Server[PerceptionGoal, None, PerceivedObject]:
+        return self._perception
+
+    def objects(self) -> tuple[ObjectSpec, ...]:
+        return self.scene.object_specs()
+
+    def observe(self) -> Observation:
+        return self._call(lambda: self._engine.observation())
+
+    def subscribe(self, callback: Callable[[Observation], None]) -> Callable[[], None]:
+        with self._cv:
+            key = next(self._subscriber_ids)
+            self._subscribers[key] = callback
+
+        def unsubscribe() -> None:
+            with self._cv:
+                self._subscribers.pop(key, None)
+
+        return unsubscribe
+
+    def stop(self) -> None:
+        """Cancel every goal (PREEMPTED "stopped") and hold the arm where it is; suction stays as it is."""
+        self._call(lambda: self._preempt_all("stopped"))
+
+    def snapshot(self) -> TwinSnapshot:
+        return self._call(lambda: self._engine.snapshot())
+
+    def restore(self, snapshot: TwinSnapshot) -> None:
+        """Return to ``snapshot`` exactly; running goals end PREEMPTED first. A snapshot taken during
+        a move restores every pose, with the arm holding still (the move's goal is gone)."""
+        if not isinstance(snapshot, TwinSnapshot):
+            raise RobotError(
+                f"restore takes a snapshot from DrakeTwin.snapshot(), not {type(snapshot).__name__}"
+            )
+
+        def restore() -> None:
+            self._preempt_all("restored a snapshot")
+            try:
+                self._engine.restore(snapshot)
+            except ValueError as exc:
+                raise RobotError(str(exc)) from exc
+            self._settle_until = self._settle_limit = self._engine.time
+            self._publish_observation()
+
+        self._call(restore)
+
+    def camera_frame(self) -> CameraFrame:
+        return self._call(lambda: CameraFrame(self._engine.time, self._engine.render()))
+
+    def close(self) -> None:
+        """Stop the simulation thread (running goals end PREEMPTED "the twin closed"); idempotent."""
+        if threading.current_thread() is self._thread:
+            raise RobotError("close() cannot be called from the twin's own thread (a goal callback)")
+        with self._cv:
+            if self._closed:
+                return
+        self._call(lambda: self._preempt_all("the twin closed"))
+        with self._cv:
+            self._closed = True
+            self._cv.notify_all()
+        self._thread.join()
+        self._outbox.put(None)
+        self._delivery.join()
+
+    # --- beyond Robot --------------------------------------------------------------------
+
+    @property
+    def time(self) -> float:
+        """The robot clock, s."""
+        engine = getattr(self, "_engine", None)
+        return self._final_time if engine is None else engine.time
+
+    @property
+    def meshcat_url(self) -> str | None:
+        """The live 3-D view (``TwinConfig(meshcat=True)``), on localhost only; None when off or closed."""
+        return self._meshcat_url
+
+    # --- requests ------------------------------------------------------------------------
+
+    def _call(self, fn: Callable[[], Any]) -> Any:
+        if threading.current_thread() is self._thread:
+            return fn()
+        future: Future[Any] = Future()
+        with self._cv:
+            if self._closed:
+                raise RobotError("the twin is closed")
+            self._requests.append((fn, future))
+            self._cv.notify_all()
+        return future.result()
+
+    def _submit(self, handle: GoalHandle[Any, Any]) -> None:
+        with self._cv:
+            if not self._closed:
+                self._requests.append((lambda: self._accept(handle), handle))
+                self._cv.notify_all()
+                return
+        handle.reject("the twin is closed")
+
+    # --- the simulation thread -----------------------------------------------------------
+
+    def _main(self, panda_urdf: Path, ready: Future[None]) -> None:
+        try:
+            self._station: Station = build_station(self.scene, self.config, panda_urdf)
+            self._engine = Engine(self._station, self.config)
+            meshcat = self._station.meshcat
+            self._meshcat_url = None if meshcat is None else meshcat.web_url()
+            self._settle(self.config.settle_time)  # the bricks come to rest before anyone looks
+            while self._must_step():
+                self._engine.advance()
+        except RuntimeError as exc:  # Drake reports model and diagram errors as RuntimeError
+            ready.set_exception(RobotError(f"could not build the twin: {exc}"))
+            return
+        except BaseException as exc:
+            ready.set_exception(exc)
+            return
+        ready.set_result(None)
+        self._loop()
+
+    def _loop(self) -> None:
+        requests: list[_Request] = []
+        while True:
+            with self._cv:
+                while not self._closed and not self._requests:
+                    delay = self._step_delay()
+                    if delay == 0.0:
+                        break
+                    self._cv.wait(delay)  # None: until a request arrives
+                requests = list(self._requests)
+                self._requests.clear()
+                if self._closed:
+                    break
+            for fn, waiter in requests:
+                self._run_request(fn, waiter)
+            if not requests and self._step_delay() == 0.0:
+                self._tick()
+        for _, waiter in requests:  # queued while closing: nobody will run them
+            if isinstance(waiter, GoalHandle):
+                waiter.reject("the twin is closed")
+            else:
+                waiter.set_exception(RobotError("the twin is closed"))
+        self._release_drake()
+
+    def _release_drake(self) -> None:
+        """Free Drake's objects on this thread: the renderer's EGL context can only be released here."""
+        self._final_time = self._engine.time
+        self._meshcat_url = None
+        if self._station.meshcat is not None:
+            self._station.meshcat.Delete()
+        del self._engine
+        del self._station
+        gc.collect()
+
+    def _run_request(self, fn: Callable[[], Any], waiter: Future[Any] | GoalHandle[Any, Any]) -> None:
+        try:
+            result = fn()
+        except Exception as exc:
+            if isinstance(waiter, GoalHandle):
+                log.exception("the twin failed on goal %s", waiter.goal_id)
+                waiter.abort(f"the twin failed: {exc}")
+            else:
+                waiter.set_exception(exc)
+            return
+        if not isinstance(waiter, GoalHandle):
+            waiter.set_result(result)
+
+    def _must_step(self) -> bool:
+        now = self._engine.time
+        if self._runs or now < self._settle_until - 1e-9:
+            return True
+        return now < self._settle_limit - 1e-9 and self._engine.moving()
+
+    def _step_delay(self) -> float | None:
+        """0: step now; a number: wait that long first (pacing); None: nothing to do, sleep."""
+        if not self._must_step():
+            self._pace_anchor = None
+            return None
+        rate = self.config.realtime_rate
+        if rate is None:
+            return 0.0
+        wall, now = time.monotonic(), self._engine.time
+        if (
+            self._pace_anchor is None
+            or wall - self._pace_anchor[0] - (now - self._pace_anchor[1]) / rate > 0.1
+        ):
+            self._pace_anchor = (wall, now)  # (re)start pacing; never burst to catch up
+        due = self._pace_anchor[0] + (now - self._pace_anchor[1]) / rate
+        return due - wall if due - wall > 1e-4 else 0.0
+
+    def _tick(self) -> None:
+        engine = self._engine
+        try:
+            engine.advance()
+        except RuntimeError as exc:  # a Drake solver failure: end the goals, keep the thread
+            log.exception("the simulation failed")
+            self._preempt_all(f"the simulation failed: {exc}", abort=True)
+            self._settle_until = self._settle_limit = engine.time
+            return
+        for server, run in list(self._runs.items()):
+            run.tick(engine)
+            if run.handle.done():
+                del self._runs[server]
+                self._goal_ended()
+        if engine.time >= self._next_observation - 1e-9:  # the fixed-rate stream, on a grid of robot time
+            self._publish_observation()
+            period = 1.0 / self.config.observation_rate
+            self._next_observation = (round(engine.time / period) + 1) * period
+
+    def _accept(self, handle: GoalHandle[Any, Any]) -> None:
+        if handle.cancel_requested:
+            handle.preempt("cancelled before it started")
+            return
+        active = self._runs.get(handle.server)
+        if active is not None:
+            handle.reject(
+                f"the {handle.server} server is busy with goal {active.handle.goal_id}; "
+                "cancel it or wait for its result"
+            )
+            return
+        if handle.server == "perception":
+            run_perception(self._engine, handle)
+        else:
+            run: Run = CartesianRun(handle) if handle.server == "cartesian" else GripperRun(handle)
+            run.start(self._engine)
+            if not handle.done():
+                self._runs[handle.server] = run
+                return
+        if handle.status is not GoalStatus.REJECTED:
+            self._goal_ended()
+
+    def _preempt_all(self, reason: str, abort: bool = False) -> None:
+        runs = list(self._runs.values())
+        self._runs.clear()
+        for run in runs:
+            if abort:
+                self._engine.hold_here()
+                run.handle.abort(reason)
+            else:
+                run.preempt(self._engine, reason)
+        if runs:
+            self._goal_ended()
+
+    def _goal_ended(self) -> None:
+        self._settle(self.config.settle_time)
+        self._publish_observation()
+
+    def _settle(self, duration: float) -> None:
+        now = self._engine.time
+        self._settle_until = max(self._settle_until, now + duration)
+        self._settle_limit = max(self._settle_limit, now + self.config.max_settle_time)
+
+    def _publish_observation(self) -> None:
+        self._outbox.put(self._engine.observation())
+
+    # --- the delivery thread -------------------------------------------------------------
+
+    def _deliver(self) -> None:
+        while True:
+            observation = self._outbox.get()
+            if observation is None:
+                return
+            with self._cv:
+                callbacks = list(self._subscribers.values())
+            for callback in callbacks:
+                try:
+                    callback(observation)
+                except Exception:
+                    log.exception("an observation subscriber failed")

@@ -1,0 +1,129 @@
+"""The vacuum gripper's grasp model (the paper's, section "Simulation environment").
+
+With suction on, when the distance from the suction tip to the nearest
+point on a brick's surface first falls below ``distance_threshold`` a timer
+starts; if it stays below (on the same brick) for ``lock_time`` the brick is
+grasped. With suction off for ``release_time`` the brick is released. This
+system decides; ``GraspLock`` carries the decision out in the plant (the
+twin's loop applies it after each control tick, because a system cannot
+change another system's context).
+
+Distances are exact for boxes: the tip point expressed in the brick's frame
+against the box's half extents (zero or negative inside).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
+
+from instructo.robot.twin.scene import GraspSpec
+
+__all__ = ["VacuumGripper", "box_distance"]
+
+# Discrete state layout.
+_SUCTION, _CANDIDATE, _SINCE, _HELD, _OFF_SINCE = range(5)
+_NONE = -1.0
+
+
+def box_distance(p_BQ: np.ndarray, half_extents: np.ndarray) -> float:
+    """Signed distance from point Q to the surface of a box centred at B's origin (m)."""
+    q = np.abs(p_BQ) - half_extents
+    outside = float(np.linalg.norm(np.maximum(q, 0.0)))
+    inside = float(min(np.max(q), 0.0))
+    return outside + inside
+
+
+class VacuumGripper(LeafSystem):
+    """Input ``body_poses`` (the plant's); state: suction, candidate brick, timer, held brick.
+
+    Output ``state``: [suction (0/1), candidate index (-1: none), candidate since (s),
+    held index (-1: none), suction off since (s, -1: on or never)]."""
+
+    def __init__(
+        self,
+        grasp: GraspSpec,
+        tip_body_index: int,
+        X_HT: RigidTransform,
+        brick_body_indices: Sequence[int],
+        brick_sizes: Sequence[Sequence[float]],
+        period: float,
+    ) -> None:
+        super().__init__()
+        self.set_name("vacuum_gripper")
+        self._grasp = grasp
+        self._hand = int(tip_body_index)
+        self._X_HT = X_HT
+        self._bricks = [int(i) for i in brick_body_indices]
+        self._half = [np.asarray(size, dtype=float) / 2.0 for size in brick_sizes]
+        self._poses_port = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
+        initial = np.array([0.0, _NONE, 0.0, _NONE, _NONE])
+        self._state_index = self.DeclareDiscreteState(BasicVector(initial))
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        self.DeclareStateOutputPort("state", self._state_index)
+
+    # --- the loop's view -----------------------------------------------------------------
+
+    def _values(self, context: Context) -> np.ndarray:
+        return context.get_discrete_state(self._state_index).get_value()
+
+    def suction(self, context: Context) -> bool:
+        return bool(self._values(context)[_SUCTION] > 0.5)
+
+    def held(self, context: Context) -> int | None:
+        value = int(self._values(context)[_HELD])
+        return None if value < 0 else value
+
+    def candidate(self, context: Context) -> int | None:
+        value = int(self._values(context)[_CANDIDATE])
+        return None if value < 0 else value
+
+    def set_suction(self, context: Context, on: bool) -> None:
+        """Switch the vacuum (the time it went off starts the release timer)."""
+        state = context.get_mutable_discrete_state(self._state_index)
+        values = state.get_value().copy()
+        if on and values[_SUCTION] < 0.5:
+            values[_SUCTION], values[_OFF_SINCE] = 1.0, _NONE
+        elif not on and values[_SUCTION] > 0.5:
+            values[_SUCTION], values[_OFF_SINCE] = 0.0, context.get_time()
+            values[_CANDIDATE] = _NONE
+        state.set_value(values)
+
+    def distances(self, context: Context) -> np.ndarray:
+        """Tip-to-surface distance of every brick (m), from the current body poses."""
+        poses = self._poses_port.Eval(context)
+        return self._distances(poses)
+
+    # --- the model -----------------------------------------------------------------------
+
+    def _distances(self, poses: Sequence[RigidTransform]) -> np.ndarray:
+        p_WT = (poses[self._hand] @ self._X_HT).translation()
+        return np.array(
+            [
+                box_distance(poses[body].inverse() @ p_WT, half)
+                for body, half in zip(self._bricks, self._half, strict=True)
+            ]
+        )
+
+    def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
+        values = self._values(context).copy()
+        now = context.get_time()
+        suction = values[_SUCTION] > 0.5
+        if values[_HELD] >= 0:
+            release = self._grasp.release_time
+            if not suction and values[_OFF_SINCE] >= 0 and now - values[_OFF_SINCE] >= release - 1e-9:
+                values[_HELD], values[_OFF_SINCE] = _NONE, _NONE
+        elif suction:
+            distances = self._distances(self._poses_port.Eval(context))
+            nearest = int(np.argmin(distances))
+            if distances[nearest] >= self._grasp.distance_threshold:
+                values[_CANDIDATE] = _NONE
+            elif values[_CANDIDATE] != nearest:
+                values[_CANDIDATE], values[_SINCE] = nearest, now
+            elif now - values[_SINCE] >= self._grasp.lock_time - 1e-9:
+                values[_HELD], values[_CANDIDATE] = nearest, _NONE
+        discrete_state.get_mutable_vector(self._state_index).set_value(values)
