@@ -49,8 +49,9 @@ class TwinConfig:
     position_tolerance: float = 0.002  # m: a Cartesian goal succeeds within this ...
     angle_tolerance: float = 0.02  # rad: ... and this of its target
     converge_time: float = 0.5  # after the path's end, wait this long for the tolerance
-    blocked_error: float = 0.02  # m: tracking error that aborts a move as blocked
-    max_speed: float = 1.0  # m/s: fastest average speed a goal may ask for
+    contact_torque_limit: float = 10.0  # N m: contact torque on any arm joint that aborts a move
+    blocked_error: float = 0.02  # m: tracking error that aborts a move (whatever the cause)
+    max_speed: float = 0.5  # m/s: fastest average speed a goal may ask for
     max_angular_speed: float = 3.0  # rad/s
 
     def __post_init__(self) -> None:
@@ -61,6 +62,7 @@ class TwinConfig:
             "position_tolerance",
             "angle_tolerance",
             "blocked_error",
+            "contact_torque_limit",
             "max_speed",
             "max_angular_speed",
         ):

@@ -34,7 +34,11 @@ class TwinSnapshot:
     """An opaque copy of the whole twin state: the clock, every system's discrete and abstract state
     (plant positions and velocities, controllers, vacuum, the motion under way) and the plant's
     parameters (joint locks, active grasp welds). The scene graph's own state is left out: it holds
-    only what the plant's poses and the scene (fixed at build time) determine, plus the renderer."""
+    only what the plant's poses and the scene (fixed at build time) determine, plus the renderer.
+
+    Restoring is exact (bitwise). Running the same goals again from a snapshot reproduces the motion
+    to round-off (1e-16 m seen), not always bitwise: the order in which the geometry engine's
+    broad phase reports contact pairs depends on its history, which is not state."""
 
     time: float  # robot clock at the snapshot, s
     _systems: tuple[tuple[str, tuple[np.ndarray, ...], tuple[AbstractValue, ...], Parameters | None], ...]
@@ -92,6 +96,12 @@ class Engine:
     def brick_pose(self, index: int) -> Pose:
         body = self.station.bricks[index]
         return Pose.from_rigid_transform(self.station.plant.EvalBodyPoseInWorld(self._plant_context, body))
+
+    def contact_torques(self) -> np.ndarray:
+        """Joint torques (N m) that contact forces exert on the arm: what the Panda's own
+        external-torque estimate would see. Loads carried through a grasp weld are not contact."""
+        port = self.station.plant.get_generalized_contact_forces_output_port(self.station.panda.instance)
+        return port.Eval(self._plant_context)
 
     def held(self) -> int | None:
         """The brick locked to the tool now."""

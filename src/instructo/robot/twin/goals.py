@@ -110,6 +110,17 @@ class CartesianRun:
             handle.succeed(tip, f"stopped on grasping {engine.station.scene.bricks[held].name!r}")
             return
         config = engine.config
+        torques = np.abs(engine.contact_torques())
+        grasping = handle.goal.stop_on_grasp and engine.candidate() is not None  # contact expected
+        if torques.max() > config.contact_torque_limit and not grasping:
+            engine.hold_here()
+            joint = int(np.argmax(torques)) + 1
+            handle.abort(
+                f"blocked by contact at {path.progress(now):.0%} of the move: {torques.max():.0f} N m on "
+                f"joint {joint} (limit {config.contact_torque_limit:g} N m); holding here",
+                tip,
+            )
+            return
         lag = tip.distance_to(path.pose(now))
         if lag > config.blocked_error:
             engine.hold_here()

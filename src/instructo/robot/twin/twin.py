@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import gc
 import logging
+import math
 import queue
 import threading
 import time
@@ -116,6 +117,7 @@ class DrakeTwin:
         self._outbox: queue.SimpleQueue[Observation | None] = queue.SimpleQueue()
         self._meshcat_url: str | None = None
         self._final_time = 0.0
+        self._idle = threading.Event()  # set while robot time stands still
         ready: Future[None] = Future()
         self._thread = threading.Thread(
             target=self._main, args=(model.urdf, ready), name="instructo-twin-sim", daemon=True
@@ -199,6 +201,7 @@ class DrakeTwin:
                 raise RobotError(str(exc)) from exc
             self._settle_until = self._settle_limit = self._engine.time
             self._publish_observation()
+            self._schedule_observation()
 
         self._call(restore)
 
@@ -221,6 +224,12 @@ class DrakeTwin:
         self._delivery.join()
 
     # --- beyond Robot --------------------------------------------------------------------
+
+    def wait_until_idle(self, timeout: float | None = None) -> bool:
+        """Block until no goal runs and the scene has settled (robot time stands still); False on
+        timeout (wall-clock seconds)."""
+        self._call(self._update_idle)
+        return self._idle.wait(timeout)
 
     @property
     def time(self) -> float:
@@ -282,6 +291,8 @@ class DrakeTwin:
                     delay = self._step_delay()
                     if delay == 0.0:
                         break
+                    if delay is None:
+                        self._idle.set()
                     self._cv.wait(delay)  # None: until a request arrives
                 requests = list(self._requests)
                 self._requests.clear()
@@ -307,6 +318,7 @@ class DrakeTwin:
         del self._engine
         del self._station
         gc.collect()
+        self._idle.set()
 
     def _run_request(self, fn: Callable[[], Any], waiter: Future[Any] | GoalHandle[Any, Any]) -> None:
         try:
@@ -320,6 +332,12 @@ class DrakeTwin:
             return
         if not isinstance(waiter, GoalHandle):
             waiter.set_result(result)
+
+    def _update_idle(self) -> None:
+        if self._must_step():
+            self._idle.clear()
+        else:
+            self._idle.set()
 
     def _must_step(self) -> bool:
         now = self._engine.time
@@ -346,6 +364,7 @@ class DrakeTwin:
 
     def _tick(self) -> None:
         engine = self._engine
+        self._idle.clear()
         try:
             engine.advance()
         except RuntimeError as exc:  # a Drake solver failure: end the goals, keep the thread
@@ -360,8 +379,7 @@ class DrakeTwin:
                 self._goal_ended()
         if engine.time >= self._next_observation - 1e-9:  # the fixed-rate stream, on a grid of robot time
             self._publish_observation()
-            period = 1.0 / self.config.observation_rate
-            self._next_observation = (round(engine.time / period) + 1) * period
+            self._schedule_observation()
 
     def _accept(self, handle: GoalHandle[Any, Any]) -> None:
         if handle.cancel_requested:
@@ -405,6 +423,10 @@ class DrakeTwin:
         now = self._engine.time
         self._settle_until = max(self._settle_until, now + duration)
         self._settle_limit = max(self._settle_limit, now + self.config.max_settle_time)
+
+    def _schedule_observation(self) -> None:
+        period = 1.0 / self.config.observation_rate
+        self._next_observation = (math.floor(self._engine.time / period + 1e-6) + 1) * period
 
     def _publish_observation(self) -> None:
         self._outbox.put(self._engine.observation())
