@@ -85,8 +85,11 @@ def test_pick_lift_carry_and_place_a_brick_upright_where_put(twin):
     place = np.array([0.55, 0.10])  # the AlignBrick demo's target for yellow, ~20 cm away
     assert move(twin, [*place, top[2] + 0.10]).succeeded
     assert move(twin, [*place, top[2] + 0.003], speed=0.05).succeeded
+    released_at = twin.time
     released = grip(twin, False)
     assert released.succeeded and released.value is None
+    assert twin.wait_until_idle(TIMEOUT)  # the brick came to rest by itself, before the settle cap
+    assert twin.time - released_at < twin.config.max_settle_time
     assert move(twin, [*place, 0.25]).succeeded
     assert twin.wait_until_idle(TIMEOUT)
     end = twin.observe()
@@ -250,6 +253,7 @@ def test_snapshot_restore_returns_every_pose_exactly_and_replays_identically(twi
     before = twin.observe()
     top, _, _ = pick(twin, "orange")
     assert move(twin, offset(top, dy=-0.1, dz=0.1)).succeeded
+    assert twin.wait_until_idle(TIMEOUT)  # settled: robot time stops at the same place each run
     after_first = twin.observe()
     twin.restore(start)
     restored = twin.observe()
@@ -259,7 +263,9 @@ def test_snapshot_restore_returns_every_pose_exactly_and_replays_identically(twi
     assert not restored.suction
     pick(twin, "orange")
     assert move(twin, offset(top, dy=-0.1, dz=0.1)).succeeded
-    replayed = twin.observe()  # the same step again: equal to round-off (the geometry engine's
+    assert twin.wait_until_idle(TIMEOUT)
+    replayed = twin.observe()
+    assert replayed.time == after_first.time  # the same step again: equal to round-off (the geometry engine's
     for name in ("orange", "red", "green"):  # broad-phase order is not state, so sums may reorder)
         assert replayed.object(name).pose.distance_to(after_first.object(name).pose) < 1e-9
         assert replayed.object(name).pose.angle_to(after_first.object(name).pose) < 1e-6
@@ -284,3 +290,13 @@ def _pixel_of(twin: DrakeTwin, p_W) -> tuple[int, int]:
     x, y, z = X_WC.inverse() @ np.asarray(p_W, dtype=float)
     focal = camera.height / 2 / math.tan(camera.fov_y / 2)
     return round(focal * x / z + camera.width / 2 - 0.5), round(focal * y / z + camera.height / 2 - 0.5)
+
+
+def test_an_idle_twin_uses_no_cpu_and_its_clock_stands_still(twin):
+    assert move(twin, (0.45, 0.0, 0.28)).succeeded
+    assert twin.wait_until_idle(TIMEOUT)
+    clock = twin.time
+    cpu, wall = time.process_time(), time.monotonic()
+    time.sleep(0.3)
+    assert time.process_time() - cpu < 0.05 * (time.monotonic() - wall) + 0.01  # all threads, < 5%
+    assert twin.time == clock

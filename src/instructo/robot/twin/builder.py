@@ -55,7 +55,7 @@ __all__ = ["Station", "build_station"]
 # Joint stiffness (N m / rad) of the implicit PD; damping makes each joint near critical for ~0.5 kg m^2.
 _STIFFNESS = (6000.0, 6000.0, 6000.0, 6000.0, 1500.0, 1500.0, 1500.0)
 _EFFECTIVE_INERTIA = 0.5
-_BRICK_MODULUS = 5e6  # Pa, hydroelastic modulus of the (compliant) bricks
+_BRICK_MODULUS = 1e6  # Pa, hydroelastic modulus of the (compliant) bricks; see config.py
 _DISSIPATION = 3.0  # s/m, Hunt-Crossley
 _FRICTION = CoulombFriction(static_friction=0.8, dynamic_friction=0.6)
 

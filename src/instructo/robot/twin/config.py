@@ -1,23 +1,32 @@
 """The twin's settings: which scene, where models are cached, and the simulation's speed/accuracy knobs.
 
-The defaults were chosen with ``bench/twin.py`` on a 2-core machine (see the
-README's "Digital twin" section for the figures); what each one costs:
+The defaults were chosen by measurement on a 2-core machine (shared, so
++-20%): real-time factor of a 5 s arm move with all bricks resting, the
+tool's final error, how deep resting bricks sit in the table, how far they
+creep during the move, and how many of 12 bricks dropped from 1-10 mm still
+chatter after 1.5 s (bench/twin.py and the README give the shipped figures).
 
-- ``time_step`` 5 ms (discrete SAP plant). 2 ms runs at about a third of the
-  speed; 5 ms moves a brick by 0.5 mm per step at 10 cm/s, which contact
-  resolves without visible error. 8 ms is faster still, but resting bricks
-  start to creep (0.01 mm per move).
-- ``contact_model`` hydroelastic (rigid table and tool, compliant bricks) with
-  point-contact fallback for rigid-rigid pairs. Point contact runs about 3x
-  faster but lets bricks sink 3-6 mm into the table.
-- ``contact_approximation`` "similar": bricks rest 2.5 um deep in the table
-  and stay put to 1e-9 m while the arm moves; "sap" rested them 0.1 mm deep,
-  unevenly; "lagged" is 4% faster and otherwise alike.
-- ``control_period`` 10 ms for differential IK and the vacuum model: a 5 ms
-  controller costs 20% speed and changes the final tracking error by < 1 um.
-- The arm links have no collision geometry (only the hand, rod and cup do):
-  the paper's controller does no collision avoidance, and arm meshes against
-  six bricks would cost speed for contacts a pick-and-place never makes.
+===================================  =====  =========  ==========  ========  =======
+setting                              RTF    end error  rest depth  creep     chatter
+===================================  =====  =========  ==========  ========  =======
+defaults (5 ms, hydroelastic,        3.8    1.8 um     12 um       1e-6 um   0/12
+"similar", 10 ms control)
+time_step 2.5 ms                     1.9    1.5 um     12 um       0.008 um  0/12
+time_step 10 ms                      6.5    2.3 um     12 um       1e-7 um   0/12
+contact_approximation "sap"          4.0    1.8 um     146 um      55 um     10/12
+contact_approximation "lagged"       3.2    1.8 um     12 um       1e-6 um   0/12
+contact_model "point"                5.1    1.8 um     (floats)    7.4 mm    12/12
+control_period 5 ms                  3.5    1.5 um     12 um       4e-4 um   0/12
+===================================  =====  =========  ==========  ========  =======
+
+So: 5 ms steps (10 ms also passed a pick and place, but resolves contact
+more coarsely when bricks are pressed or stacked); hydroelastic contact
+(rigid table and tool, compliant bricks of modulus 1 MPa: at 5 MPa, 2 of 12
+dropped bricks chattered for ever at 5 ms steps); the "similar" convex
+approximation; differential IK and the vacuum at 10 ms. The arm links have
+no collision geometry (only the hand, rod and cup do): the paper's
+controller does no collision avoidance, and arm meshes would cost speed for
+contacts a pick and place never makes.
 """
 
 from __future__ import annotations

@@ -118,18 +118,12 @@ class Engine:
         return self.station.vacuum.distances(self._vacuum_context)
 
     def moving(self) -> bool:
-        """Does the arm or a free brick still move faster than 1 mm/s (1 mrad/s)?"""
-        plant = self.station.plant
-        if (
-            np.max(np.abs(plant.GetVelocities(self._plant_context, self.station.panda.instance)))
-            > _MOVING_SPEED
-        ):
-            return True
+        """Does the hand or a free brick still move faster than 1 mm/s (1 mrad/s)? (Differential IK's
+        slow pull towards its nominal posture moves the elbow, not the tool: that is not motion here.)"""
         held = self.held()
-        for index, body in enumerate(self.station.bricks):
-            if index == held:
-                continue
-            V = plant.EvalBodySpatialVelocityInWorld(self._plant_context, body)
+        bodies = [self.station.panda.hand] + [b for i, b in enumerate(self.station.bricks) if i != held]
+        for body in bodies:
+            V = self.station.plant.EvalBodySpatialVelocityInWorld(self._plant_context, body)
             if (
                 np.linalg.norm(V.translational()) > _MOVING_SPEED
                 or np.linalg.norm(V.rotational()) > _MOVING_SPEED

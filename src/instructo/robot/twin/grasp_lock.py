@@ -9,28 +9,31 @@ is re-posed so that G coincides with B *where B is now* (X_HG := X_HB), then
 B's weld is switched on: the constraint holds the current relative pose, so
 nothing snaps. Releasing switches the weld off; the brick falls under physics.
 
-Why this one: three options were measured on the default scene (time step
-5 ms or 4 ms, hydroelastic contact, SAP; the tip 3 mm above the red brick's
-top face when the lock is applied; then lifted 10 cm and carried 10 cm):
+Why this one: three options were measured in one script on the default scene
+with the twin's settings (5 ms steps, hydroelastic contact, SAP "similar"):
+the tip 3 mm above the red brick's top face when the lock is applied, then
+lifted 10 cm and carried 10 cm sideways; real-time factor during a 5 s arm
+move with every brick resting (2 shared cores, so +-20%):
 
-==================================  ==========  ==========  ===============  ==================
-option                              jump at     held brick  resting bricks   real-time factor
-                                    lock (mm)   drift (mm)  moved (mm)       (5 s arm move, 4 ms)
-==================================  ==========  ==========  ===============  ==================
-weld per brick, X_HB fixed at       2.85        2.9         0.0015           3.7
+==================================  =========  ==========  ============  ==========
+option                              jump at    held brick  other bricks  real-time
+                                    lock (mm)  drift (mm)  moved (mm)    factor
+==================================  =========  ==========  ============  ==========
+weld per brick, X_HB fixed at       2.8        2.9         < 1e-11       4.5-4.9
 build time (tip on the top face)
-floating joint hand -> brick,       0.05        0.0         0.95             1.9
+floating joint hand -> brick,       0.0003     0.0         1.2           1.5-2.8
 ``Joint.Lock`` / ``Unlock``
-G on a locked joint + welds (this)  0.00003     0.07-0.12   0.0015           3.7
-==================================  ==========  ==========  ===============  ==================
+G on a locked joint + welds (this)  0.00008    0.12        < 1e-11       4.1-4.4
+==================================  =========  ==========  ============  ==========
 
 The fixed weld snaps by whatever gap and offset the approach leaves (a
 brick approached off-centre or yawed snaps further). Parenting every brick
 to the hand (the literal virtual joint) puts all six bricks in the arm's
 kinematic tree: the solve is twice as slow, and resting bricks drift by up
 to a millimetre while the arm moves because their coordinates are relative
-to the moving hand. The weld to a re-posed G keeps bricks as free bodies,
-costs nothing while no brick is held, and does not jump.
+to the moving hand (0.14 mm in a 5 s move even with no brick held). The
+weld to a re-posed G keeps bricks as free bodies, costs nothing while no
+brick is held, and does not jump.
 """
 
 from __future__ import annotations

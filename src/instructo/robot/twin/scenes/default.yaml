@@ -25,8 +25,8 @@ targets:
 
 # The fixed workspace camera (the paper's static RealSense), in front of the robot looking back at it.
 camera:
-  position: [1.35, -0.50, 0.85]
-  target: [0.30, 0.0, 0.17]
+  position: [1.45, -0.60, 0.95]
+  target: [0.28, 0.0, 0.24]
   width: 640
   height: 480
   fov_y: 0.7854
