@@ -5,6 +5,15 @@
         print(twin.meshcat_url)
         twin.perception.send_goal(PerceptionGoal("red")).result()
 
+Frames (monogram notation, X_AB is B's pose in A): W the world (robot base
+at the origin, x forward, y left, z up, table top z = 0); H the Panda's hand
+(``panda_hand``: z out of the flange, fingers along y); T the tool frame at
+the end of the suction cup, X_HT = (rotation pi about x, 16 cm along H's z).
+So T's identity orientation means the suction points straight down (-z of
+W) with the hand in the Panda's natural ready yaw: H's x along W's x, the
+fingers' axis along W's y; T's own z points up, away from the object. O is a
+brick's frame at its centre, axes along its edges.
+
 Modules, one job each: ``scene`` (the scene as data, ``scenes/*.yaml``),
 ``panda_model`` (the Panda from example-robot-data, converted and cached),
 ``builder`` (the diagram recipe), ``trajectory`` and ``pose_source``

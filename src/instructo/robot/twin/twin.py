@@ -373,9 +373,11 @@ class DrakeTwin:
             self._settle_until = self._settle_limit = engine.time
             return
         for server, run in list(self._runs.items()):
+            if self._runs.get(server) is not run:  # ended meanwhile (a done callback stopped or restored)
+                continue
             run.tick(engine)
             if run.handle.done():
-                del self._runs[server]
+                self._runs.pop(server, None)
                 self._goal_ended()
         if engine.time >= self._next_observation - 1e-9:  # the fixed-rate stream, on a grid of robot time
             self._publish_observation()
