@@ -48,26 +48,30 @@ class CartesianRun:
     server: str = field(default="cartesian", init=False)
 
     def start(self, engine: Engine) -> None:
+        """Reject the goal with a reason, or start the arm along its path."""
         goal = self.handle.goal
-        reason = self._check(engine, goal)
-        if reason is None:
-            start = engine.desired_tip()
-            duration = move_duration(start, goal.target, goal.speed, goal.angular_speed)
-            path = MinimumJerkPose(start, goal.target, engine.time, duration)
-            dry = engine.station.kinematics.dry_run(engine.commanded_positions(), path)
-            config = engine.config
-            if dry.position_error > config.position_tolerance or dry.angle_error > config.angle_tolerance:
-                reason = (
-                    f"unreachable: following a straight path from the current pose, the Panda stops "
-                    f"{_mm(dry.position_error)} and {math.degrees(dry.angle_error):.1f} deg short of "
-                    f"{_fmt(goal.target)} (joint limits or reach)"
-                )
-        if reason is not None:
-            self.handle.reject(reason)
+        planned = self._check(engine, goal) or self._plan(engine, goal)
+        if isinstance(planned, str):
+            self.handle.reject(planned)
             return
-        self.path = path
-        engine.start_path(path)
+        self.path = planned
+        engine.start_path(planned)
         self.handle.start()
+
+    def _plan(self, engine: Engine, goal: CartesianGoal) -> MinimumJerkPose | str:
+        """The path from the commanded pose, if differential IK can follow it to the end."""
+        start = engine.desired_tip()
+        duration = move_duration(start, goal.target, goal.speed, goal.angular_speed)
+        path = MinimumJerkPose(start, goal.target, engine.time, duration)
+        dry = engine.station.kinematics.dry_run(engine.commanded_positions(), path)
+        config = engine.config
+        if dry.position_error > config.position_tolerance or dry.angle_error > config.angle_tolerance:
+            return (
+                f"unreachable: following a straight path from the current pose, the Panda stops "
+                f"{_mm(dry.position_error)} and {math.degrees(dry.angle_error):.1f} deg short of "
+                f"{_fmt(goal.target)} (joint limits or reach)"
+            )
+        return path
 
     def _check(self, engine: Engine, goal: object) -> str | None:
         if not isinstance(goal, CartesianGoal):

@@ -14,8 +14,9 @@ brick still moves (up to ``max_settle_time``); otherwise the thread sleeps on
 a condition variable and time stands still (no busy CPU). With
 ``realtime_rate`` set, the thread paces robot time to the wall clock; with
 None it runs as fast as it can. Observations go to subscribers every
-1 / ``observation_rate`` s of robot time while time advances, after every
-goal and after a restore, from a separate delivery thread so that a slow
+1 / ``observation_rate`` s of robot time while time advances (on a fixed grid
+of robot time), at the end of every goal that ran (not after a rejection)
+and after a restore, from a separate delivery thread so that a slow
 subscriber never stalls the simulation. Goal done-callbacks run on the
 simulation thread: keep them short.
 
