@@ -39,6 +39,10 @@ def test_paths_start_and_end_where_asked_and_stand_still_there(start, goal, dura
         assert path.pose(t).distance_to(start) < 1e-12 and path.pose(t).angle_to(start) < 1e-6
     for t in (1.0 + duration, 9.0):
         assert path.pose(t).distance_to(goal) < 1e-12 and path.pose(t).angle_to(goal) < 1e-6
+    for t in (1.0 + duration / 3, 1.0 + duration / 2):  # the controller's fast path agrees with pose()
+        X = path.rigid_transform(t)
+        assert Pose.from_rigid_transform(X).distance_to(path.pose(t)) < 1e-12
+        assert Pose.from_rigid_transform(X).angle_to(path.pose(t)) < 1e-6
     h = 1e-5  # velocity (position and rotation) vanishes at both ends: < 0.1% of the average there
     average_speed = start.distance_to(goal) / duration
     average_turn = start.angle_to(goal) / duration

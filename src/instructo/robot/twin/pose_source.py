@@ -49,4 +49,4 @@ class MinimumJerkPoseSource(LeafSystem):
 
     def _calc(self, context: Context, output: AbstractValue) -> None:
         t = context.get_time() + self._lookahead
-        output.set_value(self.trajectory(context).pose(t).to_rigid_transform())
+        output.set_value(self.trajectory(context).rigid_transform(t))

@@ -13,6 +13,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.common.eigen_geometry import Quaternion as DrakeQuaternion
+from pydrake.math import RigidTransform, RotationMatrix
 
 from instructo.geometry import Pose
 
@@ -82,3 +84,8 @@ class MinimumJerkPose:
 
     def pose(self, t: float) -> Pose:
         return Pose(tuple(self.position(t)), tuple(self.orientation(t)))
+
+    def rigid_transform(self, t: float) -> RigidTransform:
+        """X_WT(t) as Drake's RigidTransform (what the controller samples 100 times a second)."""
+        x, y, z, w = self.orientation(t)
+        return RigidTransform(RotationMatrix(DrakeQuaternion(w, x, y, z)), self.position(t))
