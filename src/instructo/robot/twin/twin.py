@@ -28,6 +28,7 @@ side (switch suction on, then descend with ``stop_on_grasp``).
 
 from __future__ import annotations
 
+import atexit
 import gc
 import logging
 import math
@@ -133,6 +134,7 @@ class DrakeTwin:
             self._thread.join()
             raise
         self._delivery.start()
+        atexit.register(self.close)  # a twin left open is closed cleanly at interpreter exit
         self.startup_seconds = time.perf_counter() - started  # wall time the constructor took
 
     def __repr__(self) -> str:
@@ -223,6 +225,7 @@ class DrakeTwin:
         self._thread.join()
         self._outbox.put(None)
         self._delivery.join()
+        atexit.unregister(self.close)
 
     # --- beyond Robot --------------------------------------------------------------------
 
