@@ -333,3 +333,13 @@ def test_an_idle_twin_uses_no_cpu_and_its_clock_stands_still(twin):
     time.sleep(0.3)
     assert time.process_time() - cpu < 0.05 * (time.monotonic() - wall) + 0.01  # all threads, < 5%
     assert twin.time == clock
+
+
+def test_a_guarded_descent_without_suction_stops_at_the_brick_and_says_so(twin):
+    top = key_point(twin, "green")
+    assert move(twin, offset(top, dz=0.02)).succeeded
+    result = move(twin, offset(top, dz=-0.02), speed=0.05, stop_on_grasp=True)  # suction is off
+    assert result.status is GoalStatus.ABORTED and "grasped nothing" in result.reason
+    assert result.value.translation[2] == pytest.approx(top[2], abs=0.003)  # stopped on the top face
+    assert twin.wait_until_idle(TIMEOUT)
+    assert twin.observe().object("green").pose.angle_to(UPRIGHT) < math.radians(2)

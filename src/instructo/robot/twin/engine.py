@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import SceneGraph
+from pydrake.geometry import Role, SceneGraph
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, Parameters, System
 from pydrake.systems.sensors import RgbdSensor
@@ -60,7 +60,11 @@ class Engine:
         self._interp_context = s.interpolator.GetMyMutableContextFromRoot(self.context)
         self._vacuum_context = s.vacuum.GetMyMutableContextFromRoot(self.context)
         self._camera_context = s.camera.GetMyContextFromRoot(self.context)
-        self._ticks = 0
+        inspector = s.scene_graph.model_inspector()
+        self._body_of = {  # collision geometry -> the plant body it belongs to
+            geometry: s.plant.GetBodyFromFrameId(inspector.GetFrameId(geometry)).index()
+            for geometry in inspector.GetAllGeometryIds(Role.kProximity)
+        }
 
     # --- time ----------------------------------------------------------------------------
 
@@ -97,11 +101,28 @@ class Engine:
         body = self.station.bricks[index]
         return Pose.from_rigid_transform(self.station.plant.EvalBodyPoseInWorld(self._plant_context, body))
 
-    def contact_torques(self) -> np.ndarray:
-        """Joint torques (N m) that contact forces exert on the arm: what the Panda's own
-        external-torque estimate would see. Loads carried through a grasp weld are not contact."""
-        port = self.station.plant.get_generalized_contact_forces_output_port(self.station.panda.instance)
-        return port.Eval(self._plant_context)
+    def tool_contact_force(self) -> float:
+        """Net contact force (N) that the rest of the world exerts on the tool and the brick it holds:
+        what a force sensor in the Panda's wrist would read, less the held brick's weight."""
+        held = self.held()
+        assembly = {self.station.panda.hand.index()}
+        if held is not None:
+            assembly.add(self.station.bricks[held].index())
+        results = self.station.plant.get_contact_results_output_port().Eval(self._plant_context)
+        total = np.zeros(3)
+        for i in range(results.num_point_pair_contacts()):
+            info = results.point_pair_contact_info(i)
+            a, b = info.bodyA_index(), info.bodyB_index()
+            if (a in assembly) != (b in assembly):  # force on B
+                total += info.contact_force() if b in assembly else -info.contact_force()
+        for i in range(results.num_hydroelastic_contacts()):
+            info = results.hydroelastic_contact_info(i)
+            surface = info.contact_surface()
+            a, b = self._body_of[surface.id_M()], self._body_of[surface.id_N()]
+            if (a in assembly) != (b in assembly):  # force on A
+                force = info.F_Ac_W().translational()
+                total += force if a in assembly else -force
+        return float(np.linalg.norm(total))
 
     def held(self) -> int | None:
         """The brick locked to the tool now."""

@@ -45,6 +45,7 @@ def _mm(metres: float) -> str:
 class CartesianRun:
     handle: GoalHandle[CartesianFeedback, Pose]
     path: MinimumJerkPose | None = None
+    touched_at: float | None = None  # robot time a guarded move stopped at contact
     server: str = field(default="cartesian", init=False)
 
     def start(self, engine: Engine) -> None:
@@ -86,7 +87,7 @@ class CartesianRun:
             return f"angular_speed must be in (0, {config.max_angular_speed}] rad/s, got {goal.angular_speed}"
         z = target.translation[2]
         if z < 0:
-            return f"the target puts the suction tip {_mm(-z)} inside the table (z = {z:.3f} m < 0)"
+            return f"the target puts the suction tip {-z * 1000:.2f} mm inside the table (z = {z:.5f} m < 0)"
         workspace = engine.station.scene.workspace
         if not workspace.contains(target.translation):
             return f"the target {_fmt(target)} is outside the workspace {workspace.min} .. {workspace.max} m"
@@ -114,14 +115,25 @@ class CartesianRun:
             handle.succeed(tip, f"stopped on grasping {engine.station.scene.bricks[held].name!r}")
             return
         config = engine.config
-        torques = np.abs(engine.contact_torques())
-        grasping = handle.goal.stop_on_grasp and engine.candidate() is not None  # contact expected
-        if torques.max() > config.contact_torque_limit and not grasping:
+        force = engine.tool_contact_force()
+        if handle.goal.stop_on_grasp:  # a guarded move stops at contact and lets the vacuum work
+            if self.touched_at is None and force > config.touch_force:
+                engine.hold_here()
+                self.touched_at = now
+            if self.touched_at is not None:
+                waited = now - self.touched_at
+                if waited > engine.station.scene.grasp.lock_time + config.grasp_wait:
+                    handle.abort(
+                        f"touched something at {path.progress(self.touched_at):.0%} of the move "
+                        f"but grasped nothing within {waited:.2f} s (suction off?)",
+                        tip,
+                    )
+                return
+        elif force > config.contact_force_limit:
             engine.hold_here()
-            joint = int(np.argmax(torques)) + 1
             handle.abort(
-                f"blocked by contact at {path.progress(now):.0%} of the move: {torques.max():.0f} N m on "
-                f"joint {joint} (limit {config.contact_torque_limit:g} N m); holding here",
+                f"blocked by contact at {path.progress(now):.0%} of the move: {force:.0f} N on the tool "
+                f"(limit {config.contact_force_limit:g} N); holding here",
                 tip,
             )
             return
