@@ -41,9 +41,9 @@ def main() -> None:
         target = Pose((0.45, 0.25, 0.40))
         start = twin.observe()
         speed = start.tip.distance_to(target) / MOVE_SECONDS
-        t0, wall0 = twin.time, time.perf_counter()
+        t0, wall0 = twin.time(), time.perf_counter()
         result = twin.cartesian.send_goal(CartesianGoal(target, speed=speed)).result()
-        wall, robot = time.perf_counter() - wall0, twin.time - t0
+        wall, robot = time.perf_counter() - wall0, twin.time() - t0
         assert result is not None and result.succeeded, result
         moved = max(twin.observe().object(s.name).pose.distance_to(s.pose) for s in start.objects)
         first_frame = time.perf_counter()

@@ -85,11 +85,11 @@ def test_pick_lift_carry_and_place_a_brick_upright_where_put(twin):
     place = np.array([0.55, 0.10])  # the AlignBrick demo's target for yellow, ~20 cm away
     assert move(twin, [*place, top[2] + 0.10]).succeeded
     assert move(twin, [*place, top[2] + 0.003], speed=0.05).succeeded
-    released_at = twin.time
+    released_at = twin.time()
     released = grip(twin, False)
     assert released.succeeded and released.value is None
     assert twin.wait_until_idle(TIMEOUT)  # the brick came to rest by itself, before the settle cap
-    assert twin.time - released_at < twin.config.max_settle_time
+    assert twin.time() - released_at < twin.config.max_settle_time
     assert move(twin, [*place, 0.25]).succeeded
     assert twin.wait_until_idle(TIMEOUT)
     end = twin.observe()
@@ -221,12 +221,12 @@ def test_observations_come_at_a_fixed_rate_and_at_the_end_of_every_goal(twin):
         t0 = twin.observe().time
         result = move(twin, (0.45, 0.0, 0.25))
         assert result.succeeded
-        end_time = twin.time
+        end_time = twin.time()
         handle = twin.perception.send_goal(PerceptionGoal("red"))
         handle.add_done_callback(lambda _: done.set())
         assert done.wait(TIMEOUT) and twin.wait_until_idle(TIMEOUT)
         deadline = time.monotonic() + 5
-        while (not seen or seen[-1].time < twin.time - 1e-9) and time.monotonic() < deadline:
+        while (not seen or seen[-1].time < twin.time() - 1e-9) and time.monotonic() < deadline:
             time.sleep(0.01)
     finally:
         unsubscribe()
@@ -328,11 +328,11 @@ def _pixel_of(twin: DrakeTwin, p_W) -> tuple[int, int]:
 def test_an_idle_twin_uses_no_cpu_and_its_clock_stands_still(twin):
     assert move(twin, (0.45, 0.0, 0.28)).succeeded
     assert twin.wait_until_idle(TIMEOUT)
-    clock = twin.time
+    clock = twin.time()
     cpu, wall = time.process_time(), time.monotonic()
     time.sleep(0.3)
     assert time.process_time() - cpu < 0.05 * (time.monotonic() - wall) + 0.01  # all threads, < 5%
-    assert twin.time == clock
+    assert twin.time() == clock
 
 
 def test_a_guarded_descent_without_suction_stops_at_the_brick_and_says_so(twin):

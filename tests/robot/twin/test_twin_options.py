@@ -18,11 +18,11 @@ def test_paced_twin_with_meshcat_on_localhost_then_closed_cleanly():
         assert url is not None and url.startswith("http://localhost:")
         with urllib.request.urlopen(url, timeout=5) as page:  # the 3-D view is served
             assert page.status == 200
-        start = twin.time
+        start = twin.time()
         wall = time.monotonic()
         result = twin.cartesian.send_goal(CartesianGoal(Pose((0.45, 0.05, 0.30)), speed=0.1)).result(30)
         assert result is not None and result.succeeded
-        robot_seconds, wall_seconds = twin.time - start, time.monotonic() - wall
+        robot_seconds, wall_seconds = twin.time() - start, time.monotonic() - wall
         assert robot_seconds >= 0.5
         assert wall_seconds >= 0.9 * robot_seconds  # paced: not faster than real time
     finally:

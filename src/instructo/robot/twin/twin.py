@@ -235,9 +235,8 @@ class DrakeTwin:
         self._call(self._update_idle)
         return self._idle.wait(timeout)
 
-    @property
     def time(self) -> float:
-        """The robot clock, s."""
+        """The robot clock now, s (simulated time; it stands still while the twin is idle)."""
         engine = getattr(self, "_engine", None)
         return self._final_time if engine is None else engine.time
 
