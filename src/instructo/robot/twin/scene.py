@@ -140,7 +140,7 @@ class GraspSpec:
     """The paper's vacuum model: lock after the tip stays within ``distance_threshold`` of an object's
     surface for ``lock_time``; release after suction has been off for ``release_time``."""
 
-    distance_threshold: float = 0.005  # m
+    distance_threshold: float = 0.002  # m
     lock_time: float = 0.1  # s
     release_time: float = 0.1  # s
 

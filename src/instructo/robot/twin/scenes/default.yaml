@@ -43,7 +43,7 @@ tool:
   cup_length: 0.02
 
 grasp:
-  distance_threshold: 0.005
+  distance_threshold: 0.002
   lock_time: 0.1
   release_time: 0.1
 
