@@ -58,7 +58,8 @@ class TwinConfig:
     position_tolerance: float = 0.002  # m: a Cartesian goal succeeds within this ...
     angle_tolerance: float = 0.02  # rad: ... and this of its target
     converge_time: float = 0.5  # after the path's end, wait this long for the tolerance
-    contact_force_limit: float = 20.0  # N: contact force on the tool (and held brick) that aborts a move
+    contact_force_limit: float = 20.0  # N: contact force on the tool that aborts a move ...
+    placing_force_limit: float = 50.0  # N: ... and on the brick it holds (pressing it onto a surface)
     touch_force: float = 2.0  # N: a guarded move (stop_on_grasp) stops at this much contact ...
     grasp_wait: float = 0.3  # s: ... and waits this long beyond the vacuum's lock time for a grasp
     blocked_error: float = 0.02  # m: tracking error that aborts a move (whatever the cause)
@@ -74,6 +75,7 @@ class TwinConfig:
             "angle_tolerance",
             "blocked_error",
             "contact_force_limit",
+            "placing_force_limit",
             "touch_force",
             "grasp_wait",
             "max_speed",

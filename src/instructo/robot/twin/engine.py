@@ -101,28 +101,35 @@ class Engine:
         body = self.station.bricks[index]
         return Pose.from_rigid_transform(self.station.plant.EvalBodyPoseInWorld(self._plant_context, body))
 
-    def tool_contact_force(self) -> float:
-        """Net contact force (N) that the rest of the world exerts on the tool and the brick it holds:
-        what a force sensor in the Panda's wrist would read, less the held brick's weight."""
+    def contact_forces(self) -> tuple[float, float]:
+        """Net contact force (N) the rest of the world exerts on the tool (hand, rod and cup), and on
+        the brick it holds (0 when none): what a wrist force sensor would split into touching and
+        placing. Contact between the tool and its held brick is internal and left out."""
         held = self.held()
-        assembly = {self.station.panda.hand.index()}
-        if held is not None:
-            assembly.add(self.station.bricks[held].index())
+        hand = self.station.panda.hand.index()
+        brick = self.station.bricks[held].index() if held is not None else None
+        inside = {hand, brick}
+        on_tool, on_brick = np.zeros(3), np.zeros(3)
         results = self.station.plant.get_contact_results_output_port().Eval(self._plant_context)
-        total = np.zeros(3)
+        pairs = []
         for i in range(results.num_point_pair_contacts()):
-            info = results.point_pair_contact_info(i)
-            a, b = info.bodyA_index(), info.bodyB_index()
-            if (a in assembly) != (b in assembly):  # force on B
-                total += info.contact_force() if b in assembly else -info.contact_force()
+            info = results.point_pair_contact_info(i)  # force on B
+            pairs.append((info.bodyB_index(), info.bodyA_index(), info.contact_force()))
         for i in range(results.num_hydroelastic_contacts()):
-            info = results.hydroelastic_contact_info(i)
+            info = results.hydroelastic_contact_info(i)  # force on A, the body of geometry M
             surface = info.contact_surface()
-            a, b = self._body_of[surface.id_M()], self._body_of[surface.id_N()]
-            if (a in assembly) != (b in assembly):  # force on A
-                force = info.F_Ac_W().translational()
-                total += force if a in assembly else -force
-        return float(np.linalg.norm(total))
+            pairs.append(
+                (self._body_of[surface.id_M()], self._body_of[surface.id_N()], info.F_Ac_W().translational())
+            )
+        for a, b, force_on_a in pairs:
+            for body, other, force in ((a, b, force_on_a), (b, a, -force_on_a)):
+                if other in inside:
+                    continue
+                if body == hand:
+                    on_tool += force
+                elif body == brick:
+                    on_brick += force
+        return float(np.linalg.norm(on_tool)), float(np.linalg.norm(on_brick))
 
     def held(self) -> int | None:
         """The brick locked to the tool now."""

@@ -115,9 +115,9 @@ class CartesianRun:
             handle.succeed(tip, f"stopped on grasping {engine.station.scene.bricks[held].name!r}")
             return
         config = engine.config
-        force = engine.tool_contact_force()
+        on_tool, on_brick = engine.contact_forces()
         if handle.goal.stop_on_grasp:  # a guarded move stops at contact and lets the vacuum work
-            if self.touched_at is None and force > config.touch_force:
+            if self.touched_at is None and max(on_tool, on_brick) > config.touch_force:
                 engine.hold_here()
                 self.touched_at = now
             if self.touched_at is not None:
@@ -129,11 +129,16 @@ class CartesianRun:
                         tip,
                     )
                 return
-        elif force > config.contact_force_limit:
+        elif on_tool > config.contact_force_limit or on_brick > config.placing_force_limit:
             engine.hold_here()
+            what, force, limit = (
+                ("the tool", on_tool, config.contact_force_limit)
+                if on_tool > config.contact_force_limit
+                else ("the held brick", on_brick, config.placing_force_limit)
+            )
             handle.abort(
-                f"blocked by contact at {path.progress(now):.0%} of the move: {force:.0f} N on the tool "
-                f"(limit {config.contact_force_limit:g} N); holding here",
+                f"blocked by contact at {path.progress(now):.0%} of the move: {force:.0f} N on {what} "
+                f"(limit {limit:g} N); holding here",
                 tip,
             )
             return
