@@ -88,7 +88,9 @@ def test_stop_from_another_thread_ends_a_running_move(session: Session):
     result: dict = {}
     worker = threading.Thread(target=lambda: result.update(r=session.move_hand(translation=[0, -40, 0])))
     worker.start()
-    time.sleep(1.5)
+    while session.controller.status().running_task is None:
+        time.sleep(0.005)
+    time.sleep(0.2)  # the move takes 4 s of robot time, about 1 s here
     stop = session.stop()
     worker.join(30)
     assert stop.ok and result["r"].status == "stopped"

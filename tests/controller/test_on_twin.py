@@ -97,7 +97,7 @@ def test_stop_interrupts_a_move_within_a_tick_and_the_arm_holds_still(graph, con
     move = graph.insert_task(TaskRequest("move_hand", "move_hand(translation=[0, 30, 0])", "panda",
                                          {"translation": [0.0, 0.3, 0.0], "orientation": [0, 0, 0]}))
     wait_for(graph, move.element_id, (TaskStatus.RUNNING,))
-    time.sleep(1.0)  # well into the move
+    time.sleep(0.2)  # into the move: 3 s of robot time, under a second here
     stop = graph.insert_task(TaskRequest("stop", "stop()", "panda"))
     stopped_at = time.monotonic()
     stopped = wait_for(graph, move.element_id, DONE, timeout=10)
