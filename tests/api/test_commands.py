@@ -100,3 +100,10 @@ def test_bad_skill_calls_are_refused(name, mapping, message):
 
 def test_call_signature_prints_literals_as_typed():
     assert call_signature("f", ["a", (1, 2.5)], {"m": {"x": "y"}}) == "f('a', [1, 2.5], m={'x': 'y'})"
+
+
+def test_zero_vectors_are_left_out_of_signatures_as_the_defaults_they_are():
+    assert commands.drop_brick(offset=3).signature == "drop_brick(offset=3)"
+    assert commands.drop_brick([0, 0, 90], 2).signature == "drop_brick(orientation=[0, 0, 90], offset=2)"
+    assert commands.move_hand(translation=[0, 0, 5]).signature == "move_hand(translation=[0, 0, 5])"
+    assert commands.move_hand().signature == "move_hand()"

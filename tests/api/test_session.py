@@ -81,7 +81,7 @@ def test_a_saved_skill_survives_a_restart(tmp_path: Path):
     with Session(data_dir=tmp_path, robot=FakeRobot(OBJECTS, ticks=1)) as second:
         assert second.do_skill_from_library("Lift").ok
         first_task = second.show_last_n_tasks(3)[0]
-        assert first_task["signature"] == "move_hand(orientation=[0, 0, 0], translation=[0, 0, 5])"
+        assert first_task["signature"] == "move_hand(translation=[0, 0, 5])"
 
 
 def test_state_is_plain_data_in_metres(session: Session):

@@ -87,7 +87,7 @@ def drop_brick(orientation: Any = (0, 0, 0), offset: Any = 3) -> Instruction:
     offset_cm = _number(offset, "offset", 0.0, MAX_OFFSET_CM, "cm")
     return Instruction(
         "drop_brick",
-        call_signature("drop_brick", [], {"orientation": orientation, "offset": offset}),
+        call_signature("drop_brick", [], _unless_zero({"orientation": orientation}) | {"offset": offset}),
         {"orientation": list(units.vector_deg_to_rad(angles)), "offset": units.cm_to_m(offset_cm)},
     )
 
@@ -97,7 +97,7 @@ def move_hand(orientation: Any = (0, 0, 0), translation: Any = (0, 0, 0)) -> Ins
     shift = _vector3(translation, "translation", MAX_TRANSLATION_CM, "cm")
     return Instruction(
         "move_hand",
-        call_signature("move_hand", [], {"orientation": orientation, "translation": translation}),
+        call_signature("move_hand", [], _unless_zero({"orientation": orientation, "translation": translation})),
         {
             "orientation": list(units.vector_deg_to_rad(angles)),
             "translation": list(units.vector_cm_to_m(shift)),
@@ -191,6 +191,11 @@ def _literal(value: Any) -> str:
     if isinstance(value, dict):
         return "{" + ", ".join(f"{_literal(k)}: {_literal(v)}" for k, v in value.items()) + "}"
     return repr(value)
+
+
+def _unless_zero(vectors: Mapping[str, Any]) -> dict[str, Any]:
+    """The vector arguments that are not all zero (their default), so signatures read as typed."""
+    return {k: v for k, v in vectors.items() if any(x != 0 for x in v)}
 
 
 def _number(value: Any, name: str, low: float, high: float, unit: str) -> float:

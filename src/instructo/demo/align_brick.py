@@ -89,7 +89,8 @@ def run_align_brick(session: Session, progress: Callable[[str], None] = print) -
         raise RobotError("the AlignBrick demo needs the Drake twin with a scene that has targets")
 
     def clock() -> float:  # the robot's own clock, where it has one (the twin's simulated time)
-        return float(getattr(robot, "time", 0.0))
+        robot_clock = getattr(robot, "time", None)
+        return float(robot_clock()) if callable(robot_clock) else 0.0
 
     start_image = robot.camera_frame().image
     started, robot_started = time.perf_counter(), clock()
