@@ -42,6 +42,8 @@ def test_calls_with_literal_arguments_are_parsed():
         ("", "an empty instruction"),
         ("stop();" * 500, "at most 2000 characters"),
         ("lambda: stop()", "expr statements are not instructions"),
+        ("pickup_brick(" + "-" * 1900 + "1)", "not an expression nested too deeply to show"),
+        ("stop()\x00", "not a valid instruction"),
     ],
 )
 def test_anything_but_a_command_call_is_refused(text: str, message: str):

@@ -173,6 +173,26 @@ def test_retrying_an_insert_with_the_same_request_id_makes_no_duplicate(scene: G
     first = scene.insert_task(pickup(), request_id="abc")
     again = scene.insert_task(pickup(), request_id="abc")
     assert again.element_id == first.element_id and scene.count_tasks() == 1
+    found = scene.task_by_request("abc")
+    assert found is not None and (found.element_id, found.seq) == (first.element_id, first.seq)
+    assert scene.task_by_request("never-sent") is None
+
+
+def test_tasks_changed_finds_new_and_updated_tasks_since_a_time(scene: GraphStore):
+    old = scene.insert_task(pickup("red"))
+    cursor = time.time()
+    time.sleep(0.01)
+    new = scene.insert_task(pickup("green"))
+    assert [t.element_id for t in scene.tasks_changed(cursor)] == [new.element_id]
+    time.sleep(0.01)
+    moved = scene.update_task(old.element_id, TaskStatus.RUNNING)
+    changed = scene.tasks_changed(cursor)
+    assert [t.element_id for t in changed] == [new.element_id, old.element_id]  # oldest change first
+    assert changed[-1].status is TaskStatus.RUNNING and changed[-1].updated > new.updated
+    assert scene.tasks_changed(moved.updated + 1) == []
+    assert len(scene.tasks_changed(0, limit=1)) == 1
+    with pytest.raises(ValidationError, match="since must be a finite number"):
+        scene.tasks_changed(float("nan"))
 
 
 def test_poll_returns_new_tasks_after_the_cursor_in_order(scene: GraphStore):

@@ -12,6 +12,7 @@ import logging
 import os
 import time
 from collections.abc import Mapping
+from contextvars import ContextVar
 from datetime import datetime
 from pathlib import Path
 from typing import Any
@@ -19,6 +20,8 @@ from typing import Any
 from instructo.api import commands
 from instructo.api.commands import Instruction, ObjectCatalog
 from instructo.api.results import Table, TaskResult, format_rows
+from instructo.api.text import COMMANDS, Call
+from instructo.api.text import allowed as allowed_commands
 from instructo.api.text import parse as parse_instructions
 from instructo.errors import RobotError, TaskFailedError, ValidationError
 from instructo.kg import open_store
@@ -30,16 +33,24 @@ from instructo.skills.library import ensure_library
 
 log = logging.getLogger("instructo")
 
-_WAITABLE = {
-    "pickup_brick",
-    "drop_brick",
-    "move_hand",
-    "move_by_object",
-    "do_skill_from_library",
-    "stop",
-    "undo",
-}
-_STRICTABLE = _WAITABLE - {"stop"}
+#: Commands that take ``wait=``; all but stop also take ``strict=``.
+WAITABLE = frozenset(
+    {
+        "pickup_brick",
+        "drop_brick",
+        "move_hand",
+        "move_by_object",
+        "do_skill_from_library",
+        "stop",
+        "undo",
+    }
+)
+STRICTABLE = WAITABLE - {"stop"}
+#: Commands that write a Tasked event, so that a retry with the same request id can find it.
+TASKED = WAITABLE | {"save_last_n_tasks"}
+
+# The request id of the command ``submit`` is running, taken by the first Tasked event it writes.
+_request_id: ContextVar[str | None] = ContextVar("instructo_request_id", default=None)
 
 STILL_QUEUED_HINT_S = 15.0
 
@@ -64,10 +75,12 @@ class Session:
         meshcat: bool = False,
         agent: str | None = None,
         source: str = "python",
+        echo: bool = True,
     ) -> None:
         self.data_dir = Path(data_dir) if data_dir is not None else default_data_dir()
         self.frames_dir = self.data_dir / "frames"
         self.source = source
+        self.echo = echo  # show_last_n_tasks prints its table (a service turns this off)
         self._closed = False
         self.robot: Robot | None = None
         self.controller: Any = None
@@ -153,7 +166,7 @@ class Session:
         colors = {o.name: o.color for o in self.catalog.objects.values()}
         skill = skill_from_tasks(name, tasks, self.library, colors=colors)
         stored = self.store.add_skill(skill)
-        self.library[stored.name] = stored
+        self.library = {**self.library, stored.name: stored}  # a new dict: other threads may be reading
         steps = len(stored.children)
         record = self._record_meta(
             instruction,
@@ -179,7 +192,8 @@ class Session:
             for t in tasks
         ]
         table = Table(rows, ["seq", "time", "signature", "status", "duration", "reason"])
-        print(format_rows(rows, table.columns))
+        if self.echo:
+            print(format_rows(rows, table.columns))
         self._record_meta(instruction, f"showed {len(rows)} tasks")
         return table
 
@@ -197,17 +211,41 @@ class Session:
         """Run instructions given as text (parsed, never executed as Python); one result per call.
 
         Everything is parsed and checked before the first call runs."""
-        calls = parse_instructions(text)
-        results = []
-        for call in calls:
-            method = getattr(self, call.name)
-            arguments = call.bound()
-            if call.name in _WAITABLE:
-                arguments |= {"wait": wait}
-            if call.name in _STRICTABLE:
-                arguments |= {"strict": strict}
-            results.append(method(**arguments))
-        return results
+        return execute_text(self, text, wait=wait, strict=strict)
+
+    def submit(
+        self,
+        name: str,
+        arguments: Mapping[str, Any] | None = None,
+        *,
+        wait: bool = True,
+        strict: bool = False,
+        request_id: str | None = None,
+    ) -> Any:
+        """Run one command by name with its arguments by name (what ``execute`` and the service use).
+
+        ``wait`` and ``strict`` go to the commands that take them. With ``request_id`` a retry is
+        safe: if a task with that id exists, its result is returned and nothing new is written."""
+        if name not in COMMANDS:
+            raise ValidationError(f"unknown command {name!r}; allowed: {allowed_commands()}")
+        if arguments is not None and not isinstance(arguments, Mapping):
+            raise ValidationError(f"the arguments of {name} must be a mapping by name, got {type(arguments).__name__}")
+        bound = Call(name, (), dict(arguments or {})).bound()
+        if request_id is not None and name in TASKED:
+            existing = self.store.task_by_request(request_id)
+            if existing is not None:
+                if wait and name in WAITABLE:
+                    return self._wait(existing.element_id, None, strict and name in STRICTABLE)
+                return TaskResult.from_record(existing, self.frames_dir)
+        if name in WAITABLE:
+            bound["wait"] = wait
+        if name in STRICTABLE:
+            bound["strict"] = strict
+        token = _request_id.set(request_id)
+        try:
+            return getattr(self, name)(**bound)
+        finally:
+            _request_id.reset(token)
 
     # --- looking -----------------------------------------------------------------------------
 
@@ -326,7 +364,8 @@ class Session:
                 instruction.params,
                 instruction.objects,
                 source=self.source,
-            )
+            ),
+            request_id=_take_request_id(),
         )
         if not wait:
             return TaskResult.from_record(task, self.frames_dir)
@@ -373,7 +412,8 @@ class Session:
                 source=self.source,
                 status=TaskStatus.SUCCEEDED,
                 reason=reason,
-            )
+            ),
+            request_id=_take_request_id(),
         )
         return TaskResult.from_record(task, self.frames_dir)
 
@@ -403,6 +443,21 @@ class Session:
         if isinstance(robot, str):
             raise ValidationError(f"robot must be 'twin', a Robot object or None, not {robot!r}")
         return robot
+
+
+def execute_text(session: Any, text: str, *, wait: bool = True, strict: bool = False) -> list[Any]:
+    """Parse ``text`` (never executed as Python), then submit each call to ``session`` in turn.
+
+    Shared by the local Session and the remote one, so that both read text the same way."""
+    calls = parse_instructions(text)
+    return [session.submit(call.name, call.bound(), wait=wait, strict=strict) for call in calls]
+
+
+def _take_request_id() -> str | None:
+    """The running ``submit``'s request id, once: a stop sent while waiting must not reuse it."""
+    request_id = _request_id.get()
+    _request_id.set(None)
+    return request_id
 
 
 def _object_record(spec: Any) -> ObjectRecord:

@@ -78,6 +78,11 @@ def parse(text: str) -> list[Call]:
         raise ValidationError(
             f"not a valid instruction ({exc.msg}); write calls like pickup_brick('red', offset=3)"
         ) from None
+    except (ValueError, RecursionError, MemoryError):  # null bytes, or nesting too deep to parse
+        raise ValidationError(
+            "not a valid instruction (too deeply nested, or not plain text); "
+            "write calls like pickup_brick('red', offset=3)"
+        ) from None
     calls = [_call(statement) for statement in tree.body]
     if not calls:
         raise ValidationError(f"no instruction found; allowed: {allowed()}")
@@ -109,12 +114,18 @@ def _literal(node: ast.expr) -> Any:
     try:
         value = ast.literal_eval(node)
     except (ValueError, TypeError, SyntaxError, MemoryError, RecursionError):
-        raise _refuse(
-            f"arguments must be literals (numbers, strings, lists, dicts), not {ast.unparse(node)[:60]!r}"
-        ) from None
+        raise _refuse(f"arguments must be literals (numbers, strings, lists, dicts), not {_source(node)}") from None
     if isinstance(value, set | bytes | complex) or _has(value, (set, bytes, complex)):
         raise _refuse("arguments must be numbers, strings, lists or dicts")
     return value
+
+
+def _source(node: ast.expr) -> str:
+    """The start of an argument's source, for a message (a deeply nested one cannot be unparsed)."""
+    try:
+        return repr(ast.unparse(node)[:60])
+    except (RecursionError, MemoryError, ValueError):
+        return "an expression nested too deeply to show"
 
 
 def _has(value: Any, kinds: tuple[type, ...]) -> bool:

@@ -33,6 +33,7 @@ INDEXES = (
     ("Tasked", "element_id"),
     ("Tasked", "seq"),
     ("Tasked", "request_id"),
+    ("Tasked", "updated"),
     ("Observed", "element_id"),
 )
 
@@ -192,6 +193,15 @@ OPTIONAL MATCH (t)-[r:ACTS_ON]->(o:Object)
 OPTIONAL MATCH (o)-[:LATEST]->(oo:Observed)
 RETURN properties(t), properties(a), properties(ao), properties(s),
        collect([r.role, properties(o), properties(oo)])
+"""
+
+# Tasks written or changed at or after $since (epoch s), oldest change first: what a watcher polls.
+TASKS_CHANGED = """
+MATCH (t:Tasked)
+WHERE t.updated >= $since
+RETURN properties(t)
+ORDER BY t.updated, t.element_id
+LIMIT $limit
 """
 
 COUNT_TASKS = "MATCH (t:Tasked) RETURN count(t)"

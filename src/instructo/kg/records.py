@@ -139,6 +139,7 @@ class TaskRecord:
     finished: float | None = None
     result: Mapping[str, Any] = field(default_factory=dict)
     name: str = "Tasked"
+    updated: float | None = None  # UNIX epoch, s, of the last write (the writer's clock)
 
     @property
     def duration(self) -> float | None:

@@ -216,6 +216,7 @@ class GraphStore:
             "source": _name(request.source, "source"),
             "timestamp": now,
             "time_iso": iso_time(now),
+            "updated": now,
             "request_id": request_id,
         }
         if request.status.terminal:
@@ -254,6 +255,11 @@ class GraphStore:
             raise ValidationError(f"no task with element id {element_id}")
         return _task(rows[0][0])
 
+    def task_by_request(self, request_id: str) -> TaskRecord | None:
+        """The task an ``insert_task(..., request_id=...)`` made, if any."""
+        rows = self._backend.query(cypher.FIND_TASK_BY_REQUEST, {"request_id": _name(request_id, "request id")}).rows
+        return _task(rows[0][0]) if rows else None
+
     def task_by_seq(self, seq: int) -> TaskRecord:
         rows = self._backend.query(cypher.GET_TASK_BY_SEQ, {"seq": _int(seq, "task number")}).rows
         if not rows:
@@ -276,6 +282,16 @@ class GraphStore:
             "limit": _int(limit, "limit"),
         }
         return [_task(row[0]) for row in self._backend.query(cypher.POLL_TASKS, params).rows]
+
+    def tasks_changed(self, since: float, *, limit: int = 1000) -> list[TaskRecord]:
+        """Tasks written or changed at or after ``since`` (epoch s, the writer's clock), oldest first.
+
+        A watcher polls this with a little overlap and drops what it has seen: a change made on
+        another machine with a slower clock, or committed just after a poll, is still found."""
+        if isinstance(since, bool) or not isinstance(since, int | float) or not math.isfinite(since):
+            raise ValidationError(f"since must be a finite number of epoch seconds, got {since!r}")
+        params = {"since": float(since), "limit": _int(limit, "limit")}
+        return [_task(row[0]) for row in self._backend.query(cypher.TASKS_CHANGED, params).rows]
 
     def update_task(
         self,
@@ -556,6 +572,7 @@ def _task(p: Mapping[str, Any]) -> TaskRecord:
         started=p.get("started"),
         finished=p.get("finished"),
         result=json.loads(p.get("result_json", "{}")),
+        updated=p.get("updated", p["timestamp"]),
     )
 
 
