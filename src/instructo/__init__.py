@@ -8,7 +8,8 @@
     do_skill_from_library('PileBrickOnBrick', {'red': 'green', 'blue': 'yellow'})
     show_last_n_tasks(10)
 
-The same commands are methods of ``Session``.
+The same commands are methods of ``Session``; ``connect(url, token)`` gives them for a robot
+that ``instructo serve`` runs elsewhere (``from instructo.remote import *``: the bare functions).
 """
 
 from instructo.api import (
@@ -31,10 +32,12 @@ from instructo.errors import (
     GraphUnavailableError,
     InstructoError,
     RobotError,
+    ServiceError,
     SkillError,
     TaskFailedError,
     ValidationError,
 )
+from instructo.remote import connect
 
 __version__ = "0.1.0"
 
@@ -44,11 +47,13 @@ __all__ = [
     "GraphUnavailableError",
     "InstructoError",
     "RobotError",
+    "ServiceError",
     "Session",
     "SkillError",
     "TaskFailedError",
     "TaskResult",
     "ValidationError",
+    "connect",
     "do_skill_from_library",
     "drop_brick",
     "move_by_object",

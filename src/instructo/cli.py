@@ -1,4 +1,4 @@
-"""The ``instructo`` command: ``instructo graph QUERY`` now; demo and serve join it later.
+"""The ``instructo`` command: ``instructo graph QUERY`` and ``instructo serve``.
 
 Only instructo's own errors are caught, and printed plainly with exit code 2.
 """
@@ -44,6 +44,25 @@ def build_parser() -> argparse.ArgumentParser:
     graph.add_argument("--json", action="store_true", help="print rows as JSON lines")
     _graph_location_arguments(graph)
     graph.set_defaults(run=_run_graph)
+
+    serve = commands.add_parser(
+        "serve",
+        help="run the robot side (graph, twin, task controller) behind an HTTP and WebSocket service",
+        description="Serve the robot for remote programming: a web page at /, an HTTP + WebSocket API, "
+        "and the Python client instructo.connect(url, token). Binds 127.0.0.1 unless --host says otherwise.",
+    )
+    serve.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1; 0.0.0.0 opens it)")
+    serve.add_argument("--port", type=int, default=8765, help="port (default 8765; 0 picks a free one)")
+    serve.add_argument("--token", help="the token every request needs (default: made once, kept in the data folder)")
+    serve.add_argument(
+        "--realtime", type=float, metavar="RATE", help="pace the twin to RATE x real time (default: as fast as it can)"
+    )
+    serve.add_argument(
+        "--meshcat", action="store_true", help="start the 3-D Meshcat view (on localhost) and link it from the page"
+    )
+    serve.add_argument("--scene", help="a scene YAML file for the twin (default: the paper's scene)")
+    _graph_location_arguments(serve)
+    serve.set_defaults(run=_run_serve)
     return parser
 
 
@@ -71,6 +90,25 @@ def _run_graph(args: argparse.Namespace) -> int:
             print(json.dumps(dict(zip(result.columns, row, strict=False)), default=str))
     else:
         print(format_table(result.columns, result.rows))
+    return 0
+
+
+def _run_serve(args: argparse.Namespace) -> int:
+    import logging
+
+    from instructo.server import serve
+
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    serve(
+        host=args.host,
+        port=args.port,
+        data_dir=args.data_dir,
+        token=args.token,
+        graph=args.graph,
+        realtime=args.realtime,
+        meshcat=args.meshcat,
+        scene=args.scene,
+    )
     return 0
 
 

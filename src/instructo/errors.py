@@ -6,7 +6,8 @@
     │   └── GraphUnavailableError  no graph server could be reached (the message says where we looked)
     ├── RobotError                 the robot (or its twin) could not be built, started or commanded
     ├── SkillError                 a skill could not be set up from its data (the task fails with this reason)
-    └── TaskFailedError            a task did not succeed and the caller asked for strict=True
+    ├── TaskFailedError            a task did not succeed and the caller asked for strict=True
+    └── ServiceError               the remote service (instructo serve) could not be reached or refused us
 
 Foreign errors (redis, Drake, OS) are translated at the boundary with ``raise ... from exc``.
 """
@@ -45,3 +46,11 @@ class TaskFailedError(InstructoError):
         super().__init__(message)
         self.status = status
         self.reason = reason
+
+
+class ServiceError(InstructoError):
+    """The remote programming service could not be reached, refused the token, or failed a request."""
+
+    def __init__(self, message: str, *, status_code: int | None = None) -> None:
+        super().__init__(message)
+        self.status_code = status_code

@@ -36,15 +36,20 @@ def close_default_session() -> None:
             _session = None
 
 
-def _on_default(name: str) -> Callable[..., Any]:
-    method = getattr(Session, name)
+def forwarder(cls: type, name: str, get: Callable[[], Any]) -> Callable[..., Any]:
+    """A bare function calling method ``name`` of the object ``get()`` returns (its help is the method's)."""
+    method = getattr(cls, name)
 
     @functools.wraps(method)
     def call(*args: Any, **kwargs: Any) -> Any:
-        return getattr(default_session(), name)(*args, **kwargs)
+        return getattr(get(), name)(*args, **kwargs)
 
     call.__wrapped__ = method  # type: ignore[attr-defined]
     return call
+
+
+def _on_default(name: str) -> Callable[..., Any]:
+    return forwarder(Session, name, default_session)
 
 
 pickup_brick = _on_default("pickup_brick")

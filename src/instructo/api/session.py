@@ -417,8 +417,8 @@ class Session:
         )
         return TaskResult.from_record(task, self.frames_dir)
 
-    def _refresh_library(self, name: str | None = None) -> None:
-        if name is None or name not in self.library:
+    def _refresh_library(self, name: Any = None) -> None:
+        if not isinstance(name, str) or name not in self.library:
             self.library = {s.name: s for s in self.store.library()}
 
     def _only_agent(self) -> str:

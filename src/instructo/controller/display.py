@@ -1,6 +1,8 @@
-"""The tree, shown: ASCII and Graphviz dot renderings with each node's current status."""
+"""The tree, shown: ASCII, Graphviz dot, and nested plain data, with each node's current status."""
 
 from __future__ import annotations
+
+from typing import Any
 
 import py_trees
 from py_trees.common import Status
@@ -31,3 +33,26 @@ def dot_tree(root: py_trees.behaviour.Behaviour) -> str:
         node.set("color", STATUS_COLOURS[behaviour.status])
         node.set("penwidth", "3" if behaviour.status == Status.RUNNING else "1")
     return str(graph.to_string())
+
+
+def tree_nodes(root: py_trees.behaviour.Behaviour) -> dict[str, Any]:
+    """The tree as nested dicts: name, kind (selector, sequence, decorator, ...), status, message, children."""
+    return {
+        "name": root.name,
+        "kind": _kind(root),
+        "status": root.status.value,
+        "message": root.feedback_message or "",
+        "children": [tree_nodes(child) for child in root.children],
+    }
+
+
+def _kind(behaviour: py_trees.behaviour.Behaviour) -> str:
+    if isinstance(behaviour, py_trees.composites.Selector):
+        return "selector"
+    if isinstance(behaviour, py_trees.composites.Sequence):
+        return "sequence"
+    if isinstance(behaviour, py_trees.composites.Parallel):
+        return "parallel"
+    if isinstance(behaviour, py_trees.decorators.Decorator):
+        return "decorator"
+    return "behaviour"

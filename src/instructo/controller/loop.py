@@ -169,6 +169,10 @@ class TaskController:
         with self._lock:
             return display.dot_tree(self.tree.root)
 
+    def tree_nodes(self) -> dict[str, Any]:
+        with self._lock:
+            return display.tree_nodes(self.tree.root)
+
     # --- the loop ---------------------------------------------------------------------------
 
     def _run(self) -> None:

@@ -1,0 +1,246 @@
+"""The service's JSON: request bodies (documentation; instructo validates the values itself) and replies.
+
+Instruction bodies declare their types for the OpenAPI document, but accept any JSON value, so
+that a wrong one gets instructo's own message (the one a local Session gives, naming what is
+allowed) rather than a schema validator's.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, WithJsonSchema
+
+from instructo.kg.records import ObservationRecord, TaskContext, TaskRecord
+
+Text = Annotated[Any, WithJsonSchema({"type": "string"})]
+Number = Annotated[Any, WithJsonSchema({"type": "number"})]
+Count = Annotated[Any, WithJsonSchema({"type": "integer", "minimum": 1})]
+Vector3 = Annotated[Any, WithJsonSchema({"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3})]
+Mapping = Annotated[Any, WithJsonSchema({"type": "object", "additionalProperties": {"type": "string"}})]
+
+
+class _Arguments(BaseModel):
+    # Unknown names pass through, so instructo's own message names the command's arguments.
+    model_config = ConfigDict(extra="allow")
+
+
+class PickupBrick(_Arguments):
+    obj: Text = Field(description="the brick's name or color", examples=["red"])
+    offset: Number = Field(3, description="cm above the brick's key point to approach from and rise to")
+
+
+class DropBrick(_Arguments):
+    orientation: Vector3 = Field(default_factory=lambda: [0, 0, 0], description="degrees, roll-pitch-yaw")
+    offset: Number = Field(3, description="cm to lower the brick before releasing it")
+
+
+class MoveHand(_Arguments):
+    orientation: Vector3 = Field(default_factory=lambda: [0, 0, 0], description="degrees, roll-pitch-yaw")
+    translation: Vector3 = Field(default_factory=lambda: [0, 0, 0], description="cm, world x forward, y left, z up")
+
+
+class MoveByObject(_Arguments):
+    obj: Text = Field(description="the reference object's name or color", examples=["blue"])
+    translation: Vector3 = Field(default_factory=lambda: [0, 0, 0], description="cm from its key point")
+
+
+class DoSkillFromLibrary(_Arguments):
+    name: Text = Field(description="a saved skill", examples=["AlignBrick"])
+    mapping: Mapping = Field(None, description="objects to substitute, {old: new}, by name or color")
+
+
+class SaveLastNTasks(_Arguments):
+    name: Text = Field(description="the new skill's name", examples=["AlignBrick"])
+    n: Count = Field(description="how many of the last robot tasks it is made of")
+
+
+class ShowLastNTasks(_Arguments):
+    n: Count = Field(10, description="how many tasks")
+
+
+class Instructions(_Arguments):
+    text: Text = Field(
+        description="calls of the commands with literal arguments, one per line or separated by ';' "
+        "(parsed, never executed as Python)",
+        examples=["pickup_brick('red', offset=3)"],
+    )
+
+
+Status = Literal["queued", "running", "succeeded", "failed", "stopped"]
+
+
+class TaskOut(BaseModel):
+    """A Tasked event as the service shows it."""
+
+    seq: int
+    element_id: int
+    signature: str
+    skill: str
+    status: Status
+    reason: str
+    duration: float | None = Field(description="s, wall clock, from start to finish")
+    timestamp: float = Field(description="when the graph received it, UNIX epoch s")
+    started: float | None
+    finished: float | None
+    updated: float | None = Field(description="the last change, UNIX epoch s: a stream cursor")
+    source: str
+    objects: list[tuple[str, str]] = Field(description="(role, object) pairs")
+    frame_url: str | None = Field(description="the camera frame after the task, if one was saved")
+    steps: list[dict[str, Any]]
+    details: dict[str, Any]
+
+
+class TableOut(BaseModel):
+    columns: list[str]
+    rows: list[dict[str, Any]]
+
+
+class ResultOut(BaseModel):
+    """One instruction's result: a task, a table (show_last_n_tasks, skills) or the scene (state)."""
+
+    kind: Literal["task", "table", "state"]
+    task: TaskOut | None = None
+    table: TableOut | None = None
+    state: dict[str, Any] | None = None
+
+
+class ExecuteOut(BaseModel):
+    results: list[ResultOut]
+
+
+class ErrorOut(BaseModel):
+    error: str = Field(description="the kind of error, e.g. ValidationError")
+    message: str = Field(description="what went wrong, in words")
+    queued: list[TaskOut] = Field(default_factory=list, description="tasks queued before a refused instruction")
+
+
+class CommandInfo(BaseModel):
+    name: str
+    params: list[str]
+    signature: str
+    doc: str
+
+
+class InfoOut(BaseModel):
+    version: str
+    agent: str
+    graph: str
+    robot: str | None = Field(description="the robot's kind, or None if a controller elsewhere runs the tasks")
+    controller: bool
+    meshcat_url: str | None
+    commands: list[CommandInfo]
+    server_time: float
+
+
+class ObservationOut(BaseModel):
+    entity: str
+    timestamp: float
+    robot_time: float
+    translation: list[float] = Field(description="m, world frame")
+    orientation: list[float] = Field(description="quaternion x, y, z, w")
+    suction: bool | None = None
+    held: bool | None = None
+    held_object: str | None = None
+
+
+class ContextObjectOut(BaseModel):
+    role: str
+    name: str
+    color: str
+    size: list[float]
+    latest: ObservationOut | None
+
+
+class ContextOut(BaseModel):
+    task: TaskOut
+    agent: str
+    agent_latest: ObservationOut | None
+    skill: dict[str, Any]
+    objects: list[ContextObjectOut]
+
+
+class TreeNode(BaseModel):
+    name: str
+    kind: str = Field(description="selector, sequence, parallel, decorator or behaviour")
+    status: str = Field(description="SUCCESS, FAILURE, RUNNING or INVALID (not ticked since the last reset)")
+    message: str
+    children: list[TreeNode]
+
+
+class TreeOut(BaseModel):
+    ascii: str
+    dot: str
+    nodes: TreeNode
+    running_task: int | None = Field(description="element id of the running task")
+    running_signature: str | None
+    step: int
+    steps: int
+    queued: int
+    ticks: int
+    alive: bool
+
+
+# --- from records ------------------------------------------------------------------------------
+
+
+def task_out(task: TaskRecord, frames_dir: Path | None) -> TaskOut:
+    frame = task.result.get("frame")
+    has_frame = bool(frame) and frames_dir is not None and (frames_dir / str(frame)).is_file()
+    return TaskOut(
+        seq=task.seq,
+        element_id=task.element_id,
+        signature=task.signature,
+        skill=task.skill,
+        status=task.status.value,
+        reason=task.reason,
+        duration=task.duration,
+        timestamp=task.timestamp,
+        started=task.started,
+        finished=task.finished,
+        updated=task.updated,
+        source=task.source,
+        objects=[(role, name) for role, name in task.objects],
+        frame_url=f"/api/tasks/{task.seq}/frame" if has_frame else None,
+        steps=[dict(s) for s in task.result.get("steps", ())],
+        details={k: v for k, v in task.result.items() if k not in ("frame", "steps")},
+    )
+
+
+def observation_out(observation: ObservationRecord) -> ObservationOut:
+    return ObservationOut(
+        entity=observation.entity,
+        timestamp=observation.timestamp,
+        robot_time=observation.robot_time,
+        translation=list(observation.translation),
+        orientation=list(observation.orientation),
+        suction=observation.suction,
+        held=observation.held,
+        held_object=observation.held_object,
+    )
+
+
+def context_out(context: TaskContext, frames_dir: Path | None) -> ContextOut:
+    skill = context.skill
+    return ContextOut(
+        task=task_out(context.task, frames_dir),
+        agent=context.agent.name,
+        agent_latest=observation_out(context.agent_latest) if context.agent_latest else None,
+        skill={
+            "name": skill.name,
+            "kind": skill.kind.value,
+            "signature": skill.signature,
+            "description": skill.description,
+        },
+        objects=[
+            ContextObjectOut(
+                role=o.role,
+                name=o.record.name,
+                color=o.record.color,
+                size=list(o.record.size),
+                latest=observation_out(o.latest) if o.latest else None,
+            )
+            for o in context.objects
+        ],
+    )

@@ -1,0 +1,108 @@
+"""``serve()``: the robot side in one process: graph, twin, task controller, and the HTTP service."""
+
+from __future__ import annotations
+
+import ipaddress
+import logging
+import socket
+import sys
+from pathlib import Path
+from typing import Any, TextIO
+
+from instructo.api.session import Session
+from instructo.errors import ValidationError
+from instructo.kg.connect import default_data_dir
+from instructo.server.auth import TOKEN_FILE, load_or_create_token
+
+log = logging.getLogger("instructo.server")
+
+DEFAULT_HOST = "127.0.0.1"
+DEFAULT_PORT = 8765
+
+
+def serve(
+    *,
+    host: str = DEFAULT_HOST,
+    port: int = DEFAULT_PORT,
+    data_dir: str | Path | None = None,
+    token: str | None = None,
+    graph: str | None = None,
+    robot: Any = "twin",
+    realtime: float | None = None,
+    meshcat: bool = False,
+    scene: str | Path | None = None,
+    out: TextIO | None = None,
+) -> None:
+    """Run the service until interrupted (Ctrl-C or SIGTERM), then close the session.
+
+    Binds ``host`` (loopback by default: ``0.0.0.0`` opens it to the network, deliberately).
+    ``port`` 0 picks a free one; the address is printed either way."""
+    out = out or sys.stdout
+    import uvicorn
+
+    from instructo.server.app import create_app
+
+    data = Path(data_dir) if data_dir is not None else default_data_dir()
+    given = token is not None
+    token, created = load_or_create_token(data, token)
+    listener = _bind(host, port)
+    try:
+        session = Session(
+            data, graph, robot=robot, realtime=realtime, meshcat=meshcat, scene=scene, source="service", echo=False
+        )
+    except BaseException:
+        listener.close()
+        raise
+    try:
+        app = create_app(session, token=token)
+        bound_port = listener.getsockname()[1]
+        origin = (
+            "given with --token" if given else f"{'new, ' if created else ''}kept in {data / TOKEN_FILE} (mode 0600)"
+        )
+        _banner(out, session, host, bound_port, token, origin)
+        config = uvicorn.Config(app, log_level="warning", access_log=False, lifespan="on", ws_ping_interval=20)
+        uvicorn.Server(config).run(sockets=[listener])
+    finally:
+        listener.close()
+        session.close()
+
+
+def _bind(host: str, port: int) -> socket.socket:
+    if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
+        raise ValidationError(f"port must be a number from 0 to 65535, got {port!r}")
+    try:
+        family = socket.AF_INET6 if ":" in host else socket.AF_INET
+        listener = socket.socket(family, socket.SOCK_STREAM)
+        listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        listener.bind((host, port))
+        listener.listen(128)
+    except OSError as exc:
+        raise ValidationError(f"cannot listen on {host}:{port}: {exc.strerror or exc}") from None
+    listener.set_inheritable(True)
+    return listener
+
+
+def _banner(out: TextIO, session: Session, host: str, port: int, token: str, origin: str) -> None:
+    shown = f"[{host}]" if ":" in host else host
+    base = f"http://{shown}:{port}"
+    robot = type(session.robot).__name__ if session.robot is not None else "no robot here"
+    lines = [
+        f"instructo serves {session.agent} ({robot}) on {base}/, graph {session.store.location}",
+        f"  page:    {base}/?token={token}",
+        f"  python:  instructo.connect({base!r}, token={token!r})",
+        f"  token:   {origin}",
+    ]
+    if session.meshcat_url:
+        lines.append(f"  3-D:     {session.meshcat_url}")
+    if not _is_loopback(host):
+        lines.append(
+            f"  warning: listening on {host}: anyone who can reach this machine and has the token can move the robot"
+        )
+    print("\n".join(lines), file=out, flush=True)
+
+
+def _is_loopback(host: str) -> bool:
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return host == "localhost"

@@ -1,0 +1,50 @@
+"""What every endpoint of one service shares: the session, the graph watcher, and how records look as JSON."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from starlette.requests import HTTPConnection
+
+from instructo.api.results import TaskResult
+from instructo.api.session import Session
+from instructo.kg.records import ObservationRecord, TaskRecord
+from instructo.server import schemas
+from instructo.server.watcher import GraphWatcher
+
+
+@dataclass
+class ServiceState:
+    session: Session
+    poll_interval: float = 0.1
+    watcher: GraphWatcher = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.watcher = GraphWatcher(
+            self.session.store,
+            task_event=self.task_event,
+            observation_event=self.observation_event,
+            interval=self.poll_interval,
+        )
+
+    def task_json(self, task: TaskRecord) -> dict[str, Any]:
+        return schemas.task_out(task, self.session.frames_dir).model_dump(mode="json")
+
+    def task_event(self, task: TaskRecord) -> dict[str, Any]:
+        return {"type": "task", "task": self.task_json(task)}
+
+    def observation_event(self, observation: ObservationRecord) -> dict[str, Any]:
+        return {"type": "observation", "observation": schemas.observation_out(observation).model_dump(mode="json")}
+
+    def task_out(self, task: TaskRecord | TaskResult) -> schemas.TaskOut:
+        """A task as JSON; a TaskResult is read again from the graph, for the whole record."""
+        record = self.session.store.task(task.element_id) if isinstance(task, TaskResult) else task
+        return schemas.task_out(record, self.session.frames_dir)
+
+
+def service(request: HTTPConnection) -> ServiceState:
+    """The endpoint dependency: this app's ServiceState."""
+    state = request.app.state.service
+    assert isinstance(state, ServiceState)
+    return state

@@ -1,0 +1,174 @@
+"""The endpoints that look: the service, task history and context, frames, skills, scene, tree.
+
+They read the graph (in worker threads); only the behaviour tree comes from this process's own
+controller, which is where it lives.
+"""
+
+from __future__ import annotations
+
+import inspect
+import re
+import time
+from pathlib import Path
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Depends, HTTPException, Query
+from fastapi import Path as PathParam
+from fastapi.responses import FileResponse
+from starlette.concurrency import run_in_threadpool
+
+import instructo
+from instructo.api.session import Session
+from instructo.api.text import COMMANDS
+from instructo.errors import RobotError, ValidationError
+from instructo.kg.records import TaskRecord
+from instructo.server import schemas
+from instructo.server.instructions import ERRORS, MAX_WAIT, table_out
+from instructo.server.state import ServiceState, service
+
+Service = Annotated[ServiceState, Depends(service)]
+Seq = Annotated[
+    int, PathParam(ge=1, le=2**53, description="the task's number, 1, 2, 3, ... in the order the graph got them")
+]
+_FRAME_NAME = re.compile(r"task-\d{6,}\.png")
+PNG = {200: {"content": {"image/png": {}}, "description": "a PNG image"}}
+
+router = APIRouter(prefix="/api", tags=["looking"], responses=ERRORS)
+
+
+@router.get("/info", response_model=schemas.InfoOut)
+async def info(state: Service) -> schemas.InfoOut:
+    """Which robot, which graph, which commands: what the page and clients show first."""
+    session = state.session
+    return schemas.InfoOut(
+        version=instructo.__version__,
+        agent=session.agent,
+        graph=session.store.location,
+        robot=type(session.robot).__name__ if session.robot is not None else None,
+        controller=session.controller is not None,
+        meshcat_url=session.meshcat_url,
+        commands=[_command_info(name) for name in COMMANDS],
+        server_time=time.time(),
+    )
+
+
+@router.get("/tasks", response_model=list[schemas.TaskOut])
+async def tasks(
+    state: Service,
+    n: Annotated[int, Query(ge=1, le=1000, description="how many of the newest tasks")] = 50,
+    include_meta: Annotated[bool, Query(description="include show/save/stop/undo instructions")] = True,
+) -> list[schemas.TaskOut]:
+    """The task history, oldest first (writes nothing, unlike the show_last_n_tasks instruction)."""
+    records = await run_in_threadpool(state.session.store.last_tasks, n, include_meta=include_meta)
+    return [state.task_out(t) for t in records]
+
+
+@router.get("/tasks/{seq}", response_model=schemas.TaskOut)
+async def task(
+    seq: Seq,
+    state: Service,
+    wait: Annotated[float, Query(ge=0, le=MAX_WAIT, description="seconds to wait for the task to end")] = 0,
+) -> schemas.TaskOut:
+    """One task by its number; with ``wait``, once it has ended (or when the wait is over)."""
+    record = await _task(state, seq)
+    if wait > 0 and not record.status.terminal:
+        record = await state.watcher.wait_until_done(record.element_id, wait)
+    return state.task_out(record)
+
+
+@router.get("/tasks/{seq}/context", response_model=schemas.ContextOut)
+async def task_context(seq: Seq, state: Service) -> schemas.ContextOut:
+    """The task with its agent, skill and objects, each with its latest observation (by graph traversal)."""
+    record = await _task(state, seq)
+    context = await run_in_threadpool(state.session.store.task_context, record.element_id)
+    return schemas.context_out(context, state.session.frames_dir)
+
+
+@router.get("/tasks/{seq}/frame", response_class=FileResponse, responses=PNG)
+async def task_frame(seq: Seq, state: Service) -> FileResponse:
+    """The camera frame saved after the task."""
+    record = await _task(state, seq)
+    path = _frame_path(state, record)
+    if path is None:
+        raise HTTPException(404, f"task #{seq} has no camera frame (yet)")
+    return FileResponse(path, media_type="image/png", headers={"Cache-Control": "private, max-age=86400"})
+
+
+@router.get("/frame", response_class=FileResponse, responses=PNG)
+async def latest_frame(state: Service) -> FileResponse:
+    """The newest camera frame: the one after the last robot task that saved one."""
+    recent = await run_in_threadpool(state.session.store.last_tasks, 50, include_meta=False)
+    for record in reversed(recent):
+        path = _frame_path(state, record)
+        if path is not None:
+            return FileResponse(
+                path, media_type="image/png", headers={"Cache-Control": "no-store", "X-Task-Seq": str(record.seq)}
+            )
+    raise HTTPException(404, "no camera frame yet: run a robot instruction first")
+
+
+@router.get("/skills", response_model=schemas.TableOut)
+async def skills(state: Service) -> schemas.TableOut:
+    """The skill library with signatures: built-in composite skills, saved skills, meta and control instructions."""
+    return table_out(await run_in_threadpool(state.session.skills))
+
+
+@router.get("/state", response_model=dict[str, Any])
+async def scene_state(state: Service) -> dict[str, Any]:
+    """The robot and every object as plain data (m, world frame; quaternions x, y, z, w)."""
+    return await run_in_threadpool(state.session.state)
+
+
+@router.get("/tree", response_model=schemas.TreeOut, responses={409: {"model": schemas.ErrorOut}})
+async def tree(state: Service) -> schemas.TreeOut:
+    """The task controller's behaviour tree with each node's status, as text and as Graphviz dot."""
+    controller = state.session.controller
+    if controller is None:
+        raise RobotError("this service runs no controller (it serves a graph another process controls)")
+    # The controller's lock may be held for a whole control cycle: read it in a worker thread.
+    status, ascii_tree, dot, nodes = await run_in_threadpool(
+        lambda: (controller.status(), controller.tree_ascii(), controller.tree_dot(), controller.tree_nodes())
+    )
+    return schemas.TreeOut(
+        ascii=ascii_tree,
+        dot=dot,
+        nodes=schemas.TreeNode.model_validate(nodes),
+        running_task=status.running_task,
+        running_signature=status.running_signature,
+        step=status.step,
+        steps=status.steps,
+        queued=status.queued,
+        ticks=status.ticks,
+        alive=status.alive,
+    )
+
+
+async def _task(state: ServiceState, seq: int) -> TaskRecord:
+    try:
+        return await run_in_threadpool(state.session.store.task_by_seq, seq)
+    except ValidationError as exc:
+        raise HTTPException(404, str(exc)) from None
+
+
+def _frame_path(state: ServiceState, record: TaskRecord) -> Path | None:
+    name = record.result.get("frame")
+    if not isinstance(name, str) or not _FRAME_NAME.fullmatch(name):
+        return None  # none, or not a name the controller writes
+    path = state.session.frames_dir / name
+    return path if path.is_file() else None
+
+
+def _command_info(name: str) -> schemas.CommandInfo:
+    method = getattr(Session, name)
+    parameters = [
+        p
+        for p in inspect.signature(method).parameters.values()
+        if p.name != "self" and p.kind is not inspect.Parameter.KEYWORD_ONLY
+    ]
+    shown = [p.name if p.default is inspect.Parameter.empty else f"{p.name}={_default(p.default)}" for p in parameters]
+    doc = (inspect.getdoc(method) or "").split("\n\n")[0].replace("\n", " ")
+    return schemas.CommandInfo(name=name, params=list(COMMANDS[name]), signature=f"{name}({', '.join(shown)})", doc=doc)
+
+
+def _default(value: Any) -> str:
+    return repr(list(value)) if isinstance(value, tuple) else repr(value)
