@@ -1,0 +1,91 @@
+"""The WebSocket stream, fed by polling the graph: every client sees every task; a client that
+disconnects resumes where it left off and loses nothing."""
+
+from __future__ import annotations
+
+import json
+import time
+from typing import Any
+
+import httpx
+import websockets.sync.client
+
+from instructo.kg.records import TaskRequest
+
+from .running import ThreadService
+
+
+def connect(service: ThreadService, since: float | None = None) -> Any:
+    url = service.url.replace("http", "ws") + "/api/stream"
+    if since is not None:
+        url += f"?since={since}"
+    return websockets.sync.client.connect(url, additional_headers={"Authorization": f"Bearer {service.token}"})
+
+
+def events_until(ws: Any, done, timeout: float = 10.0) -> list[dict]:
+    events, deadline = [], time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        event = json.loads(ws.recv(timeout=max(0.01, deadline - time.monotonic())))
+        events.append(event)
+        if done(events):
+            return events
+    raise AssertionError(f"the stream did not deliver in {timeout} s: {events}")
+
+
+def statuses(events: list[dict], seq: int) -> list[str]:
+    return [e["task"]["status"] for e in events if e["type"] == "task" and e["task"]["seq"] == seq]
+
+
+def test_every_client_sees_every_status_change_in_order(fake_service: ThreadService, api: httpx.Client):
+    with connect(fake_service) as first, connect(fake_service) as second:
+        assert json.loads(first.recv(timeout=5))["type"] == "hello"
+        assert json.loads(second.recv(timeout=5))["type"] == "hello"
+        task = api.post("/api/commands/move_hand", json={"translation": [0, 0, 2]}).json()
+        for ws in (first, second):
+            events = events_until(ws, lambda ev: "succeeded" in statuses(ev, task["seq"]))
+            seen = statuses(events, task["seq"])
+            assert seen[-1] == "succeeded" and seen == sorted(seen, key=["queued", "running", "succeeded"].index)
+            done = [e for e in events if e["type"] == "task" and e["task"]["status"] == "succeeded"][-1]["task"]
+            assert done["frame_url"] == f"/api/tasks/{task['seq']}/frame"
+
+
+def test_tasks_written_by_another_process_reach_the_stream_through_the_graph(fake_service: ThreadService):
+    session = fake_service.session
+    with connect(fake_service) as ws:
+        ws.recv(timeout=5)
+        record = session.store.insert_task(  # as any other graph client would: the graph is the only way in
+            TaskRequest(
+                "move_hand",
+                "move_hand(translation=[0, 0, 1])",
+                session.agent,
+                {"orientation": [0, 0, 0], "translation": [0, 0, 0.01]},
+                source="elsewhere",
+            )
+        )
+        events = events_until(ws, lambda ev: "succeeded" in statuses(ev, record.seq))
+        sources = {e["task"]["source"] for e in events if e["type"] == "task" and e["task"]["seq"] == record.seq}
+        assert sources == {"elsewhere"}
+
+
+def test_a_client_that_reconnects_with_its_cursor_gets_what_it_missed(fake_service: ThreadService, api: httpx.Client):
+    with connect(fake_service) as ws:
+        cursor = json.loads(ws.recv(timeout=5))["cursor"]
+    missed = api.post("/api/commands/move_hand", params={"wait": 10}, json={"translation": [0, 0, 1]}).json()
+    with connect(fake_service, since=cursor) as ws:
+        events = events_until(ws, lambda ev: "succeeded" in statuses(ev, missed["seq"]))
+        assert events[0]["type"] == "hello"
+        assert statuses(events, missed["seq"]) == ["succeeded"]  # its state now, once
+
+
+def test_observations_are_streamed_when_they_change(fake_service: ThreadService):
+    from instructo.kg.records import ObservationRecord
+
+    store = fake_service.session.store
+    with connect(fake_service) as ws:
+        ws.recv(timeout=5)
+        store.write_observations(
+            [ObservationRecord("red", time.time(), 1.0, (0.5, 0.1, 0.025), (0, 0, 0, 1), held=False)]
+        )
+        events = events_until(ws, lambda ev: any(e["type"] == "observation" for e in ev))
+        observation = next(e["observation"] for e in events if e["type"] == "observation")
+        assert observation["entity"] == "red" and observation["translation"] == [0.5, 0.1, 0.025]
