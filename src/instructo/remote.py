@@ -228,7 +228,7 @@ class RemoteSession:
         return self._wait(result.seq, timeout, strict)
 
     def tree(self) -> str:
-        """The controller's behaviour tree with each node's status (local sessions)."""
+        """The service's behaviour tree with each node's status."""
         ascii_tree: str = self._request("GET", "/api/tree").json()["ascii"]
         return ascii_tree
 
