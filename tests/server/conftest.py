@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator
 from pathlib import Path
 
+import httpx
 import pytest
 
 from instructo.api.session import Session
 
 from ..fakes import FakeRobot
-from .running import ThreadService
+from .running import TOKEN, ProcessService, ThreadService, serve_command, stop_graph_server
 
 OBJECTS = {"red": (0.55, 0.2, 0.025), "blue": (0.55, -0.2, 0.025), "yellow": (0.38, 0.2, 0.05)}
 
@@ -42,5 +44,38 @@ def fake_robot(fake_session: Session) -> FakeRobot:
     return robot
 
 
-def data_dir_of(service: ThreadService) -> Path:
-    return service.session.data_dir
+def twin_available() -> bool:
+    try:
+        import instructo.robot.twin.twin  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def need_twin() -> None:
+    if not twin_available():
+        pytest.skip("needs the Drake twin (src/instructo/robot/twin), not merged on this branch yet")
+
+
+def twin_env() -> dict[str, str]:
+    """The converted Panda model is shared with the twin's own tests (default cache), not redone per data folder."""
+    return {"INSTRUCTO_CACHE": os.environ.get("INSTRUCTO_CACHE") or str(Path.home() / ".cache" / "instructo")}
+
+
+@pytest.fixture(scope="session")
+def twin_service(tmp_path_factory: pytest.TempPathFactory) -> Iterator[ProcessService]:
+    """``instructo serve`` on the Drake twin, in a process of its own, for the whole test session."""
+    need_twin()
+    data = tmp_path_factory.mktemp("service")
+    service = ProcessService(serve_command(data, "--token", TOKEN), data, env=twin_env()).start()
+    try:
+        yield service
+    finally:
+        service.stop()
+        stop_graph_server(data)
+
+
+@pytest.fixture
+def twin_api(twin_service: ProcessService) -> Iterator[httpx.Client]:
+    with twin_service.client() as client:
+        yield client

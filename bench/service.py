@@ -1,0 +1,210 @@
+"""Service benchmark: many remote clients queueing instructions at once on the Drake twin.
+
+Starts ``instructo serve`` (the real twin) in a temporary folder; 20 clients (threads, one HTTP
+connection each) send 10 instructions each without waiting, while another client reads the task
+history every 50 ms. Then it waits for the queue to drain and checks the graph: every
+acknowledged task is there once, each client's tasks have increasing numbers and ran in that
+order. Prints one JSON object: counts, acknowledgement latency and history latency (p50/p95/max
+in ms), and how long the queue took to run.
+
+The instructions are moves of a fraction of a millimetre (distinct, so each is recognisable):
+within the controller's tolerance, each succeeds at its first tick, so the figures are the
+service's and the graph's, not the arm's travel time.
+
+    python bench/service.py [--clients 20] [--each 10] [--url URL --token T]
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import os
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import uuid
+from pathlib import Path
+from typing import Any
+
+import httpx
+
+_BANNER = re.compile(r"page:\s+(http://\S+?)/\?token=(\S+)")
+
+
+def instruction(client: int, index: int) -> dict[str, Any]:
+    """A move well inside the tolerance (< 0.3 mm), unique to (client, index)."""
+    return {"translation": [round(0.001 * (client + 1), 3), round(0.001 * (index + 1), 3), 0]}
+
+
+def signature(client: int, index: int) -> str:
+    x, y, z = instruction(client, index)["translation"]
+    return f"move_hand(orientation=[0, 0, 0], translation=[{x}, {y}, {z}])"
+
+
+def milliseconds(samples: list[float]) -> dict[str, float]:
+    ms = sorted(s * 1000 for s in samples) or [0.0]
+    return {
+        "p50": round(statistics.median(ms), 2),
+        "p95": round(ms[int(0.95 * (len(ms) - 1))], 2),
+        "max": round(ms[-1], 2),
+        "n": len(samples),
+    }
+
+
+def run_clients(url: str, token: str, clients: int = 20, each: int = 10, timeout: float = 300.0) -> dict[str, Any]:
+    """The scenario; returns the figures (see the module docstring)."""
+    headers = {"Authorization": f"Bearer {token}"}
+    acks: dict[int, list[int]] = {c: [] for c in range(clients)}
+    ack_times: list[float] = []
+    history_times: list[float] = []
+    errors: list[str] = []
+    sending = threading.Event()
+    start = threading.Barrier(clients + 1)
+
+    def send(client: int) -> None:
+        with httpx.Client(base_url=url, headers=headers, timeout=30) as http:
+            start.wait()
+            for index in range(each):
+                began = time.perf_counter()
+                response = http.post(
+                    "/api/commands/move_hand",
+                    json=instruction(client, index),
+                    headers={"Idempotency-Key": f"bench-{run}-{client}-{index}"},
+                )
+                ack_times.append(time.perf_counter() - began)
+                if response.status_code != 200:
+                    errors.append(f"client {client} #{index}: {response.status_code} {response.text[:200]}")
+                    continue
+                acks[client].append(response.json()["seq"])
+
+    def read_history() -> None:
+        with httpx.Client(base_url=url, headers=headers, timeout=30) as http:
+            while sending.is_set():
+                began = time.perf_counter()
+                response = http.get("/api/tasks", params={"n": 50})
+                history_times.append(time.perf_counter() - began)
+                if response.status_code != 200:
+                    errors.append(f"history: {response.status_code}")
+                time.sleep(0.05)
+
+    run = uuid.uuid4().hex[:8]
+    with httpx.Client(base_url=url, headers=headers, timeout=30) as http:
+        before = http.get("/api/tasks", params={"n": 1}).json()
+        first_seq = before[-1]["seq"] + 1 if before else 1
+        sending.set()
+        reader = threading.Thread(target=read_history, daemon=True)
+        reader.start()
+        senders = [threading.Thread(target=send, args=(c,), daemon=True) for c in range(clients)]
+        for thread in senders:
+            thread.start()
+        start.wait()
+        began = time.perf_counter()
+        for thread in senders:
+            thread.join()
+        sent_s = time.perf_counter() - began
+        last = max((seq for seqs in acks.values() for seq in seqs), default=first_seq)
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if http.get(f"/api/tasks/{last}", params={"wait": 20}).json()["status"] in (
+                "succeeded",
+                "failed",
+                "stopped",
+            ):
+                break
+        drained_s = time.perf_counter() - began
+        sending.clear()
+        reader.join()
+        tasks = http.get("/api/tasks", params={"n": min(1000, clients * each + 50)}).json()
+
+    by_seq = {t["seq"]: t for t in tasks if t["seq"] >= first_seq}
+    acked = [seq for seqs in acks.values() for seq in seqs]
+    lost = [seq for seq in acked if seq not in by_seq]
+    signatures = [t["signature"] for t in by_seq.values()]
+    expected = {signature(c, i) for c in range(clients) for i in range(each)}
+    order_kept = all(
+        seqs == sorted(seqs)
+        and [by_seq[s]["signature"] for s in seqs if s in by_seq] == [signature(c, i) for i in range(len(seqs))]
+        and all(
+            by_seq[a]["started"] is not None
+            and by_seq[b]["started"] is not None
+            and by_seq[a]["started"] < by_seq[b]["started"]
+            for a, b in itertools.pairwise(seqs)
+        )
+        for c, seqs in acks.items()
+    )
+    statuses: dict[str, int] = {}
+    for task in by_seq.values():
+        statuses[task["status"]] = statuses.get(task["status"], 0) + 1
+    return {
+        "clients": clients,
+        "instructions_each": each,
+        "acknowledged": len(acked),
+        "in_graph": len(by_seq),
+        "lost": len(lost),
+        "duplicated": len(signatures) - len(set(signatures)) + len(acked) - len(set(acked)),
+        "unexpected": len(set(signatures) - expected),
+        "order_kept_per_client": order_kept,
+        "statuses": statuses,
+        "errors": errors[:5],
+        "ack_latency_ms": milliseconds(ack_times),
+        "history_latency_ms": milliseconds(history_times),
+        "send_s": round(sent_s, 2),
+        "queue_drained_s": round(drained_s, 2),
+        "tasks_per_s": round(len(acked) / drained_s, 1) if drained_s else None,
+    }
+
+
+def start_service(data_dir: Path) -> tuple[subprocess.Popen[str], str, str]:
+    command = [sys.executable, "-m", "instructo.cli", "serve", "--port", "0", "--data-dir", str(data_dir)]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    assert process.stdout is not None
+    for line in process.stdout:
+        match = _BANNER.search(line)
+        if match:
+            threading.Thread(target=process.stdout.read, daemon=True).start()
+            return process, match.group(1), match.group(2)
+    raise SystemExit("instructo serve exited before it served")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--clients", type=int, default=20)
+    parser.add_argument("--each", type=int, default=10)
+    parser.add_argument("--url", help="an instructo service already running (default: start one on the twin)")
+    parser.add_argument("--token")
+    args = parser.parse_args()
+    if args.url:
+        print(
+            json.dumps(
+                run_clients(args.url, args.token or os.environ.get("INSTRUCTO_TOKEN", ""), args.clients, args.each),
+                indent=2,
+            )
+        )
+        return
+    with tempfile.TemporaryDirectory(prefix="instructo-bench-") as data_dir:
+        print("starting instructo serve on the twin ...", file=sys.stderr)
+        began = time.perf_counter()
+        process, url, token = start_service(Path(data_dir))
+        try:
+            with httpx.Client(base_url=url, headers={"Authorization": f"Bearer {token}"}) as http:
+                while True:
+                    try:
+                        if http.get("/api/info").status_code == 200:
+                            break
+                    except httpx.TransportError:
+                        time.sleep(0.05)
+            report = {"service_start_s": round(time.perf_counter() - began, 2)}
+            report |= run_clients(url, token, args.clients, args.each)
+        finally:
+            process.terminate()
+            process.wait(60)
+    print(json.dumps(report, indent=2))
+
+
+if __name__ == "__main__":
+    main()
