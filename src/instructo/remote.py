@@ -33,9 +33,7 @@ from urllib.parse import urlsplit
 
 from instructo.api.default import forwarder
 from instructo.api.results import Table, TaskResult, format_rows
-from instructo.api.session import STRICTABLE, WAITABLE, execute_text
-from instructo.api.text import COMMANDS, Call
-from instructo.api.text import allowed as allowed_commands
+from instructo.api.session import STRICTABLE, WAITABLE, bind_arguments, execute_text
 from instructo.errors import (
     GraphError,
     GraphUnavailableError,
@@ -184,11 +182,7 @@ class RemoteSession:
 
         ``wait`` and ``strict`` go to the commands that take them. With ``request_id`` a retry is
         safe: if a task with that id exists, its result is returned and nothing new is written."""
-        if name not in COMMANDS:
-            raise ValidationError(f"unknown command {name!r}; allowed: {allowed_commands()}")
-        if arguments is not None and not isinstance(arguments, Mapping):
-            raise ValidationError(f"the arguments of {name} must be a mapping by name, got {type(arguments).__name__}")
-        bound = Call(name, (), dict(arguments or {})).bound()
+        bound = bind_arguments(type(self), name, arguments)
         if name == "skills":
             return self.skills()
         if name == "state":

@@ -113,3 +113,17 @@ def test_save_refuses_more_tasks_than_the_history_has(session: Session):
     with pytest.raises(ValidationError, match="holds only 1 robot tasks; cannot save 2"):
         session.save_last_n_tasks("Two", 2)
     assert session.store.skill("Two") is None
+
+
+def test_submit_runs_a_command_by_name_and_a_retried_request_id_writes_once(session: Session):
+    first = session.submit("move_hand", {"translation": [0, 0, 5]}, request_id="once")
+    again = session.submit("move_hand", {"translation": [0, 0, 5]}, request_id="once")
+    assert first.ok and again.seq == first.seq and session.store.count_tasks() == 1
+    saved = session.submit("save_last_n_tasks", {"name": "Up", "n": 1}, request_id="save-once")
+    assert session.submit("save_last_n_tasks", {"name": "Up", "n": 1}, request_id="save-once").seq == saved.seq
+    with pytest.raises(ValidationError, match="pickup_brick needs obj; call it like pickup_brick\\(obj, offset\\)"):
+        session.submit("pickup_brick", {"offset": 3})
+    with pytest.raises(ValidationError, match="unknown command 'fly'"):
+        session.submit("fly")
+    with pytest.raises(ValidationError, match="must be a mapping by name"):
+        session.submit("pickup_brick", ["red"])

@@ -87,6 +87,7 @@ def test_stop_interrupts_the_running_task_and_cancels_the_queue(graph: GraphStor
     stop = graph.insert_task(request("stop", "stop()"))
     controller.cycle()  # within one tick
     assert graph.task(running.element_id).status is TaskStatus.STOPPED
+    assert graph.task(running.element_id).result["steps"] == []  # the one step was cut short: none finished
     assert goal.cancel_requested and robot.stops >= 1
     assert graph.task(queued.element_id).status is TaskStatus.STOPPED
     stop_done = graph.task(stop.element_id)

@@ -62,6 +62,7 @@ class ProcessService:
         self.process: subprocess.Popen[str] | None = None
         self.url = self.token = ""
         self.output: list[str] = []
+        self._drainer: threading.Thread | None = None
 
     def start(self, timeout: float = 120.0) -> ProcessService:
         self.output = []
@@ -78,12 +79,14 @@ class ProcessService:
         while time.monotonic() < deadline:
             line = self.process.stdout.readline()
             if not line:
+                self._reap()
                 raise RuntimeError("the service exited while starting:\n" + "".join(self.output))
             self.output.append(line)
             match = _URL.search(line)
             if match:
                 self.url, self.token = match.group(1), match.group(2)
-                threading.Thread(target=self._drain, daemon=True).start()
+                self._drainer = threading.Thread(target=self._drain, daemon=True)
+                self._drainer.start()
                 self._wait_until_answering(deadline)
                 return self
         raise RuntimeError("the service did not start in time:\n" + "".join(self.output))
@@ -113,7 +116,7 @@ class ProcessService:
         """SIGKILL: no clean-up of any kind."""
         assert self.process is not None
         self.process.send_signal(signal.SIGKILL)
-        self.process.wait(10)
+        self._reap()
 
     def stop(self) -> None:
         """SIGTERM, as Ctrl-C or a service manager would: the service shuts down cleanly."""
@@ -123,7 +126,17 @@ class ProcessService:
                 self.process.wait(30)
             except subprocess.TimeoutExpired:
                 self.process.kill()
-                self.process.wait(10)
+        self._reap()
+
+    def _reap(self) -> None:
+        if self.process is None:
+            return
+        self.process.wait(30)
+        if self._drainer is not None:
+            self._drainer.join(10)
+            self._drainer = None
+        if self.process.stdout is not None:
+            self.process.stdout.close()
 
 
 def serve_command(data_dir: Path, *extra: str) -> list[str]:

@@ -8,6 +8,7 @@ process) runs its tasks.
 
 from __future__ import annotations
 
+import inspect
 import logging
 import os
 import time
@@ -226,11 +227,7 @@ class Session:
 
         ``wait`` and ``strict`` go to the commands that take them. With ``request_id`` a retry is
         safe: if a task with that id exists, its result is returned and nothing new is written."""
-        if name not in COMMANDS:
-            raise ValidationError(f"unknown command {name!r}; allowed: {allowed_commands()}")
-        if arguments is not None and not isinstance(arguments, Mapping):
-            raise ValidationError(f"the arguments of {name} must be a mapping by name, got {type(arguments).__name__}")
-        bound = Call(name, (), dict(arguments or {})).bound()
+        bound = bind_arguments(type(self), name, arguments)
         if request_id is not None and name in TASKED:
             existing = self.store.task_by_request(request_id)
             if existing is not None:
@@ -451,6 +448,20 @@ def execute_text(session: Any, text: str, *, wait: bool = True, strict: bool = F
     Shared by the local Session and the remote one, so that both read text the same way."""
     calls = parse_instructions(text)
     return [session.submit(call.name, call.bound(), wait=wait, strict=strict) for call in calls]
+
+
+def bind_arguments(cls: type, name: str, arguments: Any) -> dict[str, Any]:
+    """``arguments`` of command ``name`` by parameter name, checked: no unknown or missing ones."""
+    if name not in COMMANDS:
+        raise ValidationError(f"unknown command {name!r}; allowed: {allowed_commands()}")
+    if arguments is not None and not isinstance(arguments, Mapping):
+        raise ValidationError(f"the arguments of {name} must be a mapping by name, got {type(arguments).__name__}")
+    bound = Call(name, (), dict(arguments or {})).bound()
+    parameters = inspect.signature(getattr(cls, name)).parameters
+    missing = [p for p in COMMANDS[name] if p not in bound and parameters[p].default is inspect.Parameter.empty]
+    if missing:
+        raise ValidationError(f"{name} needs {', '.join(missing)}; call it like {name}({', '.join(COMMANDS[name])})")
+    return bound
 
 
 def _take_request_id() -> str | None:

@@ -289,8 +289,10 @@ class TaskController:
 
     def _interrupt(self, status: TaskStatus, reason: str) -> None:
         """End the running task early: cancel its goal and hold the robot still."""
+        execution = self.tree.current.execution
         self.tree.reset()
         self.robot.stop()
+        self.tree.current.execution = execution  # its finished steps go on the record
         self._finish(status, reason)
 
     def _finish(self, status: TaskStatus, reason: str, extra: dict[str, Any] | None = None) -> None:
