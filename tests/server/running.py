@@ -24,13 +24,20 @@ TOKEN = "test-token-0123456789abcdef"
 _URL = re.compile(r"page:\s+(http://\S+?)/\?token=(\S+)")
 
 
+def _bind() -> socket.socket:
+    """A loopback listener; ``bind_listener`` of the service says why the protocol is spelled out."""
+    from instructo.server.service import bind_listener
+
+    return bind_listener("127.0.0.1", 0)
+
+
 class ThreadService:
     """``create_app(session)`` served by uvicorn on a free loopback port, in a thread."""
 
     def __init__(self, session: Session, token: str = TOKEN) -> None:
         self.session, self.token = session, token
         self.app = create_app(session, token=token, poll_interval=0.05)
-        self._socket = socket.create_server(("127.0.0.1", 0))
+        self._socket = _bind()
         self.url = f"http://127.0.0.1:{self._socket.getsockname()[1]}"
         self._server = uvicorn.Server(uvicorn.Config(self.app, log_level="warning", lifespan="on"))
         self._thread = threading.Thread(target=self._server.run, kwargs={"sockets": [self._socket]}, daemon=True)

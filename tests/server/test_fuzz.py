@@ -236,24 +236,27 @@ def test_malformed_bodies_for_every_instruction_in_the_openapi_document(baseline
     for path, operation in operations:
         ref = operation["requestBody"]["content"]["application/json"]["schema"]["$ref"]
         properties = list(schemas[ref.rsplit("/", 1)[-1]]["properties"])
+        refuses_bad_bodies(baseline, path, properties)()
 
-        @settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
-        @given(body=bad_bodies(properties))
-        def check(body: Any, path: str = path) -> None:
-            assert_refused(baseline.post(path, content=json.dumps(body), headers={"Content-Type": "application/json"}))
 
-        check()
+def refuses_bad_bodies(client: httpx.Client, path: str, properties: list[str]):
+    @settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
+    @given(body=bad_bodies(properties))
+    def check(body: Any) -> None:
+        assert_refused(client.post(path, content=json.dumps(body), headers={"Content-Type": "application/json"}))
+
+    return check
 
 
 @pytest.mark.parametrize(
     "content, content_type, status",
     [
-        (b"\xff\xfe\x00 not utf-8", "application/json", 422),
+        (b"\xff\xfe\x00 not utf-8", "application/json", 400),
         (b"text", "text/plain", 422),
         (b"", "application/json", 422),
         (b'{"text": "stop()"' + b" " * 70_000 + b"}", "application/json", 413),
-        (b"[" * 5000 + b"]" * 5000, "application/json", 422),
-        (b'{"text": ' + b"[" * 20_000 + b"]" * 20_000 + b"}", "application/json", 422),
+        (b"[" * 5000 + b"]" * 5000, "application/json", 400),
+        (b'{"text": ' + b"[" * 20_000 + b"]" * 20_000 + b"}", "application/json", 400),
         (b'{"text": NaN}', "application/json", 400),
     ],
 )

@@ -77,6 +77,8 @@ def install(app: FastAPI) -> None:
     async def http_error(request: Request, exc: Exception) -> JSONResponse:
         assert isinstance(exc, HTTPException)
         message = exc.detail if isinstance(exc.detail, str) else str(exc.detail)
+        if message == "There was an error parsing the body":  # FastAPI's words for undecodable JSON
+            message = "the request body is not JSON that can be read (not UTF-8, or nested too deeply)"
         return JSONResponse(
             {"error": _http_error_name(exc.status_code), "message": message},
             status_code=exc.status_code,

@@ -45,7 +45,7 @@ def serve(
     data = Path(data_dir) if data_dir is not None else default_data_dir()
     given = token is not None
     token, created = load_or_create_token(data, token)
-    listener = _bind(host, port)
+    listener = bind_listener(host, port)
     try:
         session = Session(
             data, graph, robot=robot, realtime=realtime, meshcat=meshcat, scene=scene, source="service", echo=False
@@ -67,12 +67,15 @@ def serve(
         session.close()
 
 
-def _bind(host: str, port: int) -> socket.socket:
+def bind_listener(host: str, port: int) -> socket.socket:
+    """A listening TCP socket on ``host:port`` for uvicorn."""
     if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
         raise ValidationError(f"port must be a number from 0 to 65535, got {port!r}")
     try:
         family = socket.AF_INET6 if ":" in host else socket.AF_INET
-        listener = socket.socket(family, socket.SOCK_STREAM)
+        # proto IPPROTO_TCP, not 0: asyncio only sets TCP_NODELAY on the connections of a socket
+        # that says it is TCP, and without it every answer waits ~40 ms for a delayed ACK.
+        listener = socket.socket(family, socket.SOCK_STREAM, socket.IPPROTO_TCP)
         listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         listener.bind((host, port))
         listener.listen(128)
