@@ -5,8 +5,9 @@
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
-# Debian packages instructo needs: headless OpenGL (EGL, Mesa) for the twin's camera.
-DEB_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1
+# Debian packages instructo needs: headless OpenGL (EGL, Mesa) for the twin's camera; chromium for
+# the web page's browser tests (Playwright drives this system browser, it downloads none).
+DEB_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1 chromium
 
 .PHONY: demo test lint bench system-deps clean
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import os
 from collections.abc import Iterator
 from pathlib import Path
@@ -45,11 +46,9 @@ def fake_robot(fake_session: Session) -> FakeRobot:
 
 
 def twin_available() -> bool:
-    try:
-        import instructo.robot.twin.twin  # noqa: F401
-    except ImportError:
-        return False
-    return True
+    """Whether the twin's code is on this branch (looked up, not imported: a twin that is there but
+    fails to import must fail these tests, not skip them)."""
+    return importlib.util.find_spec("instructo.robot.twin.twin") is not None
 
 
 def need_twin() -> None:
