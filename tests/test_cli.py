@@ -39,3 +39,10 @@ def test_unreachable_graph_is_reported_plainly(capsys: pytest.CaptureFixture[str
 def test_format_table_aligns_columns():
     table = format_table(["a", "long name"], [[1, "x"], [2.5, {"k": 1}]])
     assert table.splitlines() == ["a    long name", "---  ---------", "1    x", '2.5  {"k": 1}', "(2 rows)"]
+
+
+def test_serve_refuses_a_bad_port_or_token_plainly(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    assert main(["serve", "--data-dir", str(tmp_path), "--port", "70000"]) == 2
+    assert capsys.readouterr().err.startswith("instructo: port must be a number from 0 to 65535, got 70000")
+    assert main(["serve", "--data-dir", str(tmp_path), "--token", "short"]) == 2
+    assert "a service token must be at least 16 printable characters" in capsys.readouterr().err

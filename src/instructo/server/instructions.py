@@ -76,9 +76,8 @@ async def finished(state: ServiceState, result: TaskResult, wait: float) -> sche
     return await run_in_threadpool(state.task_out, result)
 
 
-def result_out(state: ServiceState, result: Any) -> schemas.ResultOut:
-    if isinstance(result, TaskResult):
-        return schemas.ResultOut(kind="task", task=state.task_out(result))
+def result_out(result: Any) -> schemas.ResultOut:
+    """A result that is not a task: a table (show_last_n_tasks, skills) or the scene (state)."""
     if isinstance(result, Table):
         return schemas.ResultOut(kind="table", table=table_out(result))
     return schemas.ResultOut(kind="state", state=result)
@@ -172,5 +171,5 @@ async def execute(body: schemas.Instructions, state: Service, wait: Wait = 0, ke
             task = await finished(state, result, max(0.0, deadline - time.monotonic()) if wait > 0 else 0)
             out.append(schemas.ResultOut(kind="task", task=task))
         else:
-            out.append(result_out(state, result))
+            out.append(result_out(result))
     return schemas.ExecuteOut(results=out)
