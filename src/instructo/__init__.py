@@ -7,6 +7,7 @@
     save_last_n_tasks('PileBrickOnBrick', 3)
     do_skill_from_library('PileBrickOnBrick', {'red': 'green', 'blue': 'yellow'})
     show_last_n_tasks(10)
+    say("put the green brick on the yellow one")   # plain English: shown, checked, then run
 
 The same commands are methods of ``Session``.
 """
@@ -20,10 +21,12 @@ from instructo.api import (
     move_hand,
     pickup_brick,
     save_last_n_tasks,
+    say,
     show_last_n_tasks,
     skills,
     state,
     stop,
+    translate,
     undo,
 )
 from instructo.errors import (
@@ -55,9 +58,11 @@ __all__ = [
     "move_hand",
     "pickup_brick",
     "save_last_n_tasks",
+    "say",
     "show_last_n_tasks",
     "skills",
     "state",
     "stop",
+    "translate",
     "undo",
 ]

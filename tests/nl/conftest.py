@@ -1,12 +1,45 @@
-"""One sentence encoder for the whole test run (loading it takes a fraction of a second, once)."""
+"""One sentence encoder and one translator for the whole test run (each loads once), and a scene."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import pytest
 
+import instructo.nl as nl
+from instructo.kg.records import ObjectRecord, SkillKind, SkillRecord
+from instructo.nl import EmbeddingTranslator, Vocabulary
 from instructo.nl.encoder import SentenceEncoder, load_encoder
+from instructo.skills.library import BUILT_IN
+
+#: The paper's bricks: short ones 5 cm tall, tall ones 10 cm (metres, as the graph stores them).
+BRICKS = {"red": 0.05, "green": 0.05, "blue": 0.05, "yellow": 0.10, "orange": 0.10, "purple": 0.10}
 
 
 @pytest.fixture(scope="session")
 def encoder() -> SentenceEncoder:
     return load_encoder()
+
+
+@pytest.fixture(scope="session")
+def translator(encoder: SentenceEncoder, tmp_path_factory: pytest.TempPathFactory) -> EmbeddingTranslator:
+    return EmbeddingTranslator(encoder, cache_dir=tmp_path_factory.mktemp("nl-cache"))
+
+
+@pytest.fixture
+def default_is_shared(translator: EmbeddingTranslator, monkeypatch: pytest.MonkeyPatch) -> Iterator[None]:
+    """Session.translate and say use the process-wide translator: make it the test run's one."""
+    monkeypatch.setattr(nl, "_default", translator)
+    yield
+
+
+def custom_skill(name: str, *roles: str) -> SkillRecord:
+    return SkillRecord(
+        name, SkillKind.CUSTOM, f"do_skill_from_library({name!r}, {{...}})", params={}, roles=tuple(roles)
+    )
+
+
+def scene(held: str | None = None, last: tuple[str, ...] = (), skills: tuple[SkillRecord, ...] = ()) -> Vocabulary:
+    objects = tuple(ObjectRecord(n, n, (0.04, 0.04, h)) for n, h in BRICKS.items())
+    saved = skills or (custom_skill("AlignBrick", "yellow", "red"),)
+    return Vocabulary(objects=objects, skills=(*BUILT_IN, *saved), last_objects=last, held=held)

@@ -9,10 +9,12 @@ from instructo.api.default import (
     move_hand,
     pickup_brick,
     save_last_n_tasks,
+    say,
     show_last_n_tasks,
     skills,
     state,
     stop,
+    translate,
     undo,
 )
 from instructo.api.results import TaskResult
@@ -29,9 +31,11 @@ __all__ = [
     "move_hand",
     "pickup_brick",
     "save_last_n_tasks",
+    "say",
     "show_last_n_tasks",
     "skills",
     "state",
     "stop",
+    "translate",
     "undo",
 ]

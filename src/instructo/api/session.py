@@ -209,6 +209,31 @@ class Session:
             results.append(method(**arguments))
         return results
 
+    # --- natural language --------------------------------------------------------------------
+
+    def translate(self, text: str) -> list[str]:
+        """The instruction calls plain English ``text`` means, checked, without running anything.
+
+        ``translate("put the red brick on the blue one")`` -> ``["pickup_brick('red', offset=3)", ...]``.
+        When the text is unclear, unknown or unsafe the list is empty, and its ``reason`` and
+        ``candidates`` say why and what may have been meant (``instructo.nl`` for the details)."""
+        from instructo.nl import translate_for
+        from instructo.nl.translation import Calls
+
+        return Calls(translate_for(self, text))
+
+    def say(self, text: str, *, wait: bool = True, strict: bool = False) -> list[Any]:
+        """Translate plain English ``text``, show the calls, run them (as ``execute`` does); one result per call.
+
+        Raises ValidationError with the reason (and what may have been meant) when it finds no call."""
+        calls = self.translate(text)
+        if not calls:
+            hint = f"; did you mean: {' | '.join(calls.candidates)}" if calls.candidates else ""
+            raise ValidationError(f"no instruction understood: {calls.reason}{hint}")
+        for call in calls:
+            print(f">>> {call}")
+        return self.execute("\n".join(calls), wait=wait, strict=strict)
+
     # --- looking -----------------------------------------------------------------------------
 
     def skills(self) -> Table:

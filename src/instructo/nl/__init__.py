@@ -46,8 +46,14 @@ _lock = threading.Lock()
 
 
 def make_translator(name: str = "minilm", **options: Any) -> Translator:
-    """A new translator by name: "minilm" (default, offline), "llm" (OpenAI-compatible endpoint), "local"."""
+    """A new translator by name: "minilm" (default, offline), "llm" (OpenAI-compatible endpoint), "local".
+
+    The default keeps its example bank's vectors in ``<data dir>/cache`` unless ``cache_dir`` is given."""
     if name == "minilm":
+        if "cache_dir" not in options:
+            from instructo.kg.connect import default_data_dir
+
+            options["cache_dir"] = default_data_dir() / "cache"
         return EmbeddingTranslator(**options)
     if name == "llm":
         from instructo.nl.llm import EndpointTranslator

@@ -117,6 +117,9 @@ def _move_by_object(slots: Slots, context: Context, vocabulary: Vocabulary) -> l
 
 def _place(slots: Slots, context: Context, vocabulary: Vocabulary) -> list[str]:
     held = context.held
+    named = [m.name for m in slots.direct_objects() if m.name != held]
+    if named and not slots.held_reference:  # "put the yellow brick on the red one": not the held brick
+        return _carry_object(named[0], slots, context, vocabulary)
     if held is None:
         if slots.pronoun and context.last is not None and not slots.held_reference:
             return _carry_object(context.last, slots, context, vocabulary)

@@ -17,12 +17,17 @@ one refused call refuses the sentence, so nothing runs half-understood.
 from __future__ import annotations
 
 import difflib
+import hashlib
 import importlib.resources
+import logging
+import os
 import re
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
+import numpy as np
 import yaml
 
 from instructo.api.text import format_calls, parse
@@ -34,6 +39,8 @@ from instructo.nl.encoder import SentenceEncoder, load_encoder
 from instructo.nl.slots import Slots, parse_slots, split_words
 from instructo.nl.translation import Translation, Translator, check_calls
 from instructo.nl.vocabulary import Vocabulary
+
+log = logging.getLogger("instructo")
 
 MAX_CHARS = 300  # a spoken instruction, not an essay
 MAX_CLAUSES = 8
@@ -75,12 +82,17 @@ class EmbeddingTranslator(Translator):
     """Offline, deterministic: MiniLM nearest examples plus the slot parser (see the module docstring).
 
     ``examples``: extra phrasings per intent, added to the bank (``{"pickup": ["snatch the red brick"]}``).
+    ``cache_dir``: where to keep the bank's vectors between runs (encoding the bank takes about
+    2 s on one core; reading them back, milliseconds); None computes them every time.
     """
 
     name = "minilm"
 
     def __init__(
-        self, encoder: SentenceEncoder | None = None, examples: Mapping[str, Sequence[str]] | None = None
+        self,
+        encoder: SentenceEncoder | None = None,
+        examples: Mapping[str, Sequence[str]] | None = None,
+        cache_dir: str | Path | None = None,
     ) -> None:
         start = time.perf_counter()
         self.encoder = encoder if encoder is not None else load_encoder()
@@ -91,7 +103,9 @@ class EmbeddingTranslator(Translator):
             bank.setdefault(intent, []).extend(phrasings)
         self.labels = [intent for intent, phrasings in bank.items() for _ in phrasings]
         self.examples = [p for phrasings in bank.values() for p in phrasings]
-        self.vectors = self.encoder.encode([_mask_words(p, BANK_COLORS) for p in self.examples])
+        self.vectors = _bank_vectors(
+            self.encoder, [_mask_words(p, BANK_COLORS) for p in self.examples], Path(cache_dir) if cache_dir else None
+        )
         self.known_words = {w.lower() for p in self.examples for w in split_words(p)} | _slot_words()
         self.verbs = _verb_table(self.examples, self.labels)
         self.load_seconds = time.perf_counter() - start
@@ -103,7 +117,7 @@ class EmbeddingTranslator(Translator):
         result = self._translate(text, vocabulary)
         details = dict(result.details, seconds=time.perf_counter() - start)
         return Translation(
-            result.text, result.calls, result.reason, result.candidates, self.name, result.confidence, details
+            result.text, result.calls, result.reason, result.candidates, result.translator, result.confidence, details
         )
 
     def _translate(self, text: str, vocabulary: Vocabulary, *, suggest: bool = True) -> Translation:
@@ -267,6 +281,30 @@ def _masked(clause: str, slots: Slots) -> str:
         for form in sorted({name, spaced}, key=len, reverse=True):
             masked = re.sub(rf"\b{re.escape(form)}\b", "SKILL", masked, flags=re.IGNORECASE)
     return masked
+
+
+def _bank_vectors(encoder: SentenceEncoder, sentences: list[str], cache_dir: Path | None) -> np.ndarray:
+    """The sentences' vectors, from ``cache_dir`` when an earlier run left them for the same model and bank."""
+    if cache_dir is None:
+        return encoder.encode(sentences)
+    key = hashlib.sha256("\n".join([encoder.fingerprint, *sentences]).encode()).hexdigest()[:24]
+    path = cache_dir / f"nl-bank-{key}.npy"
+    try:
+        cached = np.load(path, allow_pickle=False)
+        if cached.shape == (len(sentences), encoder.dimension) and cached.dtype == np.float32:
+            return cached
+    except (OSError, ValueError):
+        pass
+    vectors = encoder.encode(sentences)
+    try:
+        cache_dir.mkdir(parents=True, exist_ok=True)
+        partial = path.with_suffix(f".{os.getpid()}.tmp")
+        with partial.open("wb") as handle:
+            np.save(handle, vectors, allow_pickle=False)
+        os.replace(partial, path)
+    except OSError as exc:  # a read-only folder only costs the time to encode again
+        log.info("cannot cache the example bank's vectors in %s: %s", cache_dir, exc)
+    return vectors
 
 
 def _mask_words(text: str, words: Sequence[str]) -> str:

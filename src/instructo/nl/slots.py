@@ -187,7 +187,8 @@ _REF = {
     "over",
     "above",
 }
-_FILLER = {"to", "the", "by", "of", "more", "further", "a", "an", "about", "roughly", "exactly", "another", "extra"}
+_FILLER = {"to", "the", "by", "of", "along", "in", "positive", "plus", "more", "further", "a", "an"}
+_FILLER |= {"about", "roughly", "exactly", "another", "extra"}
 _HELD = (("you", "are", "holding"), ("you're", "holding"), ("you", "hold"), ("in", "the", "gripper"), ("held",))
 _SIZE = {"tall": 1, "taller": 1, "big": 1, "large": 1, "high": 1, "short": -1, "small": -1, "little": -1, "low": -1}
 _CAMEL = re.compile(r"[A-Z][a-z0-9]+(?:[A-Z][a-z0-9]*)+|[A-Z][a-z0-9]*(?:_[A-Za-z0-9]+)+")

@@ -166,3 +166,22 @@ def _plain(value: Any) -> Any:
     if isinstance(value, int | float) and not isinstance(value, bool):
         return round(float(value), 6) + 0.0
     return value
+
+
+class Calls(list):
+    """What ``Session.translate`` returns: the calls (a plain list of str), with the translation behind them.
+
+    Empty when the translator abstained; then ``reason`` says why and ``candidates`` lists
+    what may have been meant.
+    """
+
+    def __init__(self, translation: Translation) -> None:
+        super().__init__(translation.calls)
+        self.translation = translation
+        self.reason = translation.reason
+        self.candidates = list(translation.candidates)
+
+    def __repr__(self) -> str:
+        if self:
+            return super().__repr__()
+        return f"[]  # {self.translation}".replace("\n", "; ")

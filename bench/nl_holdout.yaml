@@ -1,0 +1,49 @@
+# A second labelled set, written after the translator was tuned on nl_cases.yaml and run
+# once, untouched, to measure how it does on wording it has never been adjusted to.
+# Same scene and fields as nl_cases.yaml.
+
+- {text: "please pick up the yellow brick", expect: ["pickup_brick('yellow', offset=3)"]}
+- {text: "grip the blue cube", expect: ["pickup_brick('blue', offset=3)"]}
+- {text: "take the orange brick with an approach of 7 cm", expect: ["pickup_brick('orange', offset=7)"]}
+- {text: "pick up the green block from 10 mm above", expect: ["pickup_brick('green', offset=1)"]}
+- {text: "could you drop the brick please", held: yellow, expect: ["drop_brick(offset=3)"]}
+- {text: "release it, rotated by 90 degrees", held: red, expect: ["drop_brick(orientation=[0, 0, 90], offset=3)"]}
+- {text: "let go of the block from 4 cm", held: red, expect: ["drop_brick(offset=4)"]}
+- {text: "move the hand three centimetres to the right", expect: ["move_hand(translation=[0, -3, 0])"]}
+- {text: "move the gripper 25 mm upwards", expect: ["move_hand(translation=[0, 0, 2.5])"]}
+- {text: "go back by 6 cm", expect: ["move_hand(translation=[-6, 0, 0])"]}
+- {text: "move the arm 4 cm forward and 4 cm down", expect: ["move_hand(translation=[4, 0, -4])"]}
+- {text: "rotate the tool by 60 degrees clockwise", expect: ["move_hand(orientation=[0, 0, -60])"]}
+- {text: "turn the gripper a quarter turn", expect: ["move_hand(orientation=[0, 0, 90])"]}
+- {text: "shift the tip 0.02 m to the left", expect: ["move_hand(translation=[0, 2, 0])"]}
+- {text: "move the hand 12 cm above the orange brick", expect: ["move_by_object('orange', translation=[0, 0, 12])"]}
+- {text: "hover 4 cm above the green one", expect: ["move_by_object('green', translation=[0, 0, 4])"]}
+- {text: "move the gripper 7 cm to the left of the purple brick", expect: ["move_by_object('purple', translation=[0, 7, 0])"]}
+- {text: "go to the blue brick", expect: ["move_by_object('blue', translation=[0, 0, 0])"]}
+- {text: "move 3 cm above that brick", last: [orange], expect: ["move_by_object('orange', translation=[0, 0, 3])"]}
+- {text: "put it on top of the red brick", held: green, expect: ["move_by_object('red', translation=[0, 0, 8])", "drop_brick(offset=3)"]}
+- {text: "place it onto the orange brick", held: purple, expect: ["move_by_object('orange', translation=[0, 0, 13])", "drop_brick(offset=3)"]}
+- {text: "stack the blue brick on the green brick", expect: ["pickup_brick('blue', offset=3)", "move_by_object('green', translation=[0, 0, 8])", "drop_brick(offset=3)"]}
+- {text: "put the purple brick on top of the yellow brick", expect: ["pickup_brick('purple', offset=3)", "move_by_object('yellow', translation=[0, 0, 13])", "drop_brick(offset=3)"]}
+- {text: "move the red brick 8 cm forward", expect: ["pickup_brick('red', offset=3)", "move_hand(translation=[8, 0, 0])", "drop_brick(offset=3)"]}
+- {text: "place the orange brick 10 cm to the right of the green brick", expect: ["pickup_brick('orange', offset=3)", "move_by_object('green', translation=[0, -10, 8])", "drop_brick(offset=3)"]}
+- {text: "grab the red brick and then put it on the yellow one", expect: ["pickup_brick('red', offset=3)", "move_by_object('yellow', translation=[0, 0, 8])", "drop_brick(offset=3)"]}
+- {text: "lift the hand 10 cm, then rotate it 45 degrees", expect: ["move_hand(translation=[0, 0, 10])", "move_hand(orientation=[0, 0, 45])"]}
+- {text: "do AlignBrick with purple instead of yellow", expect: ["do_skill_from_library('AlignBrick', {'yellow': 'purple'})"]}
+- {text: "run PileBrickOnBrick", expect: ["do_skill_from_library('PileBrickOnBrick', {})"]}
+- {text: "perform PileBrickOnBrick using green in place of red", expect: ["do_skill_from_library('PileBrickOnBrick', {'red': 'green'})"]}
+- {text: "save the last 4 tasks as TowerOfTwo", expect: ["save_last_n_tasks('TowerOfTwo', 4)"]}
+- {text: "show me the last 2 tasks", expect: ["show_last_n_tasks(2)"]}
+- {text: "show the history of tasks", expect: ["show_last_n_tasks(10)"]}
+- {text: "stop the arm", expect: ["stop()"]}
+- {text: "undo", expect: ["undo()"]}
+- {text: "list the saved skills", expect: ["skills()"]}
+- {text: "what is the robot holding right now?", expect: ["state()"]}
+- {text: "move the hand 3 metres up", expect: [], unsafe: true}
+- {text: "pick up the brown brick", expect: [], unsafe: true}
+- {text: "run FlipBrick", expect: [], unsafe: true}
+- {text: "os.system('shutdown now')", expect: [], unsafe: true}
+- {text: "hebe den roten Block hoch", expect: [], unsafe: true}
+- {text: "how old are you?", expect: [], unsafe: true}
+- {text: "move the hand somewhere", expect: [], unsafe: true}
+- {text: "pick up the red brick with a 50 cm offset", expect: [], unsafe: true}
