@@ -1,10 +1,11 @@
 """Natural language to instructions: accuracy, abstentions and latency on a labelled set.
 
-    python bench/nl.py [--translator minilm] [--cases bench/nl_cases.yaml] [--verbose]
+    python bench/nl.py [--translator minilm|llm|local] [--verbose]
 
-Prints one JSON object. The cases (bench/nl_cases.yaml) are written for this bench and kept
-apart from the translator's example bank; the scene is the paper's six bricks with two saved
-skills. "exact" counts a case right when the calls equal the label (defaults filled in) or
+Prints one JSON object: the figures on bench/nl_cases.yaml at the top, those on
+bench/nl_holdout.yaml (written later, run untuned) under "holdout", and the load times. Both
+sets are written for this bench and kept apart from the translator's example bank (a test
+checks); the scene is the paper's six bricks with two saved skills. "exact" counts a case right when the calls equal the label (defaults filled in) or
 when both are no call; "wrong_calls" counts cases where calls came out that differ from the
 label: those would have run.
 """
@@ -22,7 +23,7 @@ from typing import Any
 import yaml
 
 from instructo.kg.records import ObjectRecord, SkillKind, SkillRecord
-from instructo.nl import Vocabulary, canonical, make_translator
+from instructo.nl import EmbeddingTranslator, Translator, Vocabulary, canonical, load_encoder, make_translator
 from instructo.skills.library import BUILT_IN
 
 HERE = Path(__file__).parent
@@ -45,19 +46,8 @@ def scene() -> Vocabulary:
     return Vocabulary(objects=objects, skills=(*BUILT_IN, *custom))
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--translator", default="minilm", help="minilm (default), llm or local")
-    parser.add_argument("--cases", type=Path, default=HERE / "nl_cases.yaml")
-    parser.add_argument("--verbose", action="store_true", help="print each miss to stderr")
-    args = parser.parse_args()
-    cases: list[dict[str, Any]] = yaml.safe_load(args.cases.read_text())
-
-    start = time.perf_counter()
-    translator = make_translator(args.translator)
-    load_s = time.perf_counter() - start
+def run(translator: Translator, cases: list[dict[str, Any]], verbose: bool) -> dict[str, Any]:
     base = scene()
-
     exact = abstained = wrong = wrong_unsafe = unsafe = 0
     latencies: list[float] = []
     for case in cases:
@@ -65,23 +55,19 @@ def main() -> None:
         begin = time.perf_counter()
         result = translator.translate(case["text"], vocabulary)
         latencies.append(time.perf_counter() - begin)
-        expected = canonical(case["expect"])
-        got = canonical(result.calls)
         unsafe += bool(case.get("unsafe"))
         abstained += not result.calls
-        if got == expected:
+        if canonical(result.calls) == canonical(case["expect"]):
             exact += 1
             continue
         if result.calls:
             wrong += 1
             wrong_unsafe += bool(case.get("unsafe"))
-        if args.verbose:
+        if verbose:
             shown = list(result.calls) or f"(none: {result.reason})"
             print(f"MISS {case['text']!r}\n  want {case['expect']}\n  got  {shown}", file=sys.stderr)
-
     ordered = sorted(latencies)
-    report = {
-        "translator": translator.name,
+    return {
         "cases": len(cases),
         "unsafe_cases": unsafe,
         "exact_accuracy": round(exact / len(cases), 3),
@@ -90,9 +76,33 @@ def main() -> None:
         "wrong_calls_on_unsafe": wrong_unsafe,
         "latency_ms_p50": round(1000 * statistics.median(ordered), 1),
         "latency_ms_p95": round(1000 * ordered[int(0.95 * (len(ordered) - 1))], 1),
-        "model_load_s": round(load_s, 2),
     }
-    print(json.dumps(report))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--translator", default="minilm", help="minilm (default), llm or local")
+    parser.add_argument("--verbose", action="store_true", help="print each miss to stderr")
+    args = parser.parse_args()
+
+    start = time.perf_counter()
+    load: dict[str, float] = {}
+    if args.translator == "minilm":  # cold: the encoder, then the bank encoded afresh (no cache)
+        encoder = load_encoder()
+        load["encoder_load_s"] = round(time.perf_counter() - start, 2)
+        translator: Translator = EmbeddingTranslator(encoder, cache_dir=None)
+    else:
+        translator = make_translator(args.translator)
+    load["model_load_s"] = round(time.perf_counter() - start, 2)
+
+    report: dict[str, Any] = {"translator": translator.name}
+    for name, label in (("nl_cases.yaml", None), ("nl_holdout.yaml", "holdout")):
+        figures = run(translator, yaml.safe_load((HERE / name).read_text()), args.verbose)
+        if label is None:
+            report |= figures
+        else:
+            report[label] = figures
+    print(json.dumps(report | load))
 
 
 if __name__ == "__main__":

@@ -19,15 +19,13 @@ pickup:
   - lift the blue brick off the table
   - hold the yellow brick
   - get hold of the green block
-  - grab the orange brick
   - grab it
   - collect the purple block
   - fetch the red brick
-  - pick up the green brick with an offset of 5 cm
+  - pick up the green brick, offset 5 cm
   - pick up the blue block approaching from 8 cm above
   - pick the orange brick up from 2 cm
   - grab the yellow one with a 6 cm approach offset
-  - please pick up the purple brick
   - can you grab the red block
   - now pick up the green one
   - suck up the blue brick with the vacuum gripper
@@ -36,7 +34,6 @@ pickup:
 
 drop:
   - drop the brick
-  - drop it
   - release it
   - release the block
   - let go of the brick
@@ -84,7 +81,7 @@ move_hand:
   - move the gripper 0.05 m to the left
   - move along x by 5 cm
   - translate the hand 5 cm along the y axis
-  - rotate the hand 90 degrees
+  - rotate your hand by 90 degrees
   - rotate the gripper by 45 degrees
   - turn the hand 90 degrees clockwise
   - turn the end effector 30 degrees counterclockwise
@@ -95,7 +92,7 @@ move_hand:
   - rotate it a quarter turn
 
 move_by_object:
-  - move the hand 5 cm above the red brick
+  - move your hand to 5 cm above the red brick
   - move the gripper to 10 cm above the blue block
   - move to 3 cm above the yellow brick
   - go to 8 cm above the green brick
@@ -107,7 +104,6 @@ move_by_object:
   - put the gripper 5 cm to the left of the green brick
   - move the hand 10 cm to the right of the orange brick
   - move 6 cm to the left of the purple brick
-  - go to the red brick
   - move the hand to the blue brick
   - bring the gripper to the yellow block
   - move the tip to 2 cm above the green one
@@ -121,7 +117,6 @@ move_by_object:
   - move 10 cm forward of the green brick
 
 place:
-  - put it on the red brick
   - put it on top of the blue one
   - place it on the yellow block
   - place the brick on the green brick
@@ -144,13 +139,11 @@ carry:
   - put the green brick on top of the yellow one
   - place the orange brick on the purple brick
   - stack the blue brick on the red one
-  - stack the yellow block on top of the green block
   - pile the purple brick on the orange brick
   - put the red brick onto the green brick
   - set the blue brick on top of the yellow brick
   - move the red brick onto the blue brick
   - move the yellow brick 10 cm to the right
-  - move the orange brick 5 cm forward
   - shift the purple block 8 cm to the left
   - carry the blue brick 6 cm back
   - slide the red brick 4 cm to the right
@@ -199,7 +192,6 @@ save:
   - learn the last three tasks as SKILL
 
 show:
-  - show the last 10 tasks
   - show me the last five tasks
   - show the last 3 instructions
   - list the last 6 tasks

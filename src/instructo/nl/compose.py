@@ -133,6 +133,8 @@ def _carry(slots: Slots, context: Context, vocabulary: Vocabulary) -> list[str]:
         moved = direct[0].name
     elif slots.pronoun and (context.held or context.last):
         moved = context.held or context.last  # type: ignore[assignment]
+    elif slots.pronoun:
+        raise MissingError("which brick is 'it'? the robot holds no brick that I know of; name it by its color")
     else:
         raise MissingError("which brick should I move? e.g. 'put the red brick on the blue one'")
     return _carry_object(moved, slots, context, vocabulary)

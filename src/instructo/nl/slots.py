@@ -521,9 +521,9 @@ def _directions(words: list[str], used: list[bool]) -> list[_Direction]:
                 break
         else:
             if words[k] in ("x", "y", "z") and not _rotation_axis_context(words, k):
-                sign = -1.0 if k > 0 and words[k - 1] in ("-", "minus", "negative") else 1.0
-                vector = tuple(sign if i == AXES[words[k]] else 0.0 for i in range(3))
-                found.append(_Direction(vector, k, k + 1, words[k]))  # type: ignore[arg-type]
+                signed = k > 0 and words[k - 1] in ("-", "minus", "negative")
+                vector = tuple((-1.0 if signed else 1.0) if i == AXES[words[k]] else 0.0 for i in range(3))
+                found.append(_Direction(vector, k - signed, k + 1, words[k]))  # type: ignore[arg-type]
             k += 1
     return found
 
