@@ -5,9 +5,10 @@
 Prints one JSON object: the figures on bench/nl_cases.yaml at the top, those on
 bench/nl_holdout.yaml (written later, run untuned) under "holdout", and the load times. Both
 sets are written for this bench and kept apart from the translator's example bank (a test
-checks); the scene is the paper's six bricks with two saved skills. "exact" counts a case right when the calls equal the label (defaults filled in) or
-when both are no call; "wrong_calls" counts cases where calls came out that differ from the
-label: those would have run.
+checks); the scene is the paper's six bricks with two saved skills. "exact" counts a case
+right when the calls equal the label (defaults filled in) or when both are no call;
+"wrong_calls" counts cases where calls came out that differ from the label: those would
+have run.
 """
 
 from __future__ import annotations
