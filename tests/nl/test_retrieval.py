@@ -232,6 +232,7 @@ def test_results_are_plain_data(translator: EmbeddingTranslator):
         "text": "pick up the red brick",
         "calls": ["pickup_brick('red', offset=3)"],
         "reason": "",
+        "why": None,
         "candidates": [],
         "translator": "minilm",
         "confidence": result.confidence,

@@ -49,6 +49,7 @@ def test_say_shows_and_runs_the_calls(session: Session, capsys: pytest.CaptureFi
 
 
 def test_it_means_the_brick_of_the_last_task(session: Session):
+    session.robot.graspable = {"yellow"}  # the fake grasps any graspable brick; make it the one asked for
     session.pickup_brick("yellow")
     assert session.translate("put it on the red brick") == [
         "move_by_object('red', translation=[0, 0, 8])",  # the fake robot's bricks are all 5 cm tall
@@ -59,6 +60,7 @@ def test_it_means_the_brick_of_the_last_task(session: Session):
 
 
 def test_a_skill_saved_during_the_session_is_understood(session: Session):
+    session.robot.graspable = {"yellow"}
     session.say("pick up the yellow brick")
     session.say("move the hand 10 cm to the right")
     session.say("drop it")

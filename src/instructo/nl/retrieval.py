@@ -23,7 +23,7 @@ import logging
 import os
 import re
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -82,8 +82,10 @@ class EmbeddingTranslator(Translator):
     """Offline, deterministic: MiniLM nearest examples plus the slot parser (see the module docstring).
 
     ``examples``: extra phrasings per intent, added to the bank (``{"pickup": ["snatch the red brick"]}``).
-    ``cache_dir``: where to keep the bank's vectors between runs (encoding the bank takes about
-    2 s on one core; reading them back, milliseconds); None computes them every time.
+    ``tie_breaker(clause, candidates)``: asked when two intents tie with different calls; returns the
+    index of the candidate meant, or None to abstain (the default). ``cache_dir``: where to keep
+    the bank's vectors between runs (encoding the bank takes about 2 s on one core; reading them
+    back, milliseconds); None computes them every time.
     """
 
     name = "minilm"
@@ -93,8 +95,10 @@ class EmbeddingTranslator(Translator):
         encoder: SentenceEncoder | None = None,
         examples: Mapping[str, Sequence[str]] | None = None,
         cache_dir: str | Path | None = None,
+        tie_breaker: Callable[[str, list[str]], int | None] | None = None,
     ) -> None:
         start = time.perf_counter()
+        self.tie_breaker = tie_breaker
         self.encoder = encoder if encoder is not None else load_encoder()
         bank = load_bank()
         for intent, phrasings in (examples or {}).items():
@@ -122,18 +126,20 @@ class EmbeddingTranslator(Translator):
 
     def _translate(self, text: str, vocabulary: Vocabulary, *, suggest: bool = True) -> Translation:
         if not isinstance(text, str):
-            return self.abstain(str(text)[:80], f"an instruction is text, got {type(text).__name__}")
+            return self.abstain(str(text)[:80], f"an instruction is text, got {type(text).__name__}", why="refused")
         cleaned = text.translate(_ASCII_QUOTES).strip()
         refused = _guard(cleaned)
         if refused is not None:
-            return self.abstain(text, refused)
+            return self.abstain(text, refused, why="refused")
         if _CODE.search(cleaned):
             return self._python(text, cleaned, vocabulary)
         clauses = split_clauses(cleaned)
         if not clauses:
-            return self.abstain(text, "there is no instruction in that text")
+            return self.abstain(text, "there is no instruction in that text", why="chat")
         if len(clauses) > MAX_CLAUSES:
-            return self.abstain(text, f"at most {MAX_CLAUSES} instructions in one go, please; that was {len(clauses)}")
+            return self.abstain(
+                text, f"at most {MAX_CLAUSES} instructions in one go, please; that was {len(clauses)}", why="refused"
+            )
         context = Context(held=vocabulary.held, last=vocabulary.last_objects[0] if vocabulary.last_objects else None)
         calls: list[str] = []
         chosen: list[_Choice] = []
@@ -141,7 +147,9 @@ class EmbeddingTranslator(Translator):
             outcome = self._clause(clause, vocabulary, context, suggest=suggest)
             if isinstance(outcome, Translation):
                 prefix = f"in {clause!r}: " if len(clauses) > 1 else ""
-                return Translation(text, (), prefix + outcome.reason, outcome.candidates, self.name)
+                return Translation(
+                    text, (), prefix + outcome.reason, outcome.candidates, self.name, 0.0, outcome.details
+                )
             chosen.append(outcome)
             calls.extend(outcome.calls)
         details = {"clauses": [{"intent": c.intent, "score": round(c.score, 3)} for c in chosen]}
@@ -149,7 +157,8 @@ class EmbeddingTranslator(Translator):
             checked = check_calls(calls, vocabulary)
         except ValidationError as exc:
             shown = "; ".join(calls)
-            return Translation(text, (), f"I read this as {shown}, which is not allowed: {exc}", (), self.name)
+            reason = f"I read this as {shown}, which is not allowed: {exc}"
+            return Translation(text, (), reason, (), self.name, 0.0, {"why": "refused"})
         confidence = min(c.score for c in chosen)
         return Translation(text, checked, "", (), self.name, round(confidence, 3), details)
 
@@ -160,7 +169,9 @@ class EmbeddingTranslator(Translator):
         try:
             calls = check_calls(format_calls(parse(text)), vocabulary)
         except ValidationError as exc:
-            return self.abstain(original, f"this looks like code but is not an allowed instruction: {exc}")
+            return self.abstain(
+                original, f"this looks like code but is not an allowed instruction: {exc}", why="refused"
+            )
         return Translation(original, calls, "", (), "python", 1.0)
 
     def _clause(self, clause: str, vocabulary: Vocabulary, context: Context, *, suggest: bool) -> _Choice | Translation:
@@ -168,7 +179,7 @@ class EmbeddingTranslator(Translator):
         unknown = [w for w in _alpha(slots.words) if w not in self.known_words and not _graph_word(w, vocabulary)]
         alpha = _alpha(slots.words)
         if alpha and (len(alpha) - len(unknown)) / len(alpha) < MIN_KNOWN_WORDS:
-            return self.abstain(clause, f"I don't know the words {', '.join(map(repr, unknown[:5]))}")
+            return self.abstain(clause, f"I don't know the words {', '.join(map(repr, unknown[:5]))}", why="unknown")
         if slots.unknown_objects:
             word = slots.unknown_objects[0]
             return self._unknown(clause, word, _object_words(vocabulary), "object", vocabulary, context, suggest)
@@ -179,7 +190,8 @@ class EmbeddingTranslator(Translator):
         if slots.ambiguous_objects:
             color, names = slots.ambiguous_objects[0]
             candidates = self._suggest(clause, color, list(names), vocabulary, context) if suggest else []
-            return self.abstain(clause, f"{len(names)} objects are {color}: {', '.join(names)}; which one?", candidates)
+            reason = f"{len(names)} objects are {color}: {', '.join(names)}; which one?"
+            return self.abstain(clause, reason, candidates, why="unknown")
         scores = self.scores(clause, slots)
         return self._choose(clause, slots, scores, vocabulary, context, suggest)
 
@@ -206,7 +218,9 @@ class EmbeddingTranslator(Translator):
         ranked = list(scores.items())
         top_intent, top = ranked[0]
         if top < MIN_SCORE:
-            return self.abstain(clause, f"I am not sure what you mean (closest: {top_intent}, {top:.2f})")
+            return self.abstain(
+                clause, f"I am not sure what you mean (closest: {top_intent}, {top:.2f})", why="unclear"
+            )
         options: list[_Choice] = []
         first_reason = ""
         verb = _lead_verb(slots.words, self.verbs)
@@ -225,12 +239,17 @@ class EmbeddingTranslator(Translator):
                 continue
             options.append(_Choice(intent, score, tuple(calls)))
         if not options:
-            return self.abstain(clause, first_reason or "I am not sure what you mean")
+            why = "chat" if top_intent == "chat" else "missing"
+            return self.abstain(clause, first_reason or "I am not sure what you mean", why=why)
         best = options[0]
         rivals = [o for o in options[1:] if o.score >= best.score - TIE and o.calls != best.calls]
         if rivals:
             candidates = ["; ".join(o.calls) for o in (best, *rivals)]
-            return self.abstain(clause, f"that could mean {best.intent} or {rivals[0].intent}; which?", candidates)
+            picked = self.tie_breaker(clause, candidates) if self.tie_breaker is not None else None
+            if picked is None:
+                reason = f"that could mean {best.intent} or {rivals[0].intent}; which?"
+                return self.abstain(clause, reason, candidates, why="ambiguous")
+            best = (best, *rivals)[picked]
         compose(best.intent, slots, context, vocabulary)  # advance the context
         return best
 
@@ -247,7 +266,7 @@ class EmbeddingTranslator(Translator):
         closest = difflib.get_close_matches(word, known, n=3, cutoff=0.0) if known else []
         candidates = self._suggest(clause, word, closest, vocabulary, context) if suggest else []
         listed = ", ".join(sorted(known)) or "none"
-        return self.abstain(clause, f"there is no {what} called {word!r}; known: {listed}", candidates)
+        return self.abstain(clause, f"there is no {what} called {word!r}; known: {listed}", candidates, why="unknown")
 
     def _suggest(
         self, clause: str, word: str, replacements: list[str], vocabulary: Vocabulary, context: Context

@@ -20,6 +20,11 @@ from instructo.api.text import Call, format_calls, parse
 from instructo.errors import ValidationError
 from instructo.nl.vocabulary import Vocabulary
 
+#: Why a translator abstained: the text was refused outright (code, too long, not English, not
+#: allowed), names something unknown, lacks an argument, could mean two things, is no
+#: instruction at all, or is simply unclear.
+WHY = ("refused", "unknown", "missing", "ambiguous", "chat", "unclear")
+
 
 @dataclass(frozen=True)
 class Translation:
@@ -42,11 +47,17 @@ class Translation:
     def ok(self) -> bool:
         return bool(self.calls)
 
+    @property
+    def why(self) -> str | None:
+        """For an abstention, one of ``WHY``; None when there are calls."""
+        return None if self.calls else str(self.details.get("why", "unclear"))
+
     def to_dict(self) -> dict[str, Any]:
         return {
             "text": self.text,
             "calls": list(self.calls),
             "reason": self.reason,
+            "why": self.why,
             "candidates": list(self.candidates),
             "translator": self.translator,
             "confidence": self.confidence,
@@ -70,10 +81,18 @@ class Translator(abc.ABC):
     def translate(self, text: str, vocabulary: Vocabulary) -> Translation:
         """The calls ``text`` means, or an abstention with a reason; never raises for bad text."""
 
-    def abstain(self, text: str, reason: str, candidates: Sequence[str] = (), vocabulary: Vocabulary | None = None):
-        """No call: ``reason``, with those ``candidates`` that pass the check."""
+    def abstain(
+        self,
+        text: str,
+        reason: str,
+        candidates: Sequence[str] = (),
+        vocabulary: Vocabulary | None = None,
+        *,
+        why: str = "unclear",
+    ) -> Translation:
+        """No call: ``reason``, with those ``candidates`` that pass the check; ``why`` is one of ``WHY``."""
         kept = tuple(_checked_candidates(candidates, vocabulary)) if vocabulary is not None else tuple(candidates)
-        return Translation(text, (), reason, kept, self.name, 0.0)
+        return Translation(text, (), reason, kept, self.name, 0.0, {"why": why})
 
 
 def check_calls(calls: Sequence[str], vocabulary: Vocabulary) -> tuple[str, ...]:
