@@ -154,10 +154,10 @@ def answer_schema(vocabulary: Vocabulary) -> dict[str, Any]:
     count = {"type": "integer", "minimum": 1, "maximum": 10_000}
     obj = {"type": "string", "enum": objects} if objects else {"type": "string"}
 
-    def command(name: str, **arguments: Any) -> dict[str, Any]:
+    def command(command_name: str, /, **arguments: Any) -> dict[str, Any]:
         return {
             "type": "object",
-            "properties": {"command": {"type": "string", "enum": [name]}, **arguments},
+            "properties": {"command": {"type": "string", "enum": [command_name]}, **arguments},
             "required": ["command", *arguments],
             "additionalProperties": False,
         }
