@@ -188,6 +188,8 @@ def test_two_objects_of_one_color_are_asked_about(translator: EmbeddingTranslato
         ("save the last tasks as Foo", "how many"),
         ("put it on the blue brick", "holds no brick"),
         ("", "empty"),
+        ("pick up the red brick and the blue brick", "one brick at a time"),
+        ("move the hand 5 cm above the red and the blue brick", "one brick at a time"),
     ],
 )
 def test_what_it_must_refuse_yields_no_call_and_a_reason(translator: EmbeddingTranslator, text: str, reason: str):

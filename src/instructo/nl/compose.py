@@ -68,6 +68,9 @@ def compose(intent: str, slots: Slots, context: Context, vocabulary: Vocabulary)
 
 
 def _pickup(slots: Slots, context: Context, vocabulary: Vocabulary) -> list[str]:
+    named = sorted({m.name for m in slots.objects})
+    if len(named) > 1:
+        raise MissingError(f"the gripper holds one brick at a time; which of {', '.join(named)}?")
     target = _the_object(slots, context, prefer="direct")
     offset = _offset(slots)
     context.held = context.last = target
@@ -100,6 +103,9 @@ def _move_hand(slots: Slots, context: Context, vocabulary: Vocabulary) -> list[s
 
 
 def _move_by_object(slots: Slots, context: Context, vocabulary: Vocabulary) -> list[str]:
+    references = sorted({m.name for m in slots.objects})
+    if len(references) > 1:
+        raise MissingError(f"relative to one brick at a time; which of {', '.join(references)}?")
     if slots.relation_objects():
         reference = slots.relation_objects()[0].name
     elif slots.pronoun_relation and context.last:
