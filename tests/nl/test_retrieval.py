@@ -206,6 +206,12 @@ def test_valid_instruction_code_passes_through_checked(translator: EmbeddingTran
     assert not refused.ok and "unknown object 'pink'" in refused.reason
 
 
+def test_dropping_a_brick_it_does_not_hold_is_asked_about(translator: EmbeddingTranslator):
+    result = translator.translate("drop the red brick", scene(held="blue"))
+    assert not result.ok and "holds the blue brick, not the red one" in result.reason
+    assert same(calls(translator, "drop the blue brick", scene(held="blue")), ["drop_brick(offset=3)"])
+
+
 def test_a_half_understood_sentence_runs_nothing(translator: EmbeddingTranslator):
     result = translator.translate("pick up the red brick and then juggle it", scene())
     assert not result.ok and "in 'juggle it'" in result.reason

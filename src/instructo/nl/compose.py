@@ -82,6 +82,9 @@ def _drop(slots: Slots, context: Context, vocabulary: Vocabulary) -> list[str]:
         raise MissingError("to put the brick on or beside another, say e.g. 'put it on the blue brick'")
     if any(slots.translation[:2]):
         raise MissingError("drop_brick only lowers the brick; move it first, then drop it")
+    named = [m.name for m in slots.direct_objects()]
+    if named and context.held is not None and named[0] != context.held:
+        raise MissingError(f"the robot holds the {context.held} brick, not the {named[0]} one")
     context.held = None
     return [_drop_call(_offset(slots), slots.rotation)]
 
