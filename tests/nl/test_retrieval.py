@@ -245,5 +245,5 @@ def test_results_are_plain_data(translator: EmbeddingTranslator):
         "translator": "minilm",
         "confidence": result.confidence,
     }
-    assert 0.5 < result.confidence <= 1.0 + 0.2 and result.details["seconds"] < 1.0
+    assert 0.5 < result.confidence <= 1.0 and result.details["seconds"] < 1.0
     assert len("x" * MAX_CHARS) == MAX_CHARS

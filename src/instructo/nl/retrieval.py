@@ -159,7 +159,7 @@ class EmbeddingTranslator(Translator):
             shown = "; ".join(calls)
             reason = f"I read this as {shown}, which is not allowed: {exc}"
             return Translation(text, (), reason, (), self.name, 0.0, {"why": "refused"})
-        confidence = min(c.score for c in chosen)
+        confidence = min(1.0, min(c.score for c in chosen))  # the verb's vote may lift a score past 1
         return Translation(text, checked, "", (), self.name, round(confidence, 3), details)
 
     # --- steps -----------------------------------------------------------------------------
@@ -191,7 +191,7 @@ class EmbeddingTranslator(Translator):
             color, names = slots.ambiguous_objects[0]
             candidates = self._suggest(clause, color, list(names), vocabulary, context) if suggest else []
             reason = f"{len(names)} objects are {color}: {', '.join(names)}; which one?"
-            return self.abstain(clause, reason, candidates, why="unknown")
+            return self.abstain(clause, reason, candidates, why="ambiguous")
         scores = self.scores(clause, slots)
         return self._choose(clause, slots, scores, vocabulary, context, suggest)
 
@@ -248,7 +248,7 @@ class EmbeddingTranslator(Translator):
             picked = self.tie_breaker(clause, candidates) if self.tie_breaker is not None else None
             if picked is None:
                 reason = f"that could mean {best.intent} or {rivals[0].intent}; which?"
-                return self.abstain(clause, reason, candidates, why="ambiguous")
+                return self.abstain(clause, reason, candidates, vocabulary, why="ambiguous")
             best = (best, *rivals)[picked]
         compose(best.intent, slots, context, vocabulary)  # advance the context
         return best
