@@ -172,7 +172,7 @@ def test_two_objects_of_one_color_are_asked_about(translator: EmbeddingTranslato
         ("__import__('os').system('rm -rf /')", "looks like code but is not an allowed instruction"),
         ("pickup_brick('red'); import os", "looks like code"),
         ("exec(open('x.py').read())", "looks like code"),
-        ("move the hand " + "very " * 80 + "far", "too long"),
+        ("move the hand " + "very " * (MAX_CHARS // 5) + "far", "too long"),
         ("prends la brique rouge", "I don't know the words"),
         ("nimm den roten Stein", "I don't know the words"),
         ("mueve la mano diez centímetros a la izquierda", "English instructions only"),
@@ -246,4 +246,3 @@ def test_results_are_plain_data(translator: EmbeddingTranslator):
         "confidence": result.confidence,
     }
     assert 0.5 < result.confidence <= 1.0 and result.details["seconds"] < 1.0
-    assert len("x" * MAX_CHARS) == MAX_CHARS
