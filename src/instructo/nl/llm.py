@@ -6,8 +6,9 @@
 
 The model is asked for structured output whose JSON schema allows only the instruction
 commands, with this graph's object and skill names as enumerations; what it answers is
-turned into calls and passes ``check_calls`` like every other translator's, so a model that
-misbehaves can at worst be refused. Needs the ``openai`` client (``pip install 'instructo[llm]'``).
+turned into calls that pass ``check_calls`` like every other translator's, and then
+``grounding.ungrounded``: objects, skills and numbers must come from the sentence, so a model
+that makes things up is refused. Needs the ``openai`` client (``pip install 'instructo[llm]'``).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from typing import Any
 from instructo.api.commands import MAX_ANGLE_DEG, MAX_OFFSET_CM, MAX_TRANSLATION_CM, call_signature
 from instructo.errors import ValidationError
 from instructo.nl.encoder import ModelUnavailableError
+from instructo.nl.grounding import ungrounded
 from instructo.nl.retrieval import MAX_CHARS
 from instructo.nl.translation import Translation, Translator, check_calls
 from instructo.nl.vocabulary import Vocabulary
@@ -110,6 +112,9 @@ class EndpointTranslator(Translator):
             checked = check_calls(calls, vocabulary)
         except ValidationError as exc:
             return self.abstain(text, f"the language model proposed {'; '.join(calls)}, which is not allowed: {exc}")
+        why = ungrounded(text, checked, vocabulary)
+        if why is not None:
+            return self.abstain(text, f"the language model proposed {'; '.join(checked)}, but {why}", why="refused")
         return Translation(text, checked, "", (), self.name, 0.5, {"model": self.model, "reply": reply})
 
     def _ask(self, text: str, vocabulary: Vocabulary) -> str:

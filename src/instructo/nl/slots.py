@@ -609,3 +609,9 @@ def _axis(words: list[str]) -> int:
         if w in ("x", "y", "z") and _rotation_axis_context(words, k):
             return AXES[w]
     return 2
+
+
+def numbers_in(text: str) -> list[float]:
+    """Every quantity in ``text``, converted to cm or degrees (bare numbers as they are)."""
+    words = [w.lower() for w in split_words(text)]
+    return [q.value for q in _quantities(words, [False] * len(words))]

@@ -1,0 +1,66 @@
+"""Whether proposed calls are grounded in the sentence: a guard for model-made calls.
+
+A language model held to a schema of the graph's names can still answer "tell me a joke"
+with ``pickup_brick('red')``: the schema lets it name only known objects, so it names one.
+Calls are grounded when every object they act on is named in the sentence (by name or
+color) or is what "it" means there, every saved skill and new skill name is in the
+sentence, and every number is one the sentence says (in cm or degrees), a default, or a
+stacking height from the objects' sizes.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+
+from instructo.api.text import parse
+from instructo.nl.compose import DEFAULT_OFFSET_CM, DEFAULT_SHOW
+from instructo.nl.slots import PRONOUNS, numbers_in, split_words
+from instructo.nl.vocabulary import Vocabulary
+
+
+def ungrounded(text: str, calls: Sequence[str], vocabulary: Vocabulary) -> str | None:
+    """Why the calls are not grounded in ``text``; None when they are."""
+    words = {w.lower() for w in split_words(text)}
+    squashed = re.sub(r"[^a-z0-9]", "", text.lower())
+    referable = {vocabulary.held, *vocabulary.last_objects[:1]} - {None} if words & (PRONOUNS | {"brick"}) else set()
+    named: set[str] = {o.name for o in vocabulary.objects if o.name.lower() in words or o.color.lower() in words}
+    allowed = _numbers(text, vocabulary) | (
+        {1.0} if words & {"last", "previous", "latest"} else set()
+    )  # "the last task"
+    for call in (c for entry in calls for c in parse(entry)):
+        arguments = call.bound()
+        objects = [arguments["obj"]] if "obj" in arguments else []
+        if call.name == "do_skill_from_library":
+            objects += [str(v) for v in (arguments.get("mapping") or {}).values()]
+        if call.name in ("do_skill_from_library", "save_last_n_tasks"):
+            name = str(arguments["name"])
+            if re.sub(r"[^a-z0-9]", "", name.lower()) not in squashed:
+                return f"{call.name} names {name!r}, which the sentence does not"
+        for obj in objects:
+            if obj not in named and obj not in referable:
+                return f"{call.name} acts on {obj!r}, which the sentence does not name"
+        for value in _values(arguments):
+            if not any(abs(abs(value) - a) < 1e-6 for a in allowed):
+                return f"{call.name} uses {value:g}, a number the sentence does not give"
+    return None
+
+
+def _numbers(text: str, vocabulary: Vocabulary) -> set[float]:
+    said = {abs(v) for v in numbers_in(text)}
+    heights = [h for h in (vocabulary.height_cm(o.name) for o in vocabulary.objects) if h is not None]
+    stacking = {h + DEFAULT_OFFSET_CM for h in heights} | {
+        abs(a - b + DEFAULT_OFFSET_CM) for a in heights for b in heights
+    }
+    return said | stacking | {0.0, float(DEFAULT_OFFSET_CM), float(DEFAULT_SHOW)}
+
+
+def _values(arguments: dict) -> list[float]:
+    values: list[float] = []
+    for key in ("offset", "n", "orientation", "translation"):
+        value = arguments.get(key)
+        if isinstance(value, list | tuple):
+            values += [float(v) for v in value if isinstance(v, int | float)]
+        elif isinstance(value, int | float) and not isinstance(value, bool):
+            values.append(float(value))
+    return values
