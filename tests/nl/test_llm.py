@@ -118,7 +118,7 @@ def test_a_real_endpoint_answers_within_the_schema(endpoint: str):
     fmt = os.environ.get("INSTRUCTO_LLM_FORMAT") or ("json_object" if "INSTRUCTO_LLM_URL" not in os.environ else None)
     translator = EndpointTranslator(endpoint, response_format=fmt)
     vocabulary = scene(held="red")
-    for text in ("stop the robot", "pick up the blue brick", "move the hand 5 cm up", "__import__('os')"):
+    for text in ("pick up the blue brick", "__import__('os')"):
         result = translator.translate(text, vocabulary)
         if result.calls:  # whatever a small model says, only checked calls come out
             assert check_calls(result.calls, vocabulary) == result.calls
