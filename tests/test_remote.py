@@ -166,7 +166,8 @@ def test_the_bare_functions_say_what_to_set(monkeypatch: pytest.MonkeyPatch):
 
 
 def test_the_exports_are_exactly_the_intended_ones():
-    assert set(remote.__all__) == set(instructo.__all__) - {"Session"} | {"RemoteSession"}
+    local_only = {"Session", "translate", "say"}  # English is translated next to the graph (instructo.nl)
+    assert set(remote.__all__) == set(instructo.__all__) - local_only | {"RemoteSession"}
     assert all(hasattr(remote, name) for name in remote.__all__)
     assert "connect" in instructo.__all__ and instructo.connect is remote.connect
     assert sorted(instructo.__all__) == instructo.__all__ and all(hasattr(instructo, n) for n in instructo.__all__)

@@ -17,7 +17,9 @@ def chooser(encoder, tmp_path_factory):
         pytest.skip(why)
     from instructo.nl.local import LocalChooser
 
-    return LocalChooser(encoder=encoder, cache_dir=tmp_path_factory.mktemp("nl-cache"))
+    chooser = LocalChooser(encoder=encoder, cache_dir=tmp_path_factory.mktemp("nl-cache"))
+    yield chooser
+    chooser.close()
 
 
 def test_it_settles_a_tie_with_one_of_the_candidates(chooser):

@@ -44,7 +44,7 @@ def test_say_shows_and_runs_the_calls(session: Session, capsys: pytest.CaptureFi
     assert [t.signature for t in session.store.last_tasks(3)] == [
         "pickup_brick('red', offset=3)",
         "move_by_object('blue', translation=[0, 0, 8])",
-        "drop_brick(orientation=[0, 0, 0], offset=3)",
+        "drop_brick(offset=3)",
     ]
 
 

@@ -70,6 +70,11 @@ class LocalChooser(Translator):
         self.choices: list[dict[str, Any]] = []  # what it was asked and answered, newest last
         self.base = EmbeddingTranslator(encoder, cache_dir=cache_dir, tie_breaker=self.choose)
 
+    def close(self) -> None:
+        """Free the model (it is freed at exit anyway)."""
+        with self._lock:
+            self._model.close()
+
     def translate(self, text: str, vocabulary: Vocabulary) -> Translation:
         result = self.base.translate(text, vocabulary)
         return Translation(
