@@ -1,13 +1,13 @@
 """Task-controller benchmark on the real twin and graph; prints one JSON object.
 
-    first_tick_latency_ms   from a Tasked event written to the graph to the tree's first tick on it
-                            (p50/p95 over small moves issued one at a time; target < 100 ms)
-    idle_cycle_ms           one control cycle with nothing to do (poll the graph, no tick)
-    tick_ms                 one tree tick while a base skill runs (observation + tree, no robot work)
-    pick_and_place_s        wall time of pickup_brick + move_by_object + drop_brick on the twin
-    pick_and_place_robot_s  the same in robot (simulated) time
+first_tick_latency_ms   from a Tasked event written to the graph to the tree's first tick on it
+                        (p50/p95 over small moves issued one at a time; target < 100 ms)
+idle_cycle_ms           one control cycle with nothing to do (poll the graph, no tick)
+tick_ms                 one tree tick while a base skill runs (observation + tree, no robot work)
+pick_and_place_s        wall time of pickup_brick + move_by_object + drop_brick on the twin
+pick_and_place_robot_s  the same in robot (simulated) time
 
-    python bench/controller.py [--samples 30]
+python bench/controller.py [--samples 30]
 """
 
 from __future__ import annotations

@@ -1,12 +1,12 @@
 """The AlignBrick demo as a benchmark; prints one JSON object.
 
-    wall_s              the experiment's wall time (start-up excluded; see startup_s)
-    robot_s             the robot (simulated) time it took
-    real_time_factor    robot_s / wall_s (target > 1: the demo runs faster than its simulated time)
-    per_instruction_s   wall time of each instruction
-    goals_met           every tall brick upright within 1 cm of its goal
+wall_s              the experiment's wall time (start-up excluded; see startup_s)
+robot_s             the robot (simulated) time it took
+real_time_factor    robot_s / wall_s (target > 1: the demo runs faster than its simulated time)
+per_instruction_s   wall time of each instruction
+goals_met           every tall brick upright within 1 cm of its goal
 
-    python bench/demo.py
+python bench/demo.py
 """
 
 from __future__ import annotations

@@ -36,6 +36,8 @@ COMMANDS = [
     "stop",
     "undo",
     "execute",
+    "translate",
+    "say",
     "submit",
     "skills",
     "state",
@@ -166,8 +168,17 @@ def test_the_bare_functions_say_what_to_set(monkeypatch: pytest.MonkeyPatch):
 
 
 def test_the_exports_are_exactly_the_intended_ones():
-    local_only = {"Session", "translate", "say"}  # English is translated next to the graph (instructo.nl)
-    assert set(remote.__all__) == set(instructo.__all__) - local_only | {"RemoteSession"}
+    assert set(remote.__all__) == set(instructo.__all__) - {"Session"} | {"RemoteSession"}
     assert all(hasattr(remote, name) for name in remote.__all__)
     assert "connect" in instructo.__all__ and instructo.connect is remote.connect
     assert sorted(instructo.__all__) == instructo.__all__ and all(hasattr(instructo, n) for n in instructo.__all__)
+
+
+def test_english_is_translated_by_the_service_and_said(robot: RemoteSession, capsys: pytest.CaptureFixture[str]):
+    calls = robot.translate("move the hand up 2 cm")
+    assert calls == ["move_hand(translation=[0, 0, 2])"]
+    unclear = robot.translate("pick up the pink brick")
+    assert unclear == [] and "pink" in unclear.reason
+    results = robot.say("move the hand down 2 cm")
+    assert [r.signature for r in results] == ["move_hand(translation=[0, 0, -2])"] and results[0].ok
+    assert ">>> move_hand(translation=[0, 0, -2])" in capsys.readouterr().out

@@ -33,7 +33,7 @@ from urllib.parse import urlsplit
 
 from instructo.api.default import forwarder
 from instructo.api.results import Table, TaskResult, format_rows
-from instructo.api.session import STRICTABLE, WAITABLE, bind_arguments, execute_text
+from instructo.api.session import STRICTABLE, WAITABLE, bind_arguments, execute_text, say_text
 from instructo.errors import (
     GraphError,
     GraphUnavailableError,
@@ -201,6 +201,32 @@ class RemoteSession:
         return result
 
     # --- looking -----------------------------------------------------------------------------
+
+    def translate(self, text: str) -> list[str]:
+        """The instruction calls plain English ``text`` means, checked, without running anything.
+
+        ``translate("put the red brick on the blue one")`` -> ``["pickup_brick('red', offset=3)", ...]``.
+        When the text is unclear, unknown or unsafe the list is empty, and its ``reason`` and
+        ``candidates`` say why and what may have been meant (``instructo.nl`` for the details)."""
+        from instructo.nl.translation import Calls, Translation
+
+        data = self._request("POST", "/api/translate", body={"text": text}).json()
+        return Calls(
+            Translation(
+                text=data["text"],
+                calls=tuple(data["calls"]),
+                reason=data["reason"],
+                candidates=tuple(data["candidates"]),
+                translator=data["translator"],
+                confidence=data["confidence"],
+            )
+        )
+
+    def say(self, text: str, *, wait: bool = True, strict: bool = False) -> list[Any]:
+        """Translate plain English ``text``, show the calls, run them (as ``execute`` does); one result per call.
+
+        Raises ValidationError with the reason (and what may have been meant) when it finds no call."""
+        return say_text(self, text, wait=wait, strict=strict)
 
     def skills(self) -> Table:
         """The skill library with signatures."""
@@ -421,6 +447,8 @@ stop = _on_default("stop")
 undo = _on_default("undo")
 skills = _on_default("skills")
 state = _on_default("state")
+translate = _on_default("translate")
+say = _on_default("say")
 
 #: What ``from instructo.remote import *`` gives: what ``from instructo import *`` gives, remotely.
 __all__ = [
@@ -441,9 +469,11 @@ __all__ = [
     "move_hand",
     "pickup_brick",
     "save_last_n_tasks",
+    "say",
     "show_last_n_tasks",
     "skills",
     "state",
     "stop",
+    "translate",
     "undo",
 ]

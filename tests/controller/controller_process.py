@@ -1,6 +1,6 @@
 """A controller in a process of its own, to be killed by the restart test.
 
-    python controller_process.py DATA_DIR
+python controller_process.py DATA_DIR
 """
 
 from __future__ import annotations

@@ -32,8 +32,13 @@ LIFT_RED = SkillRecord(
         step("Locate", "Perception", object="red"),
         step("Above", "Cartesian", target={"frame": "object", "object": "red", "offset": [0, 0, 0.04]}),
         step("Suction on", "Gripper", suction=True),
-        step("Down", "Cartesian", target={"frame": "object", "object": "red", "offset": [0, 0, 0]},
-             speed=0.03, stop_on_grasp=True),
+        step(
+            "Down",
+            "Cartesian",
+            target={"frame": "object", "object": "red", "offset": [0, 0, 0]},
+            speed=0.03,
+            stop_on_grasp=True,
+        ),
         step("Grasp", "Gripper", suction=True, wait_for_grasp=True),
         SkillNode("condition", "Holding?", data={"check": "holding"}),
         step("Lift", "Cartesian", target={"frame": "tip", "translation": [0, 0, 0.10]}),
@@ -75,8 +80,9 @@ DONE = (TaskStatus.SUCCEEDED, TaskStatus.FAILED, TaskStatus.STOPPED)
 def test_a_custom_skill_of_base_skills_runs_and_the_graph_holds_every_event(graph, controller, twin):
     graph.add_skill(LIFT_RED)
     red_before = twin.observe().object("red").pose
-    task = graph.insert_task(TaskRequest("LiftRed", "do_skill_from_library('LiftRed', {})", "panda", {},
-                                         (("red", "red"),)))
+    task = graph.insert_task(
+        TaskRequest("LiftRed", "do_skill_from_library('LiftRed', {})", "panda", {}, (("red", "red"),))
+    )
     done = wait_for(graph, task.element_id, DONE)
     assert done.status is TaskStatus.SUCCEEDED, done.reason
     assert done.started is not None and done.finished > done.started
@@ -94,8 +100,14 @@ def test_a_custom_skill_of_base_skills_runs_and_the_graph_holds_every_event(grap
 
 
 def test_stop_interrupts_a_move_within_a_tick_and_the_arm_holds_still(graph, controller, twin):
-    move = graph.insert_task(TaskRequest("move_hand", "move_hand(translation=[0, 30, 0])", "panda",
-                                         {"translation": [0.0, 0.3, 0.0], "orientation": [0, 0, 0]}))
+    move = graph.insert_task(
+        TaskRequest(
+            "move_hand",
+            "move_hand(translation=[0, 30, 0])",
+            "panda",
+            {"translation": [0.0, 0.3, 0.0], "orientation": [0, 0, 0]},
+        )
+    )
     wait_for(graph, move.element_id, (TaskStatus.RUNNING,))
     time.sleep(0.2)  # into the move: 3 s of robot time, under a second here
     stop = graph.insert_task(TaskRequest("stop", "stop()", "panda"))
@@ -108,14 +120,22 @@ def test_stop_interrupts_a_move_within_a_tick_and_the_arm_holds_still(graph, con
     time.sleep(0.5)
     assert twin.observe().tip.distance_to(held) < 0.001
     assert held.translation[1] < 0.25  # it did not finish the move
-    after = graph.insert_task(TaskRequest("move_hand", "move_hand(translation=[0, 0, 2])", "panda",
-                                          {"translation": [0.0, 0.0, 0.02], "orientation": [0, 0, 0]}))
+    after = graph.insert_task(
+        TaskRequest(
+            "move_hand",
+            "move_hand(translation=[0, 0, 2])",
+            "panda",
+            {"translation": [0.0, 0.0, 0.02], "orientation": [0, 0, 0]},
+        )
+    )
     assert wait_for(graph, after.element_id, DONE).status is TaskStatus.SUCCEEDED
 
 
 def test_a_controller_killed_mid_task_is_recovered_by_the_next(tmp_path: Path, twin):
     process = subprocess.Popen(
-        [sys.executable, str(CONTROLLER_PROCESS), str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        [sys.executable, str(CONTROLLER_PROCESS), str(tmp_path)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
         text=True,
     )
     try:

@@ -90,9 +90,7 @@ def test_type_an_instruction_see_it_run_the_frame_change_and_the_history_grow(
     assert first_src != second_src
     assert twin_api.get(first_src).content != twin_api.get(second_src).content  # the picture itself changed
     assert page.locator("#history tbody tr").count() >= rows_before + 2
-    assert "move_hand(translation=[0, 0, -5])" in page.inner_text(
-        f"#history tr[data-seq='{first + 1}']"
-    )
+    assert "move_hand(translation=[0, 0, -5])" in page.inner_text(f"#history tr[data-seq='{first + 1}']")
     assert page.inner_text("#log").count("succeeded") >= 2
     assert "Task controller" in page.inner_text("#tree")
     assert "red" in page.inner_text("#scene")
@@ -128,3 +126,15 @@ def test_errors_show_in_words_and_the_console_remembers(page):
     assert page.input_value("#input") == ""
     page.click("#skills li[data-name='move_by_object']")
     assert page.input_value("#input") == "move_by_object(obj, translation=[0, 0, 0])"
+
+
+def test_plain_english_in_the_console_shows_the_calls_then_runs_them(page, twin_api: httpx.Client):
+    seq = last_seq(twin_api) + 1
+    run(page, "move the hand up 3 cm")
+    page.wait_for_selector(STATUS.format(seq=seq, status="succeeded"), timeout=60_000)
+    log = page.inner_text("#log")
+    assert "means: move_hand(translation=[0, 0, 3])" in log
+    assert twin_api.get(f"/api/tasks/{seq}").json()["signature"] == "move_hand(translation=[0, 0, 3])"
+    run(page, "pick up the pink brick")  # nothing such: no call, words in the page, nothing queued
+    page.wait_for_function("document.querySelector('#log').innerText.includes('not understood')")
+    assert last_seq(twin_api) == seq

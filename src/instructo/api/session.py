@@ -262,13 +262,7 @@ class Session:
         """Translate plain English ``text``, show the calls, run them (as ``execute`` does); one result per call.
 
         Raises ValidationError with the reason (and what may have been meant) when it finds no call."""
-        calls = self.translate(text)
-        if not calls:
-            hint = f"; did you mean: {' | '.join(calls.candidates)}" if calls.candidates else ""
-            raise ValidationError(f"no instruction understood: {calls.reason}{hint}")
-        for call in calls:
-            print(f">>> {call}")
-        return self.execute("\n".join(calls), wait=wait, strict=strict)
+        return say_text(self, text, wait=wait, strict=strict)
 
     # --- looking -----------------------------------------------------------------------------
 
@@ -474,6 +468,17 @@ def execute_text(session: Any, text: str, *, wait: bool = True, strict: bool = F
     Shared by the local Session and the remote one, so that both read text the same way."""
     calls = parse_instructions(text)
     return [session.submit(call.name, call.bound(), wait=wait, strict=strict) for call in calls]
+
+
+def say_text(session: Any, text: str, *, wait: bool = True, strict: bool = False) -> list[Any]:
+    """Translate ``text`` with ``session.translate``, print the calls, run them: shared by both sessions."""
+    calls = session.translate(text)
+    if not calls:
+        hint = f"; did you mean: {' | '.join(calls.candidates)}" if calls.candidates else ""
+        raise ValidationError(f"no instruction understood: {calls.reason}{hint}")
+    for call in calls:
+        print(f">>> {call}")
+    return session.execute("\n".join(calls), wait=wait, strict=strict)
 
 
 def bind_arguments(cls: type, name: str, arguments: Any) -> dict[str, Any]:

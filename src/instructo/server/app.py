@@ -16,7 +16,7 @@ from fastapi.staticfiles import StaticFiles
 
 import instructo
 from instructo.api.session import Session
-from instructo.server import errors, instructions, stream, views
+from instructo.server import errors, instructions, language, stream, views
 from instructo.server.auth import TokenMiddleware
 from instructo.server.limits import BodyLimitMiddleware
 from instructo.server.state import ServiceState
@@ -29,7 +29,8 @@ Every request needs the service's token: `Authorization: Bearer <token>`.
 Instructions are validated and written to the knowledge graph as Tasked events; the task
 controller runs them in the order the graph received them. `POST /api/commands/<name>` takes a
 command's arguments as JSON; `POST /api/execute` takes text instructions (parsed, never executed
-as Python). Errors come back as `{"error": kind, "message": words}`. `GET /api/stream` (WebSocket)
+as Python); `POST /api/translate` turns plain English into checked calls.
+Errors come back as `{"error": kind, "message": words}`. `GET /api/stream` (WebSocket)
 streams task changes and observations.
 """
 
@@ -57,6 +58,7 @@ def create_app(session: Session, *, token: str, poll_interval: float = 0.1) -> F
     app.state.service = state
     errors.install(app)
     app.include_router(instructions.router)
+    app.include_router(language.router)
     app.include_router(views.router)
     app.include_router(stream.router)
 

@@ -68,6 +68,22 @@ class Instructions(_Arguments):
     )
 
 
+class Sentence(_Arguments):
+    text: Text = Field(description="plain English, e.g. 'pick up the red brick'", examples=["pick up the red brick"])
+
+
+class TranslationOut(BaseModel):
+    """What a sentence means as instruction calls (checked), or why it means none."""
+
+    text: str
+    calls: list[str] = Field(description="API calls in order; empty when the translator abstained")
+    reason: str = Field(description="why there is no call (or what was assumed)")
+    why: str | None = Field(description="the kind of abstention, when there is no call")
+    candidates: list[str] = Field(description="what may have been meant, each one or more calls")
+    translator: str
+    confidence: float
+
+
 Status = Literal["queued", "running", "succeeded", "failed", "stopped"]
 
 

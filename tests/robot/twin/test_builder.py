@@ -41,9 +41,7 @@ def test_the_diagram_has_the_named_systems_and_wiring(station):
     assert plant.time_step() == TwinConfig().time_step
     assert [body.name() for body in station.bricks] == ["cube"]
     assert station.meshcat is None  # off by default
-    camera_outputs = {
-        station.camera.GetOutputPort(name) for name in ("color_image", "depth_image_32f", "label_image")
-    }
+    camera_outputs = {station.camera.GetOutputPort(name) for name in ("color_image", "depth_image_32f", "label_image")}
     for source_system, output_index in station.diagram.connection_map().values():
         assert source_system.get_output_port(output_index) not in camera_outputs  # renders only on demand
 

@@ -19,9 +19,7 @@ def test_key_point_of_an_upright_brick_is_its_top_face_centre(yellow):
 
 
 def test_key_point_follows_the_brick_when_it_lies_on_its_side(yellow):
-    on_side = Pose(
-        (0.5, 0.0, 0.02), (math.sin(math.pi / 4), 0.0, 0.0, math.cos(math.pi / 4))
-    )  # 90 deg about x
+    on_side = Pose((0.5, 0.0, 0.02), (math.sin(math.pi / 4), 0.0, 0.0, math.cos(math.pi / 4)))  # 90 deg about x
     seen = perceive(yellow, on_side, held=True)
     assert seen.key_point == pytest.approx((0.5, 0.0, 0.04))  # a side-face centre is now the highest
     assert seen.held

@@ -25,9 +25,7 @@ UPRIGHT = Pose()
 
 
 def move(twin: DrakeTwin, xyz, **kwargs):
-    result = twin.cartesian.send_goal(CartesianGoal(Pose(tuple(float(v) for v in xyz)), **kwargs)).result(
-        TIMEOUT
-    )
+    result = twin.cartesian.send_goal(CartesianGoal(Pose(tuple(float(v) for v in xyz)), **kwargs)).result(TIMEOUT)
     assert result is not None
     return result
 
@@ -299,9 +297,7 @@ def test_a_snapshot_keeps_the_grasp(twin):
     assert restored.held_object == "purple" and restored.suction
     assert restored.objects == held.objects
     assert move(twin, offset(top, dz=0.1)).succeeded  # and the lock still carries it
-    assert (
-        twin.observe().object("purple").pose.translation[2] > held.object("purple").pose.translation[2] + 0.09
-    )
+    assert twin.observe().object("purple").pose.translation[2] > held.object("purple").pose.translation[2] + 0.09
 
 
 def test_restore_rejects_what_is_not_a_snapshot(twin):

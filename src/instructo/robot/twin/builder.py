@@ -126,9 +126,7 @@ def build_station(scene: Scene, config: TwinConfig, panda_urdf: Path) -> Station
     kinematics = ArmKinematics(panda_urdf, scene.tool, config.control_period)
     home_positions = kinematics.solve_ik(scene.home_tip.to_rigid_transform())
     if home_positions is None:
-        raise RobotError(
-            f"scene {scene.name!r}: the home tip pose {scene.home_tip} is out of the Panda's reach"
-        )
+        raise RobotError(f"scene {scene.name!r}: the home tip pose {scene.home_tip} is out of the Panda's reach")
     pose_source = builder.AddSystem(MinimumJerkPoseSource(scene.home_tip, lookahead=config.control_period))
     diff_ik = builder.AddSystem(
         DifferentialInverseKinematicsIntegrator(

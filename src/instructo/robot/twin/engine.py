@@ -118,9 +118,7 @@ class Engine:
         for i in range(results.num_hydroelastic_contacts()):
             info = results.hydroelastic_contact_info(i)  # force on A, the body of geometry M
             surface = info.contact_surface()
-            pairs.append(
-                (self._body_of[surface.id_M()], self._body_of[surface.id_N()], info.F_Ac_W().translational())
-            )
+            pairs.append((self._body_of[surface.id_M()], self._body_of[surface.id_N()], info.F_Ac_W().translational()))
         for a, b, force_on_a in pairs:
             for body, other, force in ((a, b, force_on_a), (b, a, -force_on_a)):
                 if other in inside:
@@ -152,10 +150,7 @@ class Engine:
         bodies = [self.station.panda.hand] + [b for i, b in enumerate(self.station.bricks) if i != held]
         for body in bodies:
             V = self.station.plant.EvalBodySpatialVelocityInWorld(self._plant_context, body)
-            if (
-                np.linalg.norm(V.translational()) > _MOVING_SPEED
-                or np.linalg.norm(V.rotational()) > _MOVING_SPEED
-            ):
+            if np.linalg.norm(V.translational()) > _MOVING_SPEED or np.linalg.norm(V.rotational()) > _MOVING_SPEED:
                 return True
         return False
 
@@ -169,9 +164,7 @@ class Engine:
             joint_positions=tuple(float(q) for q in self.arm_positions()),
             suction=self.suction(),
             held_object=None if held is None else names[held],
-            objects=tuple(
-                ObjectState(name, self.brick_pose(index), index == held) for index, name in enumerate(names)
-            ),
+            objects=tuple(ObjectState(name, self.brick_pose(index), index == held) for index, name in enumerate(names)),
         )
 
     def render(self) -> np.ndarray:
@@ -212,12 +205,9 @@ class Engine:
         for system in self._stateful_systems():
             context = system.GetMyContextFromRoot(self.context)
             discrete = tuple(
-                context.get_discrete_state(i).get_value().copy()
-                for i in range(context.num_discrete_state_groups())
+                context.get_discrete_state(i).get_value().copy() for i in range(context.num_discrete_state_groups())
             )
-            abstract = tuple(
-                context.get_abstract_state(i).Clone() for i in range(context.num_abstract_states())
-            )
+            abstract = tuple(context.get_abstract_state(i).Clone() for i in range(context.num_abstract_states()))
             parameters = context.get_parameters().Clone() if _has_parameters(context) else None
             systems.append((system.get_name(), discrete, abstract, parameters))
         return TwinSnapshot(self.time, tuple(systems), id(self))

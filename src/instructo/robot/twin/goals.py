@@ -220,9 +220,7 @@ class GripperRun:
         candidate = engine.candidate()
         names = engine.station.scene.brick_names
         self.handle.publish_feedback(
-            GripperFeedback(
-                engine.suction(), self._held_name(engine), None if candidate is None else names[candidate]
-            )
+            GripperFeedback(engine.suction(), self._held_name(engine), None if candidate is None else names[candidate])
         )
 
     @staticmethod

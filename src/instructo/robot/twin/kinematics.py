@@ -96,9 +96,7 @@ class ArmKinematics:
         for k in range(1, steps + 1):
             X_desired = path.pose(path.t0 + k * self.period).to_rigid_transform()
             self.plant.SetPositions(self.context, q)
-            result = DoDifferentialInverseKinematics(
-                self.plant, self.context, X_desired, self.tip_frame, self.params
-            )
+            result = DoDifferentialInverseKinematics(self.plant, self.context, X_desired, self.tip_frame, self.params)
             if result.status == DifferentialInverseKinematicsStatus.kSolutionFound:
                 q = q + self.period * result.joint_velocities
             else:

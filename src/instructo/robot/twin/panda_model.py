@@ -266,9 +266,7 @@ def X_HT(tool: ToolSpec) -> RigidTransform:
     return RigidTransform(RotationMatrix.MakeXRotation(np.pi), [0.0, 0.0, tool.tip_offset])
 
 
-def add_panda(
-    plant: MultibodyPlant, urdf: Path, tool: ToolSpec, *, with_tool_geometry: bool = True
-) -> PandaParts:
+def add_panda(plant: MultibodyPlant, urdf: Path, tool: ToolSpec, *, with_tool_geometry: bool = True) -> PandaParts:
     """Add the Panda welded at the world origin, the tool frame ``suction_tip`` on its hand and,
     with ``with_tool_geometry``, the suction rod and cup (visual and collision) and the wrist
     camera housing (visual)."""
@@ -296,10 +294,6 @@ def _add_tool_geometry(plant: MultibodyPlant, hand: RigidBody, tool: ToolSpec) -
     AddRigidHydroelasticProperties(0.004, rigid)
     AddContactMaterial(dissipation=3.0, friction=CoulombFriction(0.8, 0.6), properties=rigid)
     plant.RegisterCollisionGeometry(hand, rod, Cylinder(tool.rod_radius, rod_length), "suction_rod", rigid)
-    plant.RegisterCollisionGeometry(
-        hand, cup, Cylinder(tool.cup_radius, tool.cup_length), "suction_cup", rigid
-    )
+    plant.RegisterCollisionGeometry(hand, cup, Cylinder(tool.cup_radius, tool.cup_length), "suction_cup", rigid)
     # The hand's body as one box (its mesh is visual only); the fingers have no collision geometry.
-    plant.RegisterCollisionGeometry(
-        hand, RigidTransform([0.0, 0.0, 0.02]), Box(0.06, 0.21, 0.08), "hand", rigid
-    )
+    plant.RegisterCollisionGeometry(hand, RigidTransform([0.0, 0.0, 0.02]), Box(0.06, 0.21, 0.08), "hand", rigid)

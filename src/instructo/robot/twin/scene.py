@@ -95,9 +95,7 @@ class BrickSpec:
             (hx, -hy, 0.0),
             (0.0, 0.0, -hz),  # bottom-face centre: the key point when upside down
         )
-        corners = tuple(
-            (sx * hx, sy * hy, sz * hz) for sz, sx, sy in itertools.product((1.0, -1.0), repeat=3)
-        )
+        corners = tuple((sx * hx, sy * hy, sz * hz) for sz, sx, sy in itertools.product((1.0, -1.0), repeat=3))
         return ObjectSpec(
             name=self.name,
             color=self.color,
@@ -273,9 +271,7 @@ def _validate(scene: Scene) -> None:
         raise SceneError("tool: tip_offset must exceed cup_length and radii must be positive")
 
 
-def _footprints_overlap(
-    a_xy: tuple[float, float], a_size: Vector3, b_xy: tuple[float, float], b_size: Vector3
-) -> bool:
+def _footprints_overlap(a_xy: tuple[float, float], a_size: Vector3, b_xy: tuple[float, float], b_size: Vector3) -> bool:
     """Conservative: the footprints' circumscribed circles (any yaw) intersect."""
     ra = math.hypot(a_size[0], a_size[1]) / 2.0
     rb = math.hypot(b_size[0], b_size[1]) / 2.0

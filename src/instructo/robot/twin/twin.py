@@ -124,9 +124,7 @@ class DrakeTwin:
         self._thread = threading.Thread(
             target=self._main, args=(model.urdf, ready), name="instructo-twin-sim", daemon=True
         )
-        self._delivery = threading.Thread(
-            target=self._deliver, name="instructo-twin-observations", daemon=True
-        )
+        self._delivery = threading.Thread(target=self._deliver, name="instructo-twin-observations", daemon=True)
         self._thread.start()
         try:
             ready.result()
@@ -192,9 +190,7 @@ class DrakeTwin:
         """Return to ``snapshot`` exactly; running goals end PREEMPTED first. A snapshot taken during
         a move restores every pose, with the arm holding still (the move's goal is gone)."""
         if not isinstance(snapshot, TwinSnapshot):
-            raise RobotError(
-                f"restore takes a snapshot from DrakeTwin.snapshot(), not {type(snapshot).__name__}"
-            )
+            raise RobotError(f"restore takes a snapshot from DrakeTwin.snapshot(), not {type(snapshot).__name__}")
 
         def restore() -> None:
             self._preempt_all("restored a snapshot")
@@ -357,10 +353,7 @@ class DrakeTwin:
         if rate is None:
             return 0.0
         wall, now = time.monotonic(), self._engine.time
-        if (
-            self._pace_anchor is None
-            or wall - self._pace_anchor[0] - (now - self._pace_anchor[1]) / rate > 0.1
-        ):
+        if self._pace_anchor is None or wall - self._pace_anchor[0] - (now - self._pace_anchor[1]) / rate > 0.1:
             self._pace_anchor = (wall, now)  # (re)start pacing; never burst to catch up
         due = self._pace_anchor[0] + (now - self._pace_anchor[1]) / rate
         return due - wall if due - wall > 1e-4 else 0.0

@@ -202,11 +202,37 @@ function updateEntry(task) {
   out.className = `out ${task.status === "succeeded" ? "good" : ["failed", "stopped"].includes(task.status) ? "bad" : ""}`;
 }
 
+// Text that looks like Python goes to the instruction parser (which says precisely what it refuses);
+// anything else is plain English, translated first.
+const PYTHON = /[()=[\]{};]|^\s*(import|from|for|while|def|class|lambda|with|if|del|raise|return|try|async|await|global)\b/;
+
+async function translate(entry, text) {
+  const translation = await api("/api/translate", { body: { text } });
+  if (!translation.calls.length) {
+    let message = `not understood: ${translation.reason}`;
+    if (translation.candidates.length) message += ` (did you mean: ${translation.candidates.join(" | ")}?)`;
+    addOut(entry, message, "bad");
+    showError(message);
+    for (const candidate of translation.candidates) {
+      const pick = Object.assign(document.createElement("button"), { className: "candidate", textContent: candidate });
+      pick.addEventListener("click", () => { $("#input").value = candidate; $("#input").focus(); });
+      entry.appendChild(pick);
+    }
+    return null;
+  }
+  addOut(entry, `means: ${translation.calls.join("; ")}`, "means");
+  return translation.calls.join("\n");
+}
+
 async function run(text) {
   const entry = logEntry(text);
   remember(text);
   hideError();
   try {
+    if (!PYTHON.test(text)) {
+      text = await translate(entry, text);
+      if (text === null) return;
+    }
     const data = await api("/api/execute", { body: { text } });
     for (const result of data.results) {
       if (result.kind === "task") {
