@@ -1,1 +1,6 @@
+"""The behaviour-tree task controller: the main tree (Fig. 4), the chooser, Algorithm 1, the loop."""
 
+from instructo.controller.loop import ControllerStatus, TaskController, TickRecord
+from instructo.controller.tree import MainTree
+
+__all__ = ["ControllerStatus", "MainTree", "TaskController", "TickRecord"]
