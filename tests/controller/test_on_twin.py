@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from instructo import Session
+from instructo.api import commands
 from instructo.controller.loop import TaskController
 from instructo.kg import GraphStore, SkillKind, SkillNode, SkillRecord, TaskRequest, TaskStatus
 from instructo.kg.records import AgentRecord, ObjectRecord
@@ -77,6 +78,12 @@ def wait_for(store: GraphStore, element_id: int, statuses, timeout: float = 120.
 DONE = (TaskStatus.SUCCEEDED, TaskStatus.FAILED, TaskStatus.STOPPED)
 
 
+def move_hand(**arguments) -> TaskRequest:
+    """The Tasked event the API writes for move_hand (cm at the API, m in the graph)."""
+    instruction = commands.move_hand(**arguments)
+    return TaskRequest(instruction.skill, instruction.signature, "panda", instruction.params)
+
+
 def test_a_custom_skill_of_base_skills_runs_and_the_graph_holds_every_event(graph, controller, twin):
     graph.add_skill(LIFT_RED)
     red_before = twin.observe().object("red").pose
@@ -100,14 +107,7 @@ def test_a_custom_skill_of_base_skills_runs_and_the_graph_holds_every_event(grap
 
 
 def test_stop_interrupts_a_move_within_a_tick_and_the_arm_holds_still(graph, controller, twin):
-    move = graph.insert_task(
-        TaskRequest(
-            "move_hand",
-            "move_hand(translation=[0, 30, 0])",
-            "panda",
-            {"translation": [0.0, 0.3, 0.0], "orientation": [0, 0, 0]},
-        )
-    )
+    move = graph.insert_task(move_hand(translation=[0, 30, 0]))
     wait_for(graph, move.element_id, (TaskStatus.RUNNING,))
     time.sleep(0.2)  # into the move: 3 s of robot time, under a second here
     stop = graph.insert_task(TaskRequest("stop", "stop()", "panda"))
@@ -120,14 +120,7 @@ def test_stop_interrupts_a_move_within_a_tick_and_the_arm_holds_still(graph, con
     time.sleep(0.5)
     assert twin.observe().tip.distance_to(held) < 0.001
     assert held.translation[1] < 0.25  # it did not finish the move
-    after = graph.insert_task(
-        TaskRequest(
-            "move_hand",
-            "move_hand(translation=[0, 0, 2])",
-            "panda",
-            {"translation": [0.0, 0.0, 0.02], "orientation": [0, 0, 0]},
-        )
-    )
+    after = graph.insert_task(move_hand(translation=[0, 0, 2]))
     assert wait_for(graph, after.element_id, DONE).status is TaskStatus.SUCCEEDED
 
 

@@ -373,17 +373,7 @@ class Session:
         except ValidationError:
             self.catalog = ObjectCatalog(self.store.objects())  # a newly added object, perhaps
             instruction = make()
-        task = self.store.insert_task(
-            TaskRequest(
-                instruction.skill,
-                instruction.signature,
-                self.agent,
-                instruction.params,
-                instruction.objects,
-                source=self.source,
-            ),
-            request_id=_take_request_id(),
-        )
+        task = self._insert(instruction)
         if not wait:
             return TaskResult.from_record(task, self.frames_dir)
         return self._wait(task.element_id, None, strict)
@@ -420,19 +410,21 @@ class Session:
         return result
 
     def _record_meta(self, instruction: Instruction, reason: str) -> TaskResult:
-        task = self.store.insert_task(
-            TaskRequest(
-                instruction.skill,
-                instruction.signature,
-                self.agent,
-                instruction.params,
-                source=self.source,
-                status=TaskStatus.SUCCEEDED,
-                reason=reason,
-            ),
-            request_id=_take_request_id(),
+        """An instruction the session answered itself, recorded as done (the paper's Table III)."""
+        return TaskResult.from_record(self._insert(instruction, TaskStatus.SUCCEEDED, reason), self.frames_dir)
+
+    def _insert(self, instruction: Instruction, status: TaskStatus = TaskStatus.QUEUED, reason: str = "") -> Any:
+        request = TaskRequest(
+            instruction.skill,
+            instruction.signature,
+            self.agent,
+            instruction.params,
+            instruction.objects,
+            source=self.source,
+            status=status,
+            reason=reason,
         )
-        return TaskResult.from_record(task, self.frames_dir)
+        return self.store.insert_task(request, request_id=_take_request_id())
 
     def _refresh_library(self, name: Any = None) -> None:
         if not isinstance(name, str) or name not in self.library:

@@ -55,25 +55,23 @@ RETURN m.version
 
 # --- agents and objects ------------------------------------------------------------------------
 
-ADD_AGENT = """
-OPTIONAL MATCH (x:Entity {name: $name})
+
+def _add_entity(label: str) -> str:
+    """Create an Agent or Object node unless an entity of that name exists (then: no row)."""
+    return f"""
+OPTIONAL MATCH (x:Entity {{name: $name}})
 WITH count(x) AS taken WHERE taken = 0
-MATCH (c:Counter {name: 'element'})
+MATCH (c:Counter {{name: 'element'}})
 SET c.value = c.value + 1
-CREATE (a:Agent:Entity {element_id: c.value})
-SET a += $props
-RETURN properties(a)
+CREATE (n:{label}:Entity {{element_id: c.value}})
+SET n += $props
+RETURN properties(n)
 """
 
-ADD_OBJECT = """
-OPTIONAL MATCH (x:Entity {name: $name})
-WITH count(x) AS taken WHERE taken = 0
-MATCH (c:Counter {name: 'element'})
-SET c.value = c.value + 1
-CREATE (o:Object:Entity {element_id: c.value})
-SET o += $props
-RETURN properties(o)
-"""
+
+ADD_AGENT = _add_entity("Agent")
+
+ADD_OBJECT = _add_entity("Object")
 
 GET_AGENT = "MATCH (a:Agent {name: $name}) RETURN properties(a)"
 
