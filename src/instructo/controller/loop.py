@@ -232,12 +232,15 @@ class TaskController:
                 self._finish(TaskStatus.FAILED, str(exc))
 
     def _set_up(self, task: TaskRecord) -> None:
+        """Read the task's context by path traversal (agent, skill parameters, objects and their
+        latest observations) and set up its steps for the tree."""
         if task.skill == UNDO:
             self._undo()
             return
+        context = self.store.task_context(task.element_id)
         skill = self.library.get(task.skill)
-        if skill is None:
-            self.reload_library()  # another session may have saved it since
+        if skill is None or skill.element_id != context.skill.element_id:
+            self.reload_library()  # saved by another session since this one loaded the library
             skill = self.library.get(task.skill)
         if skill is None:
             raise ValidationError(f"unknown skill {task.skill!r}; the library has {sorted(self.library)}")
@@ -245,8 +248,9 @@ class TaskController:
         for step in steps:
             validate_step(step)
         self._snapshot = self.robot.snapshot()
-        params = {**skill.params, **task.params}
-        self.tree.current.execution = Execution(task.element_id, task.signature, steps, dict(_roles(task)), params)
+        params = {**context.skill.params, **task.params}
+        roles = {c.role: c.record.name for c in context.objects}
+        self.tree.current.execution = Execution(task.element_id, task.signature, steps, roles, params)
 
     def _steps(self, task: TaskRecord, skill: SkillRecord) -> list[Step]:
         if skill.kind is SkillKind.BASE:
@@ -392,7 +396,3 @@ class TaskController:
     def _note(self, message: str) -> None:
         log.warning(message)
         self.errors.append(message)
-
-
-def _roles(task: TaskRecord) -> list[tuple[str, str]]:
-    return list(task.objects)
