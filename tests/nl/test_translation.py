@@ -65,3 +65,8 @@ def test_the_bench_is_kept_apart_from_the_example_bank():
         cases = yaml.safe_load((BENCH / name).read_text())
         same = [c["text"] for c in cases if _shape(c["text"]) in bank and len(c["text"].split()) > 1]
         assert not same, f"{name} repeats the bank's wording: {same}"
+
+
+def test_code_missing_a_required_argument_is_refused_not_crashed():
+    with pytest.raises(ValidationError, match="pickup_brick needs obj"):
+        check_calls(["pickup_brick(offset='pink')"], scene())

@@ -230,13 +230,26 @@ def test_malformed_bodies_for_every_instruction_in_the_openapi_document(baseline
         (path, operation)
         for path, item in document["paths"].items()
         for method, operation in item.items()
-        if method == "post" and "requestBody" in operation
+        if method == "post" and "requestBody" in operation and path != "/api/translate"
     ]
     assert len(operations) == 8  # seven commands with arguments, and text instructions
+    # (/api/translate answers an unclear sentence with no call, a 200: fuzzed on its own below)
     for path, operation in operations:
         ref = operation["requestBody"]["content"]["application/json"]["schema"]["$ref"]
         properties = list(schemas[ref.rsplit("/", 1)[-1]]["properties"])
         refuses_bad_bodies(baseline, path, properties)()
+
+
+@FUZZ
+@given(body=st.one_of(hostile_text.map(lambda text: {"text": text}), json_values))
+def test_translate_never_fails_and_never_runs_anything(baseline: httpx.Client, body: Any):
+    response = baseline.post("/api/translate", content=json.dumps(body), headers={"Content-Type": "application/json"})
+    if response.status_code == 200:
+        answer = response.json()
+        assert all(len(parse(call)) == 1 for call in answer["calls"])  # whatever it means, it parses
+        assert answer["calls"] or answer["reason"]
+    else:
+        assert_refused(response)
 
 
 def refuses_bad_bodies(client: httpx.Client, path: str, properties: list[str]):

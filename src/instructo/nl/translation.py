@@ -116,7 +116,9 @@ def _checked(parsed: Sequence[Call], vocabulary: Vocabulary) -> tuple[str, ...]:
 
 
 def _validate(call: Call, vocabulary: Vocabulary, saved: set[str]) -> None:
-    arguments = call.bound()
+    from instructo.api.session import Session, bind_arguments
+
+    arguments = bind_arguments(Session, call.name, call.bound())  # no unknown or missing arguments
     catalog, library = vocabulary.catalog, vocabulary.library
     match call.name:
         case "pickup_brick":
