@@ -27,11 +27,7 @@ class TaskResult:
 
     @classmethod
     def from_record(cls, task: TaskRecord, frames_dir: Path | None) -> TaskResult:
-        frame = None
-        name = task.result.get("frame")
-        if name and frames_dir is not None and (frames_dir / name).exists():
-            frame = frames_dir / name
-        details = {k: v for k, v in task.result.items() if k not in ("frame", "steps")}
+        frame, steps, details = task_outcome(task, frames_dir)
         return cls(
             seq=task.seq,
             element_id=task.element_id,
@@ -41,7 +37,7 @@ class TaskResult:
             duration=task.duration,
             timestamp=task.timestamp,
             frame=frame,
-            steps=tuple(task.result.get("steps", ())),
+            steps=steps,
             details=details,
         )
 
@@ -85,6 +81,17 @@ class TaskResult:
 
     def __repr__(self) -> str:
         return f"<TaskResult {self}>"
+
+
+def task_outcome(
+    task: TaskRecord, frames_dir: Path | None
+) -> tuple[Path | None, tuple[Mapping[str, Any], ...], dict[str, Any]]:
+    """What the controller wrote on a finished task: its frame file (if it exists in ``frames_dir``),
+    its step results, and any other details."""
+    name = task.result.get("frame")
+    frame = frames_dir / str(name) if name and frames_dir is not None else None
+    details = {k: v for k, v in task.result.items() if k not in ("frame", "steps")}
+    return (frame if frame is not None and frame.is_file() else None), tuple(task.result.get("steps", ())), details
 
 
 class Table(list):

@@ -12,6 +12,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, WithJsonSchema
 
+from instructo.api.results import task_outcome
 from instructo.kg.records import ObservationRecord, TaskContext, TaskRecord
 
 Text = Annotated[Any, WithJsonSchema({"type": "string"})]
@@ -202,8 +203,7 @@ class TreeOut(BaseModel):
 
 
 def task_out(task: TaskRecord, frames_dir: Path | None) -> TaskOut:
-    frame = task.result.get("frame")
-    has_frame = bool(frame) and frames_dir is not None and (frames_dir / str(frame)).is_file()
+    frame, steps, details = task_outcome(task, frames_dir)
     return TaskOut(
         seq=task.seq,
         element_id=task.element_id,
@@ -218,9 +218,9 @@ def task_out(task: TaskRecord, frames_dir: Path | None) -> TaskOut:
         updated=task.updated,
         source=task.source,
         objects=[(role, name) for role, name in task.objects],
-        frame_url=f"/api/tasks/{task.seq}/frame" if has_frame else None,
-        steps=[dict(s) for s in task.result.get("steps", ())],
-        details={k: v for k, v in task.result.items() if k not in ("frame", "steps")},
+        frame_url=f"/api/tasks/{task.seq}/frame" if frame is not None else None,
+        steps=[dict(s) for s in steps],
+        details=details,
     )
 
 
