@@ -32,12 +32,12 @@ def main() -> None:
     parser.add_argument("--samples", type=int, default=30)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="instructo-bench-") as data_dir, Session(data_dir=data_dir) as session:
-        controller, twin = session.controller, session.robot
+        controller, twin = session.local.controller, session.local.robot
         print("first-tick latency ...", file=sys.stderr)
         latencies = []
         for i in range(args.samples):
             result = session.move_hand(translation=[0, 0, 0.5 if i % 2 else -0.5])
-            latencies.append(1000 * session.store.task(result.element_id).result["first_tick_latency_s"])
+            latencies.append(1000 * session.local.store.task(result.element_id).result["first_tick_latency_s"])
         print("idle cycles ...", file=sys.stderr)
         idle = []
         for _ in range(200):

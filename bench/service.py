@@ -45,7 +45,7 @@ def instruction(client: int, index: int) -> dict[str, Any]:
 
 def signature(client: int, index: int) -> str:
     """The signature the graph will hold for that instruction (as the API writes it)."""
-    return commands.move_hand(**instruction(client, index)).signature
+    return commands.command("move_hand").signature(instruction(client, index))
 
 
 def milliseconds(samples: list[float]) -> dict[str, float]:

@@ -9,27 +9,19 @@
     show_last_n_tasks(10)
     say("put the green brick on the yellow one")   # plain English: shown, checked, then run
 
-The same commands are methods of ``Session``; ``connect(url, token)`` gives them for a robot
+The same commands are methods of ``Session``; ``connect(url, token)`` gives a Session on a robot
 that ``instructo serve`` runs elsewhere (``from instructo.remote import *``: the bare functions).
+
+This module is where the parts are composed: the instruction API gets its default translator
+(``instructo.nl``'s, made on first use) here, so ``api`` imports nothing from ``nl``.
 """
 
-from instructo.api import (
-    Session,
-    TaskResult,
-    do_skill_from_library,
-    drop_brick,
-    move_by_object,
-    move_hand,
-    pickup_brick,
-    save_last_n_tasks,
-    say,
-    show_last_n_tasks,
-    skills,
-    state,
-    stop,
-    translate,
-    undo,
-)
+from __future__ import annotations
+
+from instructo.api import default as _default
+from instructo.api.results import TaskResult
+from instructo.api.session import Session
+from instructo.api.translation import Translator, set_default_translator
 from instructo.errors import (
     GraphError,
     GraphUnavailableError,
@@ -44,6 +36,16 @@ from instructo.remote import connect
 
 __version__ = "0.1.0"
 
+
+def _nl_translator() -> Translator:
+    from instructo.nl import SessionTranslator
+
+    return SessionTranslator()
+
+
+set_default_translator(_nl_translator)
+globals().update({name: getattr(_default, name) for name in _default.function_names()})
+
 #: What ``from instructo import *`` gives: the commands, the session, the errors.
 __all__ = [
     "GraphError",
@@ -57,17 +59,6 @@ __all__ = [
     "TaskResult",
     "ValidationError",
     "connect",
-    "do_skill_from_library",
-    "drop_brick",
-    "move_by_object",
-    "move_hand",
-    "pickup_brick",
-    "save_last_n_tasks",
-    "say",
-    "show_last_n_tasks",
-    "skills",
-    "state",
-    "stop",
-    "translate",
-    "undo",
 ]
+__all__ += _default.function_names()  # the commands of the table, then translate and say
+

@@ -148,13 +148,11 @@ def _run_serve(args: argparse.Namespace) -> int:
 
 
 def format_table(columns: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
-    """Rows as an aligned text table."""
-    cells = [list(columns)] + [[_cell(v) for v in row] for row in rows]
-    widths = [max(len(row[i]) for row in cells) for i in range(len(columns))]
-    lines = ["  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)).rstrip() for row in cells]
-    lines.insert(1, "  ".join("-" * w for w in widths))
-    lines.append(f"({len(rows)} row{'s' if len(rows) != 1 else ''})")
-    return "\n".join(lines)
+    """Query rows as an aligned text table, with their count."""
+    from instructo.api.results import format_rows
+
+    records = [dict(zip(columns, row, strict=False)) for row in rows]
+    return format_rows(records, columns, cell=_cell, footer=f"({len(rows)} row{'s' if len(rows) != 1 else ''})")
 
 
 def _cell(value: Any) -> str:

@@ -1,11 +1,14 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
 
 import pytest
 
-from instructo.api import commands
-from instructo.api.commands import ObjectCatalog, call_signature
+from instructo.api.commands import COMMANDS, ObjectCatalog, command
+from instructo.api.spec import CommandSpec, Instruction, Number, Param, Shown, Unit, call_signature
 from instructo.errors import ValidationError
 from instructo.kg.records import ObjectRecord, SkillKind, SkillRecord
 
@@ -25,43 +28,58 @@ LIBRARY = {
 }
 
 
+@dataclass(frozen=True)
+class World:
+    catalog: ObjectCatalog
+    library: Mapping[str, SkillRecord]
+
+
+WORLD = World(CATALOG, LIBRARY)
+
+
+def make(name: str, *args: Any, **kwargs: Any) -> Instruction:
+    """What the table makes of a call, against WORLD (the Session, parser and service all use this)."""
+    spec = command(name)
+    return spec.instruction(WORLD, spec.bind(args, kwargs))
+
+
 def test_units_become_si_in_one_place():
-    move = commands.move_hand(orientation=[0, 0, -90], translation=[0, 20, 0])
+    move = make("move_hand", orientation=[0, 0, -90], translation=[0, 20, 0])
     assert move.params["translation"] == [0.0, 0.2, 0.0]
     assert move.params["orientation"][2] == pytest.approx(-math.pi / 2)
     assert move.signature == "move_hand(orientation=[0, 0, -90], translation=[0, 20, 0])"
-    pick = commands.pickup_brick(CATALOG, "red", offset=3)
+    pick = make("pickup_brick", "red", offset=3)
     assert pick.params == {"offset": 0.03} and pick.objects == (("target", "red"),)
     assert pick.signature == "pickup_brick('red', offset=3)"
 
 
 def test_objects_by_name_or_color_case_insensitive():
-    assert commands.move_by_object(CATALOG, "Green", [0, 0, -5]).objects == (("reference", "brick7"),)
-    assert commands.move_by_object(CATALOG, "brick7").objects == (("reference", "brick7"),)
+    assert make("move_by_object", "Green", [0, 0, -5]).objects == (("reference", "brick7"),)
+    assert make("move_by_object", "brick7").objects == (("reference", "brick7"),)
 
 
 @pytest.mark.parametrize(
     "call, message",
     [
         (
-            lambda: commands.pickup_brick(CATALOG, "pink"),
+            lambda: make("pickup_brick", "pink"),
             r"unknown object 'pink'; known: blue, brick7 \(green\), red",
         ),
-        (lambda: commands.pickup_brick(CATALOG, 3), "must be an object's name or color"),
-        (lambda: commands.pickup_brick(CATALOG, "red", offset=-1), "offset must be from 0 to 30 cm, got -1"),
-        (lambda: commands.pickup_brick(CATALOG, "red", offset="3"), "offset must be a number of cm"),
-        (lambda: commands.pickup_brick(CATALOG, "red", offset=math.nan), "offset must be a number"),
-        (lambda: commands.pickup_brick(CATALOG, "red", offset=True), "offset must be a number"),
-        (lambda: commands.move_hand(translation=[0, 0]), r"translation must be 3 numbers \[x, y, z\] in cm"),
-        (lambda: commands.move_hand(translation=[0, 300, 0]), "from -100 to 100 cm, got 300"),
-        (lambda: commands.drop_brick(orientation=[0, 0, 270]), "from -180 to 180 degrees"),
-        (lambda: commands.show_last_n_tasks(0), "n must be a whole number from 1"),
-        (lambda: commands.save_last_n_tasks(LIBRARY, "Align Brick", 3), "a skill name is a letter then"),
+        (lambda: make("pickup_brick", 3), "must be an object's name or color"),
+        (lambda: make("pickup_brick", "red", offset=-1), "offset must be from 0 to 30 cm, got -1"),
+        (lambda: make("pickup_brick", "red", offset="3"), "offset must be a number of cm"),
+        (lambda: make("pickup_brick", "red", offset=math.nan), "offset must be a number"),
+        (lambda: make("pickup_brick", "red", offset=True), "offset must be a number"),
+        (lambda: make("move_hand", translation=[0, 0]), r"translation must be 3 numbers \[x, y, z\] in cm"),
+        (lambda: make("move_hand", translation=[0, 300, 0]), "from -100 to 100 cm, got 300"),
+        (lambda: make("drop_brick", orientation=[0, 0, 270]), "from -180 to 180 degrees"),
+        (lambda: make("show_last_n_tasks", 0), "n must be a whole number from 1"),
+        (lambda: make("save_last_n_tasks", "Align Brick", 3), "a skill name is a letter then"),
         (
-            lambda: commands.save_last_n_tasks(LIBRARY, "AlignBrick", 3),
+            lambda: make("save_last_n_tasks", "AlignBrick", 3),
             "already has a skill named 'AlignBrick'",
         ),
-        (lambda: commands.save_last_n_tasks(LIBRARY, "class", 3), "a skill name"),
+        (lambda: make("save_last_n_tasks", "class", 3), "a skill name"),
     ],
 )
 def test_bad_arguments_say_what_is_allowed(call, message):
@@ -76,7 +94,7 @@ def test_ambiguous_color_asks_for_a_name():
 
 
 def test_skill_mapping_by_role_name_or_color():
-    run = commands.do_skill_from_library(CATALOG, LIBRARY, "AlignBrick", {"green": "blue"})
+    run = make("do_skill_from_library", "AlignBrick", {"green": "blue"})
     assert run.skill == "AlignBrick"
     assert run.objects == (("red", "red"), ("brick7", "blue"))
     assert run.signature == "do_skill_from_library('AlignBrick', {'green': 'blue'})"
@@ -95,7 +113,7 @@ def test_skill_mapping_by_role_name_or_color():
 )
 def test_bad_skill_calls_are_refused(name, mapping, message):
     with pytest.raises(ValidationError, match=message):
-        commands.do_skill_from_library(CATALOG, LIBRARY, name, mapping)
+        make("do_skill_from_library", name, mapping)
 
 
 def test_call_signature_prints_literals_as_typed():
@@ -103,7 +121,79 @@ def test_call_signature_prints_literals_as_typed():
 
 
 def test_zero_vectors_are_left_out_of_signatures_as_the_defaults_they_are():
-    assert commands.drop_brick(offset=3).signature == "drop_brick(offset=3)"
-    assert commands.drop_brick([0, 0, 90], 2).signature == "drop_brick(orientation=[0, 0, 90], offset=2)"
-    assert commands.move_hand(translation=[0, 0, 5]).signature == "move_hand(translation=[0, 0, 5])"
-    assert commands.move_hand().signature == "move_hand()"
+    assert make("drop_brick", offset=3).signature == "drop_brick(offset=3)"
+    assert make("drop_brick", [0, 0, 90], 2).signature == "drop_brick(orientation=[0, 0, 90], offset=2)"
+    assert make("move_hand", translation=[0, 0, 5]).signature == "move_hand(translation=[0, 0, 5])"
+    assert make("move_hand").signature == "move_hand()"
+
+
+# --- a command is declared once ------------------------------------------------------------------
+
+
+def test_a_new_spec_appears_in_the_session_the_parser_the_service_and_the_nl_check(tmp_path):
+    """A throwaway command: one spec, and every surface knows it (its skill would make it run)."""
+    import inspect
+
+    from fastapi.testclient import TestClient
+
+    from instructo import Session
+    from instructo.api.text import parse
+    from instructo.nl.translation import canonical, check_calls
+    from instructo.nl.vocabulary import Vocabulary
+    from instructo.server.app import create_app
+
+    from ..fakes import FakeRobot
+
+    spec = CommandSpec(
+        "wave_hand",
+        "Wave the hand ``times`` times, ``height`` cm high.",
+        (Param("height", Number(1, 20, Unit.CM), 5, Shown.KEYWORD, "cm"),),
+    )
+    COMMANDS.register(spec)
+    try:
+        assert str(inspect.signature(Session.wave_hand)).startswith("(self, height: float = 5, *, wait: bool = True")
+        assert inspect.getdoc(Session.wave_hand) == spec.doc
+        assert [c.name for c in parse("wave_hand(height=7)")] == ["wave_hand"]
+        assert check_calls(["wave_hand(height=7)"], Vocabulary()) == ("wave_hand(height=7)",)
+        assert canonical(["wave_hand()"]) == canonical(["wave_hand(height=5)"])
+        with pytest.raises(ValidationError, match="height must be from 1 to 20 cm, got 50"):
+            check_calls(["wave_hand(height=50)"], Vocabulary())
+        with Session(data_dir=tmp_path, robot=FakeRobot({"red": (0.5, 0.0, 0.025)}, ticks=1), echo=False) as s:
+            s.local.store.add_skill(SkillRecord("wave_hand", SkillKind.COMPOSITE, "wave_hand(height=5)"))  # its skill
+            queued = s.wave_hand(height=7, wait=False)
+            assert queued.signature == "wave_hand(height=7)" and s.local.store.task(queued.element_id).params == {
+                "height": 0.07
+            }
+            document = (
+                TestClient(create_app(s, token="t" * 32))
+                .get("/openapi.json", headers={"Authorization": "Bearer " + "t" * 32})
+                .json()
+            )
+        body = document["paths"]["/api/commands/wave_hand"]["post"]["requestBody"]["content"]["application/json"]
+        assert body["schema"]["properties"]["height"] == {
+            "type": "number",
+            "minimum": 1,
+            "maximum": 20,
+            "description": "cm",
+            "default": 5,
+        }
+        assert body["schema"]["additionalProperties"] is False
+    finally:
+        COMMANDS.unregister("wave_hand")
+    assert not hasattr(Session, "wave_hand") and "wave_hand" not in COMMANDS
+
+
+def test_the_openapi_bodies_are_exact():
+    schema = command("pickup_brick").body_schema()
+    assert schema["required"] == ["obj"] and schema["additionalProperties"] is False
+    assert schema["properties"]["offset"] | {} == {
+        "type": "number",
+        "minimum": 0.0,
+        "maximum": 30.0,
+        "description": schema["properties"]["offset"]["description"],
+        "default": 3,
+    }
+    translation = command("move_hand").body_schema()["properties"]["translation"]
+    assert translation["items"] == {"type": "number", "minimum": -100.0, "maximum": 100.0}
+    assert translation["minItems"] == translation["maxItems"] == 3
+    assert command("show_last_n_tasks").body_schema()["properties"]["n"]["maximum"] == 10_000

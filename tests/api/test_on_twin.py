@@ -46,7 +46,7 @@ def test_move_hand_moves_and_turns_the_tip_in_world_axes(session: Session):
 
 
 def test_validation_errors_change_nothing_in_the_graph(session: Session, twin):
-    nodes = session.store.cypher("MATCH (n) RETURN count(n)").rows[0][0]
+    nodes = session.local.store.cypher("MATCH (n) RETURN count(n)").rows[0][0]
     for bad in (
         lambda: session.pickup_brick("pink"),
         lambda: session.move_hand(translation=[0, 0, 500]),
@@ -56,7 +56,7 @@ def test_validation_errors_change_nothing_in_the_graph(session: Session, twin):
     ):
         with pytest.raises(ValidationError):
             bad()
-    assert session.store.cypher("MATCH (n) RETURN count(n)").rows[0][0] == nodes
+    assert session.local.store.cypher("MATCH (n) RETURN count(n)").rows[0][0] == nodes
 
 
 def test_a_saved_skill_applied_with_a_mapping_moves_the_other_brick(session: Session, twin):
@@ -88,7 +88,7 @@ def test_stop_from_another_thread_ends_a_running_move(session: Session):
     result: dict = {}
     worker = threading.Thread(target=lambda: result.update(r=session.move_hand(translation=[0, -40, 0])))
     worker.start()
-    while session.controller.status().running_task is None:
+    while session.local.controller.status().running_task is None:
         time.sleep(0.005)
     time.sleep(0.2)  # the move takes 4 s of robot time, about 1 s here
     stop = session.stop()

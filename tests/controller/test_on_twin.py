@@ -7,11 +7,13 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
 from instructo import Session
 from instructo.api import commands
+from instructo.api.catalog import ObjectCatalog
 from instructo.controller.loop import TaskController
 from instructo.kg import GraphStore, SkillKind, SkillNode, SkillRecord, TaskRequest, TaskStatus
 from instructo.kg.records import AgentRecord, ObjectRecord
@@ -75,12 +77,13 @@ def wait_for(store: GraphStore, element_id: int, statuses, timeout: float = 120.
     raise AssertionError(f"task {element_id} stayed {store.task(element_id).status}")
 
 
+NO_OBJECTS = SimpleNamespace(catalog=ObjectCatalog([]), library={})  # move_hand names none
 DONE = (TaskStatus.SUCCEEDED, TaskStatus.FAILED, TaskStatus.STOPPED)
 
 
 def move_hand(**arguments) -> TaskRequest:
     """The Tasked event the API writes for move_hand (cm at the API, m in the graph)."""
-    instruction = commands.move_hand(**arguments)
+    instruction = commands.command("move_hand").instruction(NO_OBJECTS, arguments)
     return TaskRequest(instruction.skill, instruction.signature, "panda", instruction.params)
 
 
@@ -136,12 +139,12 @@ def test_a_controller_killed_mid_task_is_recovered_by_the_next(tmp_path: Path, t
         with Session(data_dir=tmp_path, robot=None) as client:
             long = client.move_hand(translation=[0, 30, 0], wait=False)
             waiting = client.move_hand(translation=[0, 0, 3], wait=False)
-            wait_for(client.store, long.element_id, (TaskStatus.RUNNING,))
+            wait_for(client.local.store, long.element_id, (TaskStatus.RUNNING,))
             process.send_signal(signal.SIGKILL)
             process.communicate()
-            assert client.store.task(long.element_id).status is TaskStatus.RUNNING  # nobody finished it
+            assert client.local.store.task(long.element_id).status is TaskStatus.RUNNING  # nobody finished it
             with Session(data_dir=tmp_path, robot=twin):  # a new controller on the same graph
-                interrupted = client.store.task(long.element_id)
+                interrupted = client.local.store.task(long.element_id)
                 assert interrupted.status is TaskStatus.FAILED
                 assert interrupted.reason.startswith("interrupted: the controller stopped")
                 assert client.wait(waiting).ok

@@ -13,6 +13,7 @@ def test_the_exported_names():
         "EmbeddingTranslator",
         "ModelUnavailableError",
         "SentenceEncoder",
+        "SessionTranslator",
         "Translation",
         "Translator",
         "Vocabulary",

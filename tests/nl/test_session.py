@@ -25,15 +25,15 @@ def session(tmp_path: Path, default_is_shared: None):
 
 
 def test_translate_runs_nothing(session: Session):
-    before = session.store.count_tasks()
+    before = session.local.store.count_tasks()
     calls = session.translate("pick up the red brick and put it on the blue one")
     assert calls == [
         "pickup_brick('red', offset=3)",
         "move_by_object('blue', translation=[0, 0, 8])",
         "drop_brick(offset=3)",
     ]
-    assert session.store.count_tasks() == before
-    assert session.robot.perception.goals == []
+    assert session.local.store.count_tasks() == before
+    assert session.local.robot.perception.goals == []
 
 
 def test_say_shows_and_runs_the_calls(session: Session, capsys: pytest.CaptureFixture[str]):
@@ -41,7 +41,7 @@ def test_say_shows_and_runs_the_calls(session: Session, capsys: pytest.CaptureFi
     assert [r.status for r in results] == ["succeeded"] * 3, [r.reason for r in results]
     out = capsys.readouterr().out
     assert ">>> pickup_brick('red', offset=3)" in out and ">>> drop_brick(offset=3)" in out
-    assert [t.signature for t in session.store.last_tasks(3)] == [
+    assert [t.signature for t in session.local.store.last_tasks(3)] == [
         "pickup_brick('red', offset=3)",
         "move_by_object('blue', translation=[0, 0, 8])",
         "drop_brick(offset=3)",
@@ -49,7 +49,7 @@ def test_say_shows_and_runs_the_calls(session: Session, capsys: pytest.CaptureFi
 
 
 def test_it_means_the_brick_of_the_last_task(session: Session):
-    session.robot.graspable = {"yellow"}  # the fake grasps any graspable brick; make it the one asked for
+    session.local.robot.graspable = {"yellow"}  # the fake grasps any graspable brick; make it the one asked for
     session.pickup_brick("yellow")
     assert session.translate("put it on the red brick") == [
         "move_by_object('red', translation=[0, 0, 8])",  # the fake robot's bricks are all 5 cm tall
@@ -60,7 +60,7 @@ def test_it_means_the_brick_of_the_last_task(session: Session):
 
 
 def test_a_skill_saved_during_the_session_is_understood(session: Session):
-    session.robot.graspable = {"yellow"}
+    session.local.robot.graspable = {"yellow"}
     session.say("pick up the yellow brick")
     session.say("move the hand 10 cm to the right")
     session.say("drop it")
@@ -73,12 +73,12 @@ def test_a_skill_saved_during_the_session_is_understood(session: Session):
 
 
 def test_say_refuses_with_the_reason_and_writes_nothing(session: Session):
-    before = session.store.count_tasks()
+    before = session.local.store.count_tasks()
     with pytest.raises(ValidationError, match=r"no object called 'pink'.*did you mean: pickup_brick"):
         session.say("pick up the pink brick")
     with pytest.raises(ValidationError, match="looks like code"):
         session.say("__import__('os').system('echo hi')")
-    assert session.store.count_tasks() == before
+    assert session.local.store.count_tasks() == before
     refused = session.translate("move the hand 3 metres up")
     assert refused == [] and "not allowed" in refused.reason
     assert "not allowed" in repr(refused)

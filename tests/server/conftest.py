@@ -39,7 +39,7 @@ def api(fake_service: ThreadService):
 
 @pytest.fixture
 def fake_robot(fake_session: Session) -> FakeRobot:
-    robot = fake_session.robot
+    robot = fake_session.local.robot
     assert isinstance(robot, FakeRobot)
     robot.ticks = 2
     return robot

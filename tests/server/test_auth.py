@@ -60,9 +60,9 @@ def test_every_request_without_the_right_token_gets_401_and_is_logged(
 
 
 def test_instructions_need_the_token_too(fake_service: ThreadService):
-    before = fake_service.session.store.count_tasks()
+    before = fake_service.session.local.store.count_tasks()
     response = httpx.post(fake_service.url + "/api/commands/move_hand", json={})
-    assert response.status_code == 401 and fake_service.session.store.count_tasks() == before
+    assert response.status_code == 401 and fake_service.session.local.store.count_tasks() == before
 
 
 def test_the_page_asks_for_the_token_then_keeps_it_in_a_cookie(fake_service: ThreadService):

@@ -12,7 +12,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from instructo.api.text import COMMANDS, parse
+from instructo.api.commands import COMMANDS
+from instructo.api.text import parse
 from instructo.errors import ValidationError
 
 from .running import ProcessService
@@ -214,12 +215,14 @@ json_values = st.recursive(
 
 def bad_bodies(properties: list[str]) -> st.SearchStrategy[Any]:
     """Bodies no instruction accepts: not an object, an unknown argument, or a known one with a bad value."""
+    unknown = st.dictionaries(
+        st.text(min_size=1, max_size=12).filter(lambda k: k not in properties), json_values, min_size=1
+    )
+    not_an_object = json_values.filter(lambda v: not isinstance(v, dict))
+    if not properties:  # stop(), undo(), skills(), state(): any argument is one too many
+        return st.one_of(not_an_object, unknown)
     return st.one_of(
-        json_values.filter(lambda v: not isinstance(v, dict)),
-        st.dictionaries(st.sampled_from(properties), st.sampled_from(BAD_VALUES), min_size=1),
-        st.dictionaries(
-            st.text(min_size=1, max_size=12).filter(lambda k: k not in properties), json_values, min_size=1
-        ),
+        not_an_object, st.dictionaries(st.sampled_from(properties), st.sampled_from(BAD_VALUES), min_size=1), unknown
     )
 
 
@@ -232,12 +235,13 @@ def test_malformed_bodies_for_every_instruction_in_the_openapi_document(baseline
         for method, operation in item.items()
         if method == "post" and "requestBody" in operation and path != "/api/translate"
     ]
-    assert len(operations) == 8  # seven commands with arguments, and text instructions
+    assert len(operations) == len(COMMANDS) + 1  # every command of the table, and text instructions
     # (/api/translate answers an unclear sentence with no call, a 200: fuzzed on its own below)
     for path, operation in operations:
-        ref = operation["requestBody"]["content"]["application/json"]["schema"]["$ref"]
-        properties = list(schemas[ref.rsplit("/", 1)[-1]]["properties"])
-        refuses_bad_bodies(baseline, path, properties)()
+        schema = operation["requestBody"]["content"]["application/json"]["schema"]
+        if "$ref" in schema:
+            schema = schemas[schema["$ref"].rsplit("/", 1)[-1]]
+        refuses_bad_bodies(baseline, path, list(schema["properties"]))()
 
 
 @FUZZ

@@ -53,7 +53,7 @@ def test_tasks_written_by_another_process_reach_the_stream_through_the_graph(fak
     session = fake_service.session
     with connect(fake_service) as ws:
         ws.recv(timeout=5)
-        record = session.store.insert_task(  # as any other graph client would: the graph is the only way in
+        record = session.local.store.insert_task(  # as any other graph client would: the graph is the only way in
             TaskRequest(
                 "move_hand",
                 "move_hand(translation=[0, 0, 1])",
@@ -80,7 +80,7 @@ def test_a_client_that_reconnects_with_its_cursor_gets_what_it_missed(fake_servi
 def test_observations_are_streamed_when_they_change(fake_service: ThreadService):
     from instructo.kg.records import ObservationRecord
 
-    store = fake_service.session.store
+    store = fake_service.session.local.store
     with connect(fake_service) as ws:
         ws.recv(timeout=5)
         store.write_observations(

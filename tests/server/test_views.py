@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import httpx
 
-from instructo.api.text import COMMANDS
-from instructo.server.instructions import TASK_COMMANDS
+from instructo.api.commands import COMMANDS
 
 
 def test_info_names_the_robot_the_graph_and_every_command(api: httpx.Client):
@@ -45,17 +44,19 @@ def test_the_openapi_document_describes_every_instruction(api: httpx.Client):
     document = api.get("/openapi.json").json()
     assert document["openapi"].startswith("3.") and document["info"]["title"] == "instructo"
     paths = document["paths"]
-    for name in [*TASK_COMMANDS, "save_last_n_tasks", "show_last_n_tasks"]:
+    for name, spec in COMMANDS.items():
         operation = paths[f"/api/commands/{name}"]["post"]
         assert operation["description"], name
         assert {"200", "400", "401", "422"} <= set(operation["responses"]), name
-    body = paths["/api/commands/pickup_brick"]["post"]["requestBody"]["content"]["application/json"]["schema"]
-    schema = document["components"]["schemas"][body["$ref"].rsplit("/", 1)[-1]]
+        body = operation["requestBody"]["content"]["application/json"]["schema"]
+        assert body == spec.body_schema() and body["additionalProperties"] is False, name
+    schema = paths["/api/commands/pickup_brick"]["post"]["requestBody"]["content"]["application/json"]["schema"]
     assert schema["properties"]["obj"]["type"] == "string" and schema["required"] == ["obj"]
     assert schema["properties"]["offset"] == {
         "type": "number",
+        "minimum": 0.0,
+        "maximum": 30.0,
         "default": 3,
-        "title": "Offset",
         **_desc(schema, "offset"),
     }
     for path in [

@@ -1,18 +1,24 @@
 """The default session behind ``from instructo import *``: started on first use, closed at exit.
 
 Its data folder is ``$INSTRUCTO_DATA_DIR`` or ``./.instructo/``; its graph is
-``$INSTRUCTO_GRAPH`` or the embedded one; its robot is the Drake twin.
+``$INSTRUCTO_GRAPH`` or the embedded one; its robot is the Drake twin. ``bare_functions``
+makes the module-level commands (here, and in ``instructo.remote`` for a service's session).
 """
 
 from __future__ import annotations
 
 import atexit
 import functools
+import inspect
 import threading
 from collections.abc import Callable
 from typing import Any
 
+from instructo.api.commands import COMMANDS
 from instructo.api.session import Session
+
+#: Session methods that are bare functions too, besides the commands of the table.
+LANGUAGE = ("translate", "say")
 
 _session: Session | None = None
 _lock = threading.Lock()
@@ -22,7 +28,7 @@ def default_session() -> Session:
     """The default session, started on first use."""
     global _session
     with _lock:
-        if _session is None or _session._closed:
+        if _session is None or _session.closed:
             _session = Session()
             atexit.register(close_default_session)
         return _session
@@ -36,32 +42,26 @@ def close_default_session() -> None:
             _session = None
 
 
-def forwarder(cls: type, name: str, get: Callable[[], Any]) -> Callable[..., Any]:
-    """A bare function calling method ``name`` of the object ``get()`` returns (its help is the method's)."""
-    method = getattr(cls, name)
+def forwarder(name: str, get: Callable[[], Session]) -> Callable[..., Any]:
+    """A bare function calling method ``name`` of the session ``get()`` returns (its help is the method's)."""
+    method = getattr(Session, name)
 
     @functools.wraps(method)
     def call(*args: Any, **kwargs: Any) -> Any:
         return getattr(get(), name)(*args, **kwargs)
 
-    call.__wrapped__ = method  # type: ignore[attr-defined]
+    signature = inspect.signature(method)
+    call.__signature__ = signature.replace(parameters=list(signature.parameters.values())[1:])  # type: ignore[attr-defined]
     return call
 
 
-def _on_default(name: str) -> Callable[..., Any]:
-    return forwarder(Session, name, default_session)
+def bare_functions(get: Callable[[], Session]) -> dict[str, Callable[..., Any]]:
+    """The module-level functions: every command of the table, then translate and say, on ``get()``."""
+    return {name: forwarder(name, get) for name in (*COMMANDS, *LANGUAGE)}
 
 
-pickup_brick = _on_default("pickup_brick")
-drop_brick = _on_default("drop_brick")
-move_hand = _on_default("move_hand")
-move_by_object = _on_default("move_by_object")
-save_last_n_tasks = _on_default("save_last_n_tasks")
-do_skill_from_library = _on_default("do_skill_from_library")
-show_last_n_tasks = _on_default("show_last_n_tasks")
-stop = _on_default("stop")
-undo = _on_default("undo")
-skills = _on_default("skills")
-state = _on_default("state")
-translate = _on_default("translate")
-say = _on_default("say")
+def function_names() -> list[str]:
+    return [*COMMANDS, *LANGUAGE]
+
+
+globals().update(bare_functions(default_session))

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from instructo.kg.records import TaskRecord
+from instructo.kg.records import TaskRecord, TaskStatus
 
 
 @dataclass(frozen=True, repr=False)
@@ -17,7 +17,7 @@ class TaskResult:
     seq: int
     element_id: int
     signature: str
-    status: str  # queued | running | succeeded | failed | stopped
+    status: TaskStatus  # queued | running | succeeded | failed | stopped (a str enum)
     reason: str
     duration: float | None  # s, wall clock, from start to finish
     timestamp: float  # when the graph received it, UNIX epoch s
@@ -32,7 +32,7 @@ class TaskResult:
             seq=task.seq,
             element_id=task.element_id,
             signature=task.signature,
-            status=task.status.value,
+            status=task.status,
             reason=task.reason,
             duration=task.duration,
             timestamp=task.timestamp,
@@ -43,7 +43,7 @@ class TaskResult:
 
     @property
     def ok(self) -> bool:
-        return self.status == "succeeded"
+        return self.status is TaskStatus.SUCCEEDED
 
     def image(self) -> Any:
         """The camera frame as an H x W x 3 uint8 array (None if there is none)."""
@@ -62,7 +62,7 @@ class TaskResult:
             "seq": self.seq,
             "element_id": self.element_id,
             "signature": self.signature,
-            "status": self.status,
+            "status": self.status.value,
             "reason": self.reason,
             "duration": self.duration,
             "timestamp": self.timestamp,
@@ -72,7 +72,7 @@ class TaskResult:
         }
 
     def __str__(self) -> str:
-        text = f"#{self.seq} {self.signature}: {self.status}"
+        text = f"#{self.seq} {self.signature}: {self.status.value}"
         if self.reason:
             text += f": {self.reason}"
         if self.duration is not None:
@@ -94,7 +94,7 @@ def task_outcome(
     return (frame if frame is not None and frame.is_file() else None), tuple(task.result.get("steps", ())), details
 
 
-class Table(list):
+class Table(list[dict[str, Any]]):
     """A list of plain dicts that shows itself as an aligned table."""
 
     def __init__(self, rows: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> None:
@@ -108,11 +108,23 @@ class Table(list):
         return str(self)
 
 
-def format_rows(rows: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> str:
-    cells = [list(columns)] + [[_cell(row.get(c)) for c in columns] for row in rows]
+def format_rows(
+    rows: Sequence[Mapping[str, Any]],
+    columns: Sequence[str],
+    *,
+    cell: Callable[[Any], str] | None = None,
+    footer: str | None = None,
+) -> str:
+    """Rows as an aligned text table (the one table formatter: history, skills, graph queries).
+
+    ``cell``: how a value is shown (default: short, one decimal); ``footer``: a last line, e.g. the count."""
+    show = cell or _cell
+    cells = [list(columns)] + [[show(row.get(c)) for c in columns] for row in rows]
     widths = [max(len(r[i]) for r in cells) for i in range(len(columns))]
     lines = ["  ".join(v.ljust(w) for v, w in zip(r, widths, strict=True)).rstrip() for r in cells]
     lines.insert(1, "  ".join("-" * w for w in widths))
+    if footer is not None:
+        return "\n".join([*lines, footer])
     return "\n".join(lines) if rows else lines[0] + "\n(none)"
 
 

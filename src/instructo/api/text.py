@@ -1,6 +1,6 @@
 """Instructions as text, parsed and never executed as Python.
 
-Only calls of the registered commands with literal arguments are accepted:
+Only calls of the commands in the command table (``api.commands``) with literal arguments are accepted:
 ``pickup_brick('red', offset=3)``, several on separate lines or separated by
 ``;``. Anything else (imports, names, attribute access, arithmetic beyond a
 negative number, loops, ...) is refused with a message naming what is allowed.
@@ -13,22 +13,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from instructo.api.commands import COMMANDS
+from instructo.api.spec import call_signature
 from instructo.errors import ValidationError
 
-#: Command name -> the Session method's parameter names, in order.
-COMMANDS: dict[str, tuple[str, ...]] = {
-    "pickup_brick": ("obj", "offset"),
-    "drop_brick": ("orientation", "offset"),
-    "move_hand": ("orientation", "translation"),
-    "move_by_object": ("obj", "translation"),
-    "save_last_n_tasks": ("name", "n"),
-    "do_skill_from_library": ("name", "mapping"),
-    "show_last_n_tasks": ("n",),
-    "stop": (),
-    "undo": (),
-    "skills": (),
-    "state": (),
-}
 MAX_TEXT = 2000
 
 
@@ -42,26 +30,11 @@ class Call:
 
     def bound(self) -> dict[str, Any]:
         """The arguments by parameter name."""
-        params = COMMANDS[self.name]
-        if len(self.args) > len(params):
-            raise ValidationError(
-                f"{self.name} takes at most {len(params)} positional arguments ({', '.join(params) or 'none'}), "
-                f"got {len(self.args)}"
-            )
-        named = dict(zip(params, self.args, strict=False))
-        for key, value in self.kwargs.items():
-            if key not in params:
-                raise ValidationError(
-                    f"{self.name} has no argument {key!r}; its arguments: {', '.join(params) or 'none'}"
-                )
-            if key in named:
-                raise ValidationError(f"{self.name} got {key!r} twice")
-            named[key] = value
-        return named
+        return COMMANDS[self.name].bind(self.args, self.kwargs)
 
 
 def allowed() -> str:
-    return ", ".join(f"{name}({', '.join(params)})" for name, params in COMMANDS.items())
+    return COMMANDS.allowed()
 
 
 def parse(text: str) -> list[Call]:
@@ -144,6 +117,4 @@ def _refuse(why: str) -> ValidationError:
 
 def format_calls(calls: Sequence[Call]) -> list[str]:
     """Calls back as text, in the API's own syntax."""
-    from instructo.api.commands import call_signature
-
     return [call_signature(c.name, list(c.args), c.kwargs) for c in calls]

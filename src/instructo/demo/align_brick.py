@@ -83,7 +83,7 @@ class DemoRun:
 
 def run_align_brick(session: Session, progress: Callable[[str], None] = print) -> DemoRun:
     """Run the experiment on the session's robot and measure the result against the scene's goals."""
-    robot = session.robot
+    robot = session.local.robot
     goals = dict(getattr(getattr(robot, "scene", None), "targets", {}) or {})
     if robot is None or not goals:
         raise RobotError("the AlignBrick demo needs the Drake twin with a scene that has targets")
@@ -97,8 +97,8 @@ def run_align_brick(session: Session, progress: Callable[[str], None] = print) -
     steps: list[StepRecord] = []
     script = list(ALIGN_BRICK_SCRIPT)
     skill_note = ""
-    if SKILL in session.library or session.store.skill(SKILL) is not None:
-        existing = session.store.skill(SKILL)
+    if SKILL in session.local.library or session.local.store.skill(SKILL) is not None:
+        existing = session.local.store.skill(SKILL)
         skill_note = (
             f"{SKILL} was already in the library (learned from tasks {list(existing.learned_from)}); "
             "this run teaches the first brick again and reuses the saved skill for the others."

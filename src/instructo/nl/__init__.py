@@ -27,6 +27,7 @@ __all__ = [
     "EmbeddingTranslator",
     "ModelUnavailableError",
     "SentenceEncoder",
+    "SessionTranslator",
     "Translation",
     "Translator",
     "Vocabulary",
@@ -82,6 +83,20 @@ def translate(text: str, vocabulary: Vocabulary, translator: Translator | None =
     return (translator or default_translator()).translate(text, vocabulary)
 
 
-def translate_for(session: Any, text: str, translator: Translator | None = None) -> Translation:
-    """``translate`` against a Session's graph as it is now (objects, skills, last task, what it holds)."""
-    return translate(text, vocabulary_of(session), translator)
+def translate_for(world: Any, text: str, translator: Translator | None = None) -> Translation:
+    """``translate`` against a local session's graph as it is now (objects, skills, last task, what it holds).
+
+    ``world``: a ``Session`` on this machine, or its ``LocalBackend``."""
+    return translate(text, vocabulary_of(getattr(world, "local", world)), translator)
+
+
+class SessionTranslator:
+    """What a ``Session`` translates with (``api.translation.Translator``): a translator read against its graph.
+
+    ``translator``: one of ``make_translator``'s; default: the process-wide one, made on first use."""
+
+    def __init__(self, translator: Translator | None = None) -> None:
+        self.translator = translator
+
+    def __call__(self, text: str, world: Any) -> Translation:
+        return translate_for(world, text, self.translator)

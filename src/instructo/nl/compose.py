@@ -13,12 +13,13 @@ import itertools
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from instructo.api.commands import call_signature
+from instructo.api.commands import COMMANDS
+from instructo.api.spec import call_signature
 from instructo.nl.slots import Slots, Vector
 from instructo.nl.vocabulary import Vocabulary
 
-DEFAULT_OFFSET_CM = 3  # pickup_brick's and drop_brick's own default
-DEFAULT_SHOW = 10  # show_last_n_tasks' own default
+DEFAULT_OFFSET_CM = COMMANDS["pickup_brick"].default("offset")  # drop_brick's too
+DEFAULT_SHOW = COMMANDS["show_last_n_tasks"].default("n")
 
 #: The intents the example bank knows, each to its composer below.
 INTENTS = (

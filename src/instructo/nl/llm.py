@@ -17,7 +17,8 @@ import json
 import os
 from typing import Any
 
-from instructo.api.commands import MAX_ANGLE_DEG, MAX_OFFSET_CM, MAX_TRANSLATION_CM, call_signature
+from instructo.api.commands import COMMANDS, MAX_ANGLE_DEG, MAX_TRANSLATION_CM
+from instructo.api.spec import ObjectRef, Param, RoleMapping, SavedSkillName
 from instructo.errors import ValidationError
 from instructo.nl.encoder import ModelUnavailableError
 from instructo.nl.grounding import ungrounded
@@ -151,34 +152,31 @@ def describe(vocabulary: Vocabulary) -> str:
 
 
 def answer_schema(vocabulary: Vocabulary) -> dict[str, Any]:
-    """JSON schema of an answer: calls limited to the commands, with the graph's names as enums."""
+    """JSON schema of an answer: calls limited to the command table's, with the graph's names as enums."""
     objects = sorted({o.name for o in vocabulary.objects})
     skills = sorted(s.name for s in vocabulary.custom_skills)
-    vector = {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}
-    offset = {"type": "number", "minimum": 0, "maximum": MAX_OFFSET_CM}
-    count = {"type": "integer", "minimum": 1, "maximum": 10_000}
     obj = {"type": "string", "enum": objects} if objects else {"type": "string"}
 
-    def command(command_name: str, /, **arguments: Any) -> dict[str, Any]:
-        return {
-            "type": "object",
-            "properties": {"command": {"type": "string", "enum": [command_name]}, **arguments},
-            "required": ["command", *arguments],
-            "additionalProperties": False,
-        }
+    def argument(param: Param) -> dict[str, Any]:
+        if isinstance(param.kind, ObjectRef):
+            return obj
+        if isinstance(param.kind, SavedSkillName):
+            return {"type": "string", "enum": skills}
+        if isinstance(param.kind, RoleMapping):  # pairs: grammars handle arrays better than free keys
+            return {"type": "array", "items": {"type": "array", "items": obj, "minItems": 2, "maxItems": 2}}
+        return {k: v for k, v in param.kind.schema().items() if k != "description"}
 
     options = [
-        command("pickup_brick", obj=obj, offset=offset),
-        command("drop_brick", orientation=vector, offset=offset),
-        command("move_hand", orientation=vector, translation=vector),
-        command("move_by_object", obj=obj, translation=vector),
-        command("save_last_n_tasks", name={"type": "string", "pattern": "^[A-Za-z][A-Za-z0-9_]{0,63}$"}, n=count),
-        command("show_last_n_tasks", n=count),
-        *(command(name) for name in ("stop", "undo", "skills", "state")),
+        {
+            "type": "object",
+            "properties": {"command": {"type": "string", "enum": [spec.name]}}
+            | {p.name: argument(p) for p in spec.params},
+            "required": ["command", *spec.param_names],
+            "additionalProperties": False,
+        }
+        for spec in COMMANDS.values()
+        if skills or not any(isinstance(p.kind, SavedSkillName) for p in spec.params)
     ]
-    if skills:
-        pairs = {"type": "array", "items": {"type": "array", "items": obj, "minItems": 2, "maxItems": 2}}
-        options.insert(4, command("do_skill_from_library", name={"type": "string", "enum": skills}, mapping=pairs))
     return {
         "type": "object",
         "properties": {
@@ -202,30 +200,16 @@ def calls_from_answer(answer: Any) -> list[str]:
         if not isinstance(item, dict):
             raise TypeError("each call must be an object")
         name = item["command"]
-        match name:
-            case "pickup_brick":
-                calls.append(call_signature(name, [item["obj"]], {"offset": item.get("offset", 3)}))
-            case "drop_brick":
-                kwargs = {"orientation": item.get("orientation", [0, 0, 0]), "offset": item.get("offset", 3)}
-                calls.append(call_signature(name, [], kwargs))
-            case "move_hand":
-                kwargs = {
-                    "orientation": item.get("orientation", [0, 0, 0]),
-                    "translation": item.get("translation", [0, 0, 0]),
-                }
-                calls.append(call_signature(name, [], kwargs))
-            case "move_by_object":
-                calls.append(call_signature(name, [item["obj"]], {"translation": item.get("translation", [0, 0, 0])}))
-            case "do_skill_from_library":
-                mapping = item.get("mapping", [])
+        spec = COMMANDS.get(name) if isinstance(name, str) else None
+        if spec is None:
+            raise ValueError(f"unknown command {name!r}")
+        arguments = {k: v for k, v in item.items() if k != "command"}
+        for param in spec.params:
+            if param.required and param.name not in arguments:
+                raise KeyError(param.name)
+            if isinstance(param.kind, RoleMapping):
+                mapping = arguments.get(param.name) or []
                 pairs = mapping.items() if isinstance(mapping, dict) else mapping
-                calls.append(call_signature(name, [item["name"], {str(a): str(b) for a, b in pairs}], {}))
-            case "save_last_n_tasks":
-                calls.append(call_signature(name, [item["name"], item["n"]], {}))
-            case "show_last_n_tasks":
-                calls.append(call_signature(name, [item.get("n", 10)], {}))
-            case "stop" | "undo" | "skills" | "state":
-                calls.append(f"{name}()")
-            case _:
-                raise ValueError(f"unknown command {name!r}")
+                arguments[param.name] = {str(a): str(b) for a, b in pairs}
+        calls.append(spec.signature(spec.complete(spec.bind((), arguments))))
     return calls

@@ -11,7 +11,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from instructo.api.commands import ObjectCatalog
+from instructo.api.catalog import ObjectCatalog
 from instructo.kg.records import ObjectRecord, SkillKind, SkillRecord
 
 RECENT_TASKS = 5

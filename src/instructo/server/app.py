@@ -57,6 +57,7 @@ def create_app(session: Session, *, token: str, poll_interval: float = 0.1) -> F
     )
     app.state.service = state
     errors.install(app)
+    app.router.routes.extend(instructions.command_routes())
     app.include_router(instructions.router)
     app.include_router(language.router)
     app.include_router(views.router)

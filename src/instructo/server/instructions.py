@@ -9,16 +9,17 @@ header makes a retry safe: the same key returns the task the first attempt wrote
 # No ``from __future__ import annotations`` here: the endpoints are made in a loop, and FastAPI
 # reads their body types from the live annotations.
 
-import inspect
+import json
 import time
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Depends, Header, Query
-from pydantic import BaseModel
+from fastapi import APIRouter, Depends, Header, HTTPException, Query, Request
+from fastapi.routing import APIRoute
 from starlette.concurrency import run_in_threadpool
 
+from instructo.api.commands import COMMANDS
 from instructo.api.results import Table, TaskResult
-from instructo.api.session import Session
+from instructo.api.spec import CommandSpec
 from instructo.api.text import format_calls, parse
 from instructo.errors import ValidationError
 from instructo.kg.records import TaskStatus
@@ -49,17 +50,6 @@ ERRORS: dict[int | str, dict[str, Any]] = {
     503: {"model": schemas.ErrorOut, "description": "the graph is unavailable"},
 }
 
-#: Commands that become robot (or controller) tasks, and their argument bodies.
-TASK_COMMANDS: dict[str, type[BaseModel] | None] = {
-    "pickup_brick": schemas.PickupBrick,
-    "drop_brick": schemas.DropBrick,
-    "move_hand": schemas.MoveHand,
-    "move_by_object": schemas.MoveByObject,
-    "do_skill_from_library": schemas.DoSkillFromLibrary,
-    "stop": None,
-    "undo": None,
-}
-
 router = APIRouter(prefix="/api", tags=["instructions"])
 
 
@@ -87,60 +77,55 @@ def table_out(table: Table) -> schemas.TableOut:
     return schemas.TableOut(columns=table.columns, rows=list(table))
 
 
-def _doc(name: str) -> str:
-    return inspect.getdoc(getattr(Session, name)) or ""
+async def arguments_of(request: Request, spec: CommandSpec) -> dict[str, Any]:
+    """The request body: a JSON object of the command's arguments by name (instructo validates them)."""
+    raw = await request.body()
+    if not raw.strip():
+        return {}
+    try:
+        body = json.loads(raw)
+    except (ValueError, RecursionError):
+        raise HTTPException(422, f"the request body is not JSON; send {spec.name}'s arguments as an object") from None
+    if not isinstance(body, dict):
+        raise HTTPException(
+            422,
+            f"the request body must be a JSON object of {spec.name}'s arguments by name "
+            f"({', '.join(spec.param_names) or 'none'}), got {type(body).__name__}"
+        )
+    return body
 
 
-def _add_task_command(name: str, body_model: type[BaseModel] | None) -> None:
-    if body_model is None:
+def command_route(spec: CommandSpec) -> APIRoute:
+    """``POST /api/commands/<name>``: its body schema, its answer and its help come from the spec."""
+    response_model: Any = {"task": schemas.TaskOut, "table": schemas.TableOut, "state": dict[str, Any]}[spec.returns]
 
-        async def endpoint(state: Service, wait: Wait = 0, key: Key = None) -> schemas.TaskOut:
-            return await finished(state, await submit(state, name, {}, key), wait)
+    async def endpoint(request: Request, state: Service, wait: Wait = 0, key: Key = None) -> Any:
+        result = await submit(state, spec.name, await arguments_of(request, spec), key)
+        if isinstance(result, TaskResult):
+            return await finished(state, result, wait if spec.waits else 0)
+        return table_out(result) if isinstance(result, Table) else result
 
-    else:
-
-        async def endpoint(  # type: ignore[misc]
-            body: body_model,  # type: ignore[valid-type]
-            state: Service,
-            wait: Wait = 0,
-            key: Key = None,
-        ) -> schemas.TaskOut:
-            return await finished(state, await submit(state, name, body.model_dump(), key), wait)
-
-    router.add_api_route(
-        f"/commands/{name}",
+    body = {
+        "required": any(p.required for p in spec.params),
+        "content": {"application/json": {"schema": spec.body_schema()}},
+    }
+    return APIRoute(
+        f"/api/commands/{spec.name}",
         endpoint,
         methods=["POST"],
-        response_model=schemas.TaskOut,
-        name=name,
-        summary=name,
-        description=_doc(name),
+        response_model=response_model,
+        name=spec.name,
+        summary=spec.usage(),
+        description=spec.doc,
         responses=ERRORS,
+        tags=["instructions"],
+        openapi_extra={"requestBody": body},
     )
 
 
-for _name, _body in TASK_COMMANDS.items():
-    _add_task_command(_name, _body)
-
-
-@router.post(
-    "/commands/save_last_n_tasks",
-    response_model=schemas.TaskOut,
-    responses=ERRORS,
-    description=_doc("save_last_n_tasks"),
-)
-async def save_last_n_tasks(body: schemas.SaveLastNTasks, state: Service, key: Key = None) -> schemas.TaskOut:
-    return await finished(state, await submit(state, "save_last_n_tasks", body.model_dump(), key), 0)
-
-
-@router.post(
-    "/commands/show_last_n_tasks",
-    response_model=schemas.TableOut,
-    responses=ERRORS,
-    description=_doc("show_last_n_tasks"),
-)
-async def show_last_n_tasks(body: schemas.ShowLastNTasks, state: Service, key: Key = None) -> schemas.TableOut:
-    return table_out(await submit(state, "show_last_n_tasks", body.model_dump(), key))
+def command_routes() -> list[APIRoute]:
+    """A route for every command of the table as it is now (the app is made after any registration)."""
+    return [command_route(spec) for spec in COMMANDS.values()]
 
 
 @router.post("/execute", response_model=schemas.ExecuteOut, responses=ERRORS)

@@ -1,8 +1,8 @@
-"""The service's JSON: request bodies (documentation; instructo validates the values itself) and replies.
+"""The service's JSON: the bodies of text and English requests, and the replies.
 
-Instruction bodies declare their types for the OpenAPI document, but accept any JSON value, so
-that a wrong one gets instructo's own message (the one a local Session gives, naming what is
-allowed) rather than a schema validator's.
+The commands' request bodies are not here: their exact schemas come from the command table
+(``CommandSpec.body_schema``), and instructo validates the values itself, so a wrong one gets
+the message a local Session gives, naming what is allowed.
 """
 
 from __future__ import annotations
@@ -16,49 +16,11 @@ from instructo.api.results import task_outcome
 from instructo.kg.records import ObservationRecord, TaskContext, TaskRecord
 
 Text = Annotated[Any, WithJsonSchema({"type": "string"})]
-Number = Annotated[Any, WithJsonSchema({"type": "number"})]
-Count = Annotated[Any, WithJsonSchema({"type": "integer", "minimum": 1})]
-Vector3 = Annotated[Any, WithJsonSchema({"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3})]
-Mapping = Annotated[Any, WithJsonSchema({"type": "object", "additionalProperties": {"type": "string"}})]
 
 
 class _Arguments(BaseModel):
     # Unknown names pass through, so instructo's own message names the command's arguments.
     model_config = ConfigDict(extra="allow")
-
-
-class PickupBrick(_Arguments):
-    obj: Text = Field(description="the brick's name or color", examples=["red"])
-    offset: Number = Field(3, description="cm above the brick's key point to approach from and rise to")
-
-
-class DropBrick(_Arguments):
-    orientation: Vector3 = Field(default_factory=lambda: [0, 0, 0], description="degrees, roll-pitch-yaw")
-    offset: Number = Field(3, description="cm to lower the brick before releasing it")
-
-
-class MoveHand(_Arguments):
-    orientation: Vector3 = Field(default_factory=lambda: [0, 0, 0], description="degrees, roll-pitch-yaw")
-    translation: Vector3 = Field(default_factory=lambda: [0, 0, 0], description="cm, world x forward, y left, z up")
-
-
-class MoveByObject(_Arguments):
-    obj: Text = Field(description="the reference object's name or color", examples=["blue"])
-    translation: Vector3 = Field(default_factory=lambda: [0, 0, 0], description="cm from its key point")
-
-
-class DoSkillFromLibrary(_Arguments):
-    name: Text = Field(description="a saved skill", examples=["AlignBrick"])
-    mapping: Mapping = Field(None, description="objects to substitute, {old: new}, by name or color")
-
-
-class SaveLastNTasks(_Arguments):
-    name: Text = Field(description="the new skill's name", examples=["AlignBrick"])
-    n: Count = Field(description="how many of the last robot tasks it is made of")
-
-
-class ShowLastNTasks(_Arguments):
-    n: Count = Field(10, description="how many tasks")
 
 
 class Instructions(_Arguments):

@@ -88,9 +88,9 @@ def bind_listener(host: str, port: int) -> socket.socket:
 def _banner(out: TextIO, session: Session, host: str, port: int, token: str, origin: str) -> None:
     shown = f"[{host}]" if ":" in host else host
     base = f"http://{shown}:{port}"
-    robot = type(session.robot).__name__ if session.robot is not None else "no robot here"
+    robot = type(session.local.robot).__name__ if session.local.robot is not None else "no robot here"
     lines = [
-        f"instructo serves {session.agent} ({robot}) on {base}/, graph {session.store.location}",
+        f"instructo serves {session.agent} ({robot}) on {base}/, graph {session.local.location}",
         f"  page:    {base}/?token={token}",
         f"  python:  instructo.connect({base!r}, token={token!r})",
         f"  token:   {origin}",

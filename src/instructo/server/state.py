@@ -7,6 +7,7 @@ from typing import Any
 
 from starlette.requests import HTTPConnection
 
+from instructo.api.local import LocalBackend
 from instructo.api.results import TaskResult
 from instructo.api.session import Session
 from instructo.kg.records import ObservationRecord, TaskRecord
@@ -18,18 +19,20 @@ from instructo.server.watcher import GraphWatcher
 class ServiceState:
     session: Session
     poll_interval: float = 0.1
+    local: LocalBackend = field(init=False)
     watcher: GraphWatcher = field(init=False)
 
     def __post_init__(self) -> None:
+        self.local = self.session.local  # the service serves the robot and graph of a local session
         self.watcher = GraphWatcher(
-            self.session.store,
+            self.local.store,
             task_event=self.task_event,
             observation_event=self.observation_event,
             interval=self.poll_interval,
         )
 
     def task_json(self, task: TaskRecord) -> dict[str, Any]:
-        return schemas.task_out(task, self.session.frames_dir).model_dump(mode="json")
+        return schemas.task_out(task, self.local.frames_dir).model_dump(mode="json")
 
     def task_event(self, task: TaskRecord) -> dict[str, Any]:
         return {"type": "task", "task": self.task_json(task)}
@@ -39,8 +42,8 @@ class ServiceState:
 
     def task_out(self, task: TaskRecord | TaskResult) -> schemas.TaskOut:
         """A task as JSON; a TaskResult is read again from the graph, for the whole record."""
-        record = self.session.store.task(task.element_id) if isinstance(task, TaskResult) else task
-        return schemas.task_out(record, self.session.frames_dir)
+        record = self.local.store.task(task.element_id) if isinstance(task, TaskResult) else task
+        return schemas.task_out(record, self.local.frames_dir)
 
 
 def service(request: HTTPConnection) -> ServiceState:

@@ -52,7 +52,7 @@ async def stream(
         )
         replayed: dict[int, tuple[float | None, str]] = {}
         if since is not None and math.isfinite(since):
-            for task in await asyncio.to_thread(changes_since, state.session.store, since, replayed):
+            for task in await asyncio.to_thread(changes_since, state.local.store, since, replayed):
                 await websocket.send_json(state.task_event(task))
         reader = asyncio.create_task(_read_until_closed(websocket))
         writer = asyncio.create_task(_forward(websocket, subscription, replayed))

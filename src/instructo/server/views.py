@@ -6,7 +6,6 @@ controller, which is where it lives.
 
 from __future__ import annotations
 
-import inspect
 import re
 import time
 from pathlib import Path
@@ -18,8 +17,8 @@ from fastapi.responses import FileResponse
 from starlette.concurrency import run_in_threadpool
 
 import instructo
-from instructo.api.session import Session
-from instructo.api.text import COMMANDS
+from instructo.api.commands import COMMANDS
+from instructo.api.spec import CommandSpec
 from instructo.errors import RobotError, ValidationError
 from instructo.kg.records import TaskRecord
 from instructo.server import schemas
@@ -31,7 +30,7 @@ Seq = Annotated[
     int, PathParam(ge=1, le=2**53, description="the task's number, 1, 2, 3, ... in the order the graph got them")
 ]
 _FRAME_NAME = re.compile(r"task-\d{6,}\.png")
-PNG = {200: {"content": {"image/png": {}}, "description": "a PNG image"}}
+PNG: dict[int | str, dict[str, Any]] = {200: {"content": {"image/png": {}}, "description": "a PNG image"}}
 
 router = APIRouter(prefix="/api", tags=["looking"], responses=ERRORS)
 
@@ -43,11 +42,11 @@ async def info(state: Service) -> schemas.InfoOut:
     return schemas.InfoOut(
         version=instructo.__version__,
         agent=session.agent,
-        graph=session.store.location,
-        robot=type(session.robot).__name__ if session.robot is not None else None,
-        controller=session.controller is not None,
+        graph=state.local.location,
+        robot=type(state.local.robot).__name__ if state.local.robot is not None else None,
+        controller=state.local.controller is not None,
         meshcat_url=session.meshcat_url,
-        commands=[_command_info(name) for name in COMMANDS],
+        commands=[_command_info(spec) for spec in COMMANDS.values()],
         server_time=time.time(),
     )
 
@@ -59,7 +58,7 @@ async def tasks(
     include_meta: Annotated[bool, Query(description="include show/save/stop/undo instructions")] = True,
 ) -> list[schemas.TaskOut]:
     """The task history, oldest first (writes nothing, unlike the show_last_n_tasks instruction)."""
-    records = await run_in_threadpool(state.session.store.last_tasks, n, include_meta=include_meta)
+    records = await run_in_threadpool(state.local.store.last_tasks, n, include_meta=include_meta)
     return [state.task_out(t) for t in records]
 
 
@@ -80,8 +79,8 @@ async def task(
 async def task_context(seq: Seq, state: Service) -> schemas.ContextOut:
     """The task with its agent, skill and objects, each with its latest observation (by graph traversal)."""
     record = await _task(state, seq)
-    context = await run_in_threadpool(state.session.store.task_context, record.element_id)
-    return schemas.context_out(context, state.session.frames_dir)
+    context = await run_in_threadpool(state.local.store.task_context, record.element_id)
+    return schemas.context_out(context, state.local.frames_dir)
 
 
 @router.get("/tasks/{seq}/frame", response_class=FileResponse, responses=PNG)
@@ -97,7 +96,7 @@ async def task_frame(seq: Seq, state: Service) -> FileResponse:
 @router.get("/frame", response_class=FileResponse, responses=PNG)
 async def latest_frame(state: Service) -> FileResponse:
     """The newest camera frame: the one after the last robot task that saved one."""
-    recent = await run_in_threadpool(state.session.store.last_tasks, 50, include_meta=False)
+    recent = await run_in_threadpool(state.local.store.last_tasks, 50, include_meta=False)
     for record in reversed(recent):
         path = _frame_path(state, record)
         if path is not None:
@@ -110,19 +109,19 @@ async def latest_frame(state: Service) -> FileResponse:
 @router.get("/skills", response_model=schemas.TableOut)
 async def skills(state: Service) -> schemas.TableOut:
     """The skill library with signatures: built-in composite skills, saved skills, meta and control instructions."""
-    return table_out(await run_in_threadpool(state.session.skills))
+    return table_out(await run_in_threadpool(state.local.skills))
 
 
 @router.get("/state", response_model=dict[str, Any])
 async def scene_state(state: Service) -> dict[str, Any]:
     """The robot and every object as plain data (m, world frame; quaternions x, y, z, w)."""
-    return await run_in_threadpool(state.session.state)
+    return await run_in_threadpool(state.local.state)
 
 
 @router.get("/tree", response_model=schemas.TreeOut, responses={409: {"model": schemas.ErrorOut}})
 async def tree(state: Service) -> schemas.TreeOut:
     """The task controller's behaviour tree with each node's status, as text and as Graphviz dot."""
-    controller = state.session.controller
+    controller = state.local.controller
     if controller is None:
         raise RobotError("this service runs no controller (it serves a graph another process controls)")
     # The controller's lock may be held for a whole control cycle: read it in a worker thread.
@@ -145,7 +144,7 @@ async def tree(state: Service) -> schemas.TreeOut:
 
 async def _task(state: ServiceState, seq: int) -> TaskRecord:
     try:
-        return await run_in_threadpool(state.session.store.task_by_seq, seq)
+        return await run_in_threadpool(state.local.store.task_by_seq, seq)
     except ValidationError as exc:
         raise HTTPException(404, str(exc)) from None
 
@@ -154,20 +153,16 @@ def _frame_path(state: ServiceState, record: TaskRecord) -> Path | None:
     name = record.result.get("frame")
     if not isinstance(name, str) or not _FRAME_NAME.fullmatch(name):
         return None  # none, or not a name the controller writes
-    path = state.session.frames_dir / name
+    path = state.local.frames_dir / name
     return path if path.is_file() else None
 
 
-def _command_info(name: str) -> schemas.CommandInfo:
-    method = getattr(Session, name)
-    parameters = [
-        p
-        for p in inspect.signature(method).parameters.values()
-        if p.name != "self" and p.kind is not inspect.Parameter.KEYWORD_ONLY
-    ]
-    shown = [p.name if p.default is inspect.Parameter.empty else f"{p.name}={_default(p.default)}" for p in parameters]
-    doc = (inspect.getdoc(method) or "").split("\n\n")[0].replace("\n", " ")
-    return schemas.CommandInfo(name=name, params=list(COMMANDS[name]), signature=f"{name}({', '.join(shown)})", doc=doc)
+def _command_info(spec: CommandSpec) -> schemas.CommandInfo:
+    shown = [p.name if p.required else f"{p.name}={_default(p.default)}" for p in spec.params]
+    doc = spec.doc.split("\n\n")[0].replace("\n", " ")
+    return schemas.CommandInfo(
+        name=spec.name, params=list(spec.param_names), signature=f"{spec.name}({', '.join(shown)})", doc=doc
+    )
 
 
 def _default(value: Any) -> str:

@@ -1,0 +1,337 @@
+"""The local backend: the graph (embedded or external), the robot or twin, and the task controller, wired once.
+
+A command is validated against the graph's objects and skills, written as a Tasked event, and
+run by the controller; meta instructions (save, show) are answered here and recorded as done;
+queries (skills, state) write nothing. With ``robot=None`` only the graph is here: a controller
+elsewhere (``instructo serve``, another process) runs the tasks.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+from collections.abc import Callable, Mapping
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+from instructo.api.catalog import ObjectCatalog
+from instructo.api.results import Table, TaskResult
+from instructo.api.spec import CommandKind, CommandSpec, Instruction
+from instructo.api.translation import Translation, Translator, default_translator
+from instructo.errors import RobotError, ValidationError
+from instructo.kg import open_store
+from instructo.kg.connect import default_data_dir
+from instructo.kg.records import (
+    AgentRecord,
+    ObjectRecord,
+    SkillKind,
+    SkillRecord,
+    TaskRecord,
+    TaskRequest,
+    TaskStatus,
+)
+from instructo.robot.interface import ObjectSpec, Robot
+from instructo.skills.custom import skill_from_tasks
+from instructo.skills.library import ensure_library
+
+log = logging.getLogger("instructo")
+
+POLL_S = 0.02
+HISTORY_COLUMNS = ["seq", "time", "signature", "status", "duration", "reason"]
+
+
+class LocalBackend:
+    """A robot (or none) and its knowledge graph, in this process.
+
+    ``data_dir``: the embedded graph, model caches and camera frames (default ``./.instructo/``).
+    ``graph``: an external graph URL instead of the embedded one. ``robot``: ``"twin"`` (started
+    here), a ``Robot`` object (its owner closes it), or None (a controller elsewhere serves the graph).
+    """
+
+    def __init__(
+        self,
+        data_dir: str | Path | None = None,
+        graph: str | None = None,
+        robot: str | Robot | None = "twin",
+        *,
+        scene: str | Path | None = None,
+        realtime: float | None = None,
+        meshcat: bool = False,
+        agent: str | None = None,
+        source: str = "python",
+        translator: Translator | None = None,
+    ) -> None:
+        self.data_dir = Path(data_dir) if data_dir is not None else default_data_dir()
+        self.frames_dir = self.data_dir / "frames"
+        self.source = source
+        self._translator = translator
+        self.robot: Robot | None = None
+        self._owns_robot = robot == "twin"  # a Robot object passed in is the caller's to close
+        self.controller: Any = None
+        self.store = open_store(graph, data_dir=self.data_dir)
+        try:
+            self.robot = _make_robot(robot, self.data_dir, scene, realtime, meshcat)
+            if self.robot is not None:
+                spec = self.robot.agent
+                observation = self.robot.observe()
+                self.store.register_scene(
+                    AgentRecord(spec.name, spec.joint_names, observation.tip.translation, observation.tip.orientation),
+                    [_object_record(o) for o in self.robot.objects()],
+                )
+                self._agent = spec.name
+            else:
+                self._agent = agent or self._only_agent()
+            self._library: dict[str, SkillRecord] = {s.name: s for s in ensure_library(self.store)}
+            self._catalog = ObjectCatalog(self.store.objects())
+            if self.robot is not None:
+                from instructo.controller.loop import TaskController
+
+                self.controller = TaskController(
+                    self.store, self.robot, agent=self._agent, frames_dir=self.frames_dir
+                ).start()
+        except BaseException:
+            self.close()
+            raise
+
+    # --- what validation reads (api.spec.World)
+
+    @property
+    def catalog(self) -> ObjectCatalog:
+        return self._catalog
+
+    @property
+    def library(self) -> Mapping[str, SkillRecord]:
+        return self._library
+
+    # --- Backend
+
+    @property
+    def agent(self) -> str:
+        return self._agent
+
+    @property
+    def location(self) -> str:
+        return self.store.location
+
+    @property
+    def meshcat_url(self) -> str | None:
+        url = getattr(self.robot, "meshcat_url", None)
+        return str(url) if url else None
+
+    def submit(self, spec: CommandSpec, arguments: Mapping[str, Any], request_id: str | None) -> Any:
+        if request_id is not None and spec.tasked:
+            existing = self.store.task_by_request(request_id)
+            if existing is not None:
+                return self.result(existing)
+        if spec.kind is CommandKind.QUERY:
+            return self._answers()[spec.name](self.check(spec, arguments))
+        instruction = self.check(spec, arguments)
+        if spec.kind is CommandKind.META:
+            return self._answers()[spec.name](instruction, request_id)
+        return self.result(self._insert(instruction, request_id))
+
+    def check(self, spec: CommandSpec, arguments: Mapping[str, Any]) -> Instruction:
+        """The Instruction ``arguments`` make against the graph as it is now; writes nothing."""
+        try:
+            return spec.instruction(self, arguments)
+        except ValidationError:  # a newly added object or saved skill, perhaps
+            self.refresh()
+            return spec.instruction(self, arguments)
+
+    def task(self, seq: int, wait: float) -> TaskResult:
+        deadline = time.monotonic() + wait
+        element_id = self.store.task_by_seq(seq).element_id
+        while True:
+            task = self.store.task(element_id)
+            if task.status.terminal or time.monotonic() >= deadline:
+                return self.result(task)
+            time.sleep(POLL_S)
+
+    def translate(self, text: str) -> Translation:
+        translator = self._translator or default_translator()
+        return translator(text, self)
+
+    def tree(self) -> str:
+        if self.controller is None:
+            raise RobotError("this session runs no controller; ask the process that serves the robot")
+        return str(self.controller.tree_ascii())
+
+    def close(self) -> None:
+        """Stop what this backend started: controller, twin, embedded graph server."""
+        if self.controller is not None:
+            self.controller.close()
+            self.controller = None
+        if self.robot is not None and self._owns_robot:
+            self.robot.close()
+        self.store.close()
+
+    # --- reading
+
+    def result(self, task: TaskRecord) -> TaskResult:
+        return TaskResult.from_record(task, self.frames_dir)
+
+    def refresh(self) -> None:
+        """Read the objects and the library again (another session may have added to them)."""
+        self._catalog = ObjectCatalog(self.store.objects())
+        self._library = {s.name: s for s in self.store.library()}
+
+    def state(self) -> dict[str, Any]:
+        """The robot and every object, as plain data in metres, world frame."""
+        if self.robot is not None:
+            observation = self.robot.observe()
+            robot = {
+                "tip_translation": list(observation.tip.translation),
+                "tip_orientation": list(observation.tip.orientation),
+                "vacuum": observation.suction,
+                "held_object": observation.held_object,
+                "joint_positions": list(observation.joint_positions),
+                "time": observation.time,
+            }
+            poses = {s.name: (s.pose.translation, s.pose.orientation, s.held) for s in observation.objects}
+        else:
+            latest = self.store.latest_observations()
+            agent = latest.get(self.agent)
+            robot = {
+                "tip_translation": list(agent.translation) if agent else None,
+                "tip_orientation": list(agent.orientation) if agent else None,
+                "vacuum": bool(agent.suction) if agent else None,
+                "held_object": agent.held_object if agent else None,
+                "joint_positions": list(agent.joint_positions) if agent else None,
+                "time": agent.robot_time if agent else None,
+            }
+            poses = {n: (o.translation, o.orientation, bool(o.held)) for n, o in latest.items() if n != self.agent}
+        colors = {name: o.color for name, o in self.catalog.objects.items()}
+        return {
+            "robot": robot,
+            "objects": {
+                name: {
+                    "color": colors.get(name, name),
+                    "centroid": list(translation),
+                    "orientation": list(orientation),
+                    "held": held,
+                }
+                for name, (translation, orientation, held) in poses.items()
+            },
+        }
+
+    def skills(self) -> Table:
+        """The skill library with signatures (the base skills are the controller's, not the user's)."""
+        self.refresh()
+        rows = [
+            {
+                "name": s.name,
+                "kind": s.kind.value,
+                "signature": s.signature,
+                "description": s.description,
+                "roles": list(s.roles),
+            }
+            for s in self.library.values()
+            if s.kind is not SkillKind.BASE
+        ]
+        return Table(rows, ["name", "kind", "signature", "description"])
+
+    # --- the answers to meta instructions and queries
+
+    def _answers(self) -> dict[str, Callable[..., Any]]:
+        return {
+            "save_last_n_tasks": self._save_last_n_tasks,
+            "show_last_n_tasks": self._show_last_n_tasks,
+            "skills": lambda _instruction: self.skills(),
+            "state": lambda _instruction: self.state(),
+        }
+
+    def _save_last_n_tasks(self, instruction: Instruction, request_id: str | None) -> TaskResult:
+        name, n = instruction.params["name"], instruction.params["n"]
+        tasks = self.store.last_tasks(n, include_meta=False)
+        if len(tasks) < n:
+            raise ValidationError(f"the history holds only {len(tasks)} robot tasks; cannot save {n}")
+        colors = {o.name: o.color for o in self.catalog.objects.values()}
+        skill = skill_from_tasks(name, tasks, self.library, colors=colors)
+        stored = self.store.add_skill(skill)
+        self._library = {**self._library, stored.name: stored}  # a new dict: other threads may be reading
+        roles = ", ".join(stored.roles)
+        reason = f"saved {name} from tasks {', '.join(f'#{t.seq}' for t in tasks)}; roles {roles}"
+        record = self.result(self._insert(instruction, request_id, TaskStatus.SUCCEEDED, reason))
+        log.info("saved skill %s (%d tasks, roles %s)", name, len(stored.children), roles)
+        return record
+
+    def _show_last_n_tasks(self, instruction: Instruction, request_id: str | None) -> Table:
+        tasks = self.store.last_tasks(instruction.params["n"])
+        rows = [
+            {
+                "seq": t.seq,
+                "time": datetime.fromtimestamp(t.timestamp).strftime("%H:%M:%S"),
+                "signature": t.signature,
+                "status": t.status.value,
+                "duration": t.duration,
+                "reason": t.reason,
+                "timestamp": t.timestamp,
+            }
+            for t in tasks
+        ]
+        self._insert(instruction, request_id, TaskStatus.SUCCEEDED, f"showed {len(rows)} tasks")
+        return Table(rows, HISTORY_COLUMNS)
+
+    def _insert(
+        self,
+        instruction: Instruction,
+        request_id: str | None,
+        status: TaskStatus = TaskStatus.QUEUED,
+        reason: str = "",
+    ) -> TaskRecord:
+        request = TaskRequest(
+            instruction.skill,
+            instruction.signature,
+            self.agent,
+            instruction.params,
+            instruction.objects,
+            source=self.source,
+            status=status,
+            reason=reason,
+        )
+        return self.store.insert_task(request, request_id=request_id)
+
+    def _only_agent(self) -> str:
+        agents = [a.name for a in self.store.agents()]
+        if len(agents) != 1:
+            raise ValidationError(
+                f"the graph at {self.store.location} has agents {agents or 'none'}; pass agent= one of them"
+                if agents
+                else f"the graph at {self.store.location} knows no robot yet; start one with "
+                "Session(robot='twin') or `instructo serve`"
+            )
+        return agents[0]
+
+    def __repr__(self) -> str:
+        robot = type(self.robot).__name__ if self.robot is not None else "no robot here"
+        return f"{self.agent} on {self.store.location}, {robot}"
+
+
+def _make_robot(
+    robot: str | Robot | None, data_dir: Path, scene: str | Path | None, realtime: float | None, meshcat: bool
+) -> Robot | None:
+    if robot is None:
+        return None
+    if robot == "twin":
+        from instructo.robot.twin import DrakeTwin, TwinConfig
+
+        cache = os.environ.get("INSTRUCTO_CACHE") or data_dir / "cache"
+        twin: Robot = DrakeTwin(TwinConfig(scene=scene, cache_dir=cache, realtime_rate=realtime, meshcat=meshcat))
+        return twin
+    if isinstance(robot, str):
+        raise ValidationError(f"robot must be 'twin', a Robot object or None, not {robot!r}")
+    return robot
+
+
+def _object_record(spec: ObjectSpec) -> ObjectRecord:
+    return ObjectRecord(
+        name=spec.name,
+        color=spec.color,
+        size=spec.size,
+        centroid=spec.centroid,
+        affordances=spec.affordances,
+        mesh=spec.mesh,
+        mass=spec.mass,
+    )

@@ -1,0 +1,409 @@
+"""What a command is: a frozen spec (name, parameters, what it returns, how it is shown and built).
+
+Everything else about a command is derived from its spec, once: the Session method and its
+help, argument binding and validation (units converted to SI here, through ``instructo.units``),
+the text-instruction parser, the natural-language check, the service's routes and its OpenAPI
+schema. The table of specs is ``instructo.api.commands``.
+
+    CommandSpec                   Param(name, kind, default, shown, doc)
+      name, doc, params  ───────►   kind: Number | Vector3 | Count | ObjectRef | NewSkillName
+      kind: task | meta | query           | SavedSkillName | RoleMapping | Choice
+      returns: task | table | state      each: convert(value) -> SI value, schema() -> JSON schema
+      build(world, values) -> Instruction (skill, signature as typed, SI params, object roles)
+"""
+
+from __future__ import annotations
+
+import enum
+import inspect
+import keyword
+import math
+import re
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Literal, Protocol
+
+from instructo import units
+from instructo.api.catalog import ObjectCatalog
+from instructo.errors import ValidationError
+from instructo.kg.records import SkillKind, SkillRecord
+
+REQUIRED: Any = inspect.Parameter.empty
+MAX_HISTORY = 10_000
+_SKILL_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,63}")
+
+
+class World(Protocol):
+    """What validation reads: the objects an instruction may name and the skill library."""
+
+    @property
+    def catalog(self) -> ObjectCatalog: ...
+
+    @property
+    def library(self) -> Mapping[str, SkillRecord]: ...
+
+
+@dataclass(frozen=True)
+class Instruction:
+    """A validated instruction, ready to become a Tasked event."""
+
+    skill: str
+    signature: str
+    params: Mapping[str, Any] = field(default_factory=dict)  # SI
+    objects: tuple[tuple[str, str], ...] = ()  # (role, object name)
+
+
+# --- parameter kinds -----------------------------------------------------------------------------
+
+
+class Unit(enum.Enum):
+    """An instruction unit and its conversion to SI (the only one)."""
+
+    CM = "cm"
+    DEGREES = "degrees"
+    NONE = ""
+
+    def to_si(self, value: float) -> float:
+        if self is Unit.CM:
+            return units.cm_to_m(value)
+        if self is Unit.DEGREES:
+            return units.deg_to_rad(value)
+        return value
+
+
+@dataclass(frozen=True)
+class Number:
+    """A number in ``unit`` from ``low`` to ``high``, converted to SI."""
+
+    low: float
+    high: float
+    unit: Unit = Unit.NONE
+    annotation: Any = float
+
+    def convert(self, value: Any, name: str, world: World) -> float:
+        return self.unit.to_si(_number(value, name, self.low, self.high, self.unit.value))
+
+    def schema(self) -> dict[str, Any]:
+        return {"type": "number", "minimum": self.low, "maximum": self.high}
+
+
+@dataclass(frozen=True)
+class Vector3:
+    """Three numbers [x, y, z] in ``unit``, each within +-``limit``, converted to SI."""
+
+    limit: float
+    unit: Unit
+    annotation: Any = Sequence[float]
+
+    def convert(self, value: Any, name: str, world: World) -> list[float]:
+        if not isinstance(value, list | tuple) or len(value) != 3:
+            raise ValidationError(f"{name} must be 3 numbers [x, y, z] in {self.unit.value}, got {value!r}")
+        return [
+            self.unit.to_si(_number(v, f"each {name} value", -self.limit, self.limit, self.unit.value)) for v in value
+        ]
+
+    def schema(self) -> dict[str, Any]:
+        item = {"type": "number", "minimum": -self.limit, "maximum": self.limit}
+        return {"type": "array", "items": item, "minItems": 3, "maxItems": 3}
+
+
+@dataclass(frozen=True)
+class Count:
+    """A whole number from 1 to ``high``."""
+
+    high: int = MAX_HISTORY
+    annotation: Any = int
+
+    def convert(self, value: Any, name: str, world: World) -> int:
+        if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= self.high:
+            raise ValidationError(f"{name} must be a whole number from 1 to {self.high}, got {value!r}")
+        return value
+
+    def schema(self) -> dict[str, Any]:
+        return {"type": "integer", "minimum": 1, "maximum": self.high}
+
+
+@dataclass(frozen=True)
+class ObjectRef:
+    """An object by name or color; the task acts on it in ``role``."""
+
+    role: str
+    annotation: Any = str
+
+    def convert(self, value: Any, name: str, world: World) -> str:
+        return world.catalog.resolve(value).name
+
+    def schema(self) -> dict[str, Any]:
+        return {"type": "string", "minLength": 1, "description": "an object's name or color"}
+
+
+@dataclass(frozen=True)
+class NewSkillName:
+    """A name for a new skill: a letter then letters, digits or _, not taken in the library."""
+
+    annotation: Any = str
+
+    def convert(self, value: Any, name: str, world: World) -> str:
+        if not isinstance(value, str) or not _SKILL_NAME.fullmatch(value) or keyword.iskeyword(value):
+            raise ValidationError(
+                f"a skill name is a letter then letters, digits or _ (at most 64), like 'AlignBrick'; got {value!r}"
+            )
+        library = world.library
+        if value in library:
+            raise ValidationError(
+                f"the library already has a skill named {value!r} ({library[value].kind.value}); choose another name"
+            )
+        return value
+
+    def schema(self) -> dict[str, Any]:
+        return {"type": "string", "pattern": f"^{_SKILL_NAME.pattern}$"}
+
+
+@dataclass(frozen=True)
+class SavedSkillName:
+    """The name of a saved (custom) skill."""
+
+    annotation: Any = str
+
+    def convert(self, value: Any, name: str, world: World) -> SkillRecord:
+        library = world.library
+        skill = library.get(value) if isinstance(value, str) else None
+        saved = sorted(s.name for s in library.values() if s.kind is SkillKind.CUSTOM)
+        if skill is None:
+            raise ValidationError(f"no saved skill named {value!r}; saved skills: {', '.join(saved) or 'none yet'}")
+        if skill.kind is not SkillKind.CUSTOM:
+            raise ValidationError(
+                f"{value} is a built-in {skill.kind.value} skill: call it directly, e.g. {skill.signature}; "
+                f"do_skill_from_library runs saved skills ({', '.join(saved) or 'none yet'})"
+            )
+        return skill
+
+    def schema(self) -> dict[str, Any]:
+        return {"type": "string", "minLength": 1}
+
+
+@dataclass(frozen=True)
+class RoleMapping:
+    """``{old: new}``: objects (by name or color) to put in a saved skill's roles."""
+
+    annotation: Any = Mapping[str, str] | None
+
+    def convert(self, value: Any, name: str, world: World) -> dict[Any, Any]:
+        if value is None:
+            return {}
+        if not isinstance(value, Mapping):
+            raise ValidationError(f"the mapping must be a dict {{old: new}}, got {type(value).__name__}")
+        return dict(value)
+
+    def schema(self) -> dict[str, Any]:
+        return {"type": ["object", "null"], "additionalProperties": {"type": "string"}}
+
+
+@dataclass(frozen=True)
+class Choice:
+    """One of a few words."""
+
+    values: tuple[str, ...]
+    annotation: Any = str
+
+    def convert(self, value: Any, name: str, world: World) -> str:
+        if value not in self.values:
+            raise ValidationError(f"{name} must be one of {', '.join(map(repr, self.values))}, got {value!r}")
+        return str(value)
+
+    def schema(self) -> dict[str, Any]:
+        return {"type": "string", "enum": list(self.values)}
+
+
+ParamKind = Number | Vector3 | Count | ObjectRef | NewSkillName | SavedSkillName | RoleMapping | Choice
+
+
+class Shown(enum.Enum):
+    """How a parameter appears in the call's signature, as a user would type it."""
+
+    POSITIONAL = "positional"
+    KEYWORD = "keyword"
+    UNLESS_ZERO = "unless zero"  # a keyword, left out while it is all zeros (its default)
+
+
+@dataclass(frozen=True)
+class Param:
+    name: str
+    kind: ParamKind
+    default: Any = REQUIRED
+    shown: Shown = Shown.KEYWORD
+    doc: str = ""
+
+    @property
+    def required(self) -> bool:
+        return self.default is REQUIRED
+
+    def schema(self) -> dict[str, Any]:
+        schema = self.kind.schema() | ({"description": self.doc} if self.doc else {})
+        if not self.required and self.default is not None:
+            schema["default"] = list(self.default) if isinstance(self.default, tuple) else self.default
+        return schema
+
+
+# --- commands ------------------------------------------------------------------------------------
+
+
+class CommandKind(enum.Enum):
+    TASK = "task"  # a robot (or controller) task: queued in the graph, run by the controller, waited for
+    META = "meta"  # answered by the session and recorded in the graph as done (the paper's Table III)
+    QUERY = "query"  # answered by the session; writes nothing
+
+
+Returns = Literal["task", "table", "state"]
+Builder = Callable[["CommandSpec", World, Mapping[str, Any], Mapping[str, Any]], Instruction]
+
+
+@dataclass(frozen=True)
+class CommandSpec:
+    """One instruction of the API, declared once.
+
+    ``strict``: a task command takes ``strict=`` (a failure raises). ``build``: a custom way to
+    make its Instruction from the converted values (and the raw ones, for the signature); the
+    default makes a task of skill ``name`` with the object parameters as roles."""
+
+    name: str
+    doc: str
+    params: tuple[Param, ...] = ()
+    kind: CommandKind = CommandKind.TASK
+    returns: Returns = "task"
+    strict: bool = True
+    build: Builder | None = None
+
+    @property
+    def waits(self) -> bool:
+        """Whether the call takes ``wait=`` (it becomes a task the controller runs)."""
+        return self.kind is CommandKind.TASK
+
+    @property
+    def takes_strict(self) -> bool:
+        return self.waits and self.strict
+
+    @property
+    def tasked(self) -> bool:
+        """Whether it writes a Tasked event (so a retried request id can find it)."""
+        return self.kind is not CommandKind.QUERY
+
+    @property
+    def param_names(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.params)
+
+    def param(self, name: str) -> Param:
+        for p in self.params:
+            if p.name == name:
+                return p
+        raise ValidationError(f"{self.name} has no argument {name!r}; its arguments: {self._names()}")
+
+    def default(self, name: str) -> Any:
+        return self.param(name).default
+
+    def usage(self) -> str:
+        return f"{self.name}({', '.join(self.param_names)})"
+
+    # --- binding and validation
+
+    def bind(self, args: Sequence[Any] = (), kwargs: Mapping[str, Any] | None = None) -> dict[str, Any]:
+        """The arguments by parameter name; refuses too many, unknown or repeated ones."""
+        names = self.param_names
+        if len(args) > len(names):
+            raise ValidationError(
+                f"{self.name} takes at most {len(names)} positional arguments ({self._names()}), got {len(args)}"
+            )
+        bound = dict(zip(names, args, strict=False))
+        for key, value in (kwargs or {}).items():
+            if key not in names:
+                raise ValidationError(f"{self.name} has no argument {key!r}; its arguments: {self._names()}")
+            if key in bound:
+                raise ValidationError(f"{self.name} got {key!r} twice")
+            bound[key] = value
+        return bound
+
+    def complete(self, bound: Mapping[str, Any]) -> dict[str, Any]:
+        """Every argument, defaults filled in; refuses missing required ones."""
+        missing = [p.name for p in self.params if p.required and p.name not in bound]
+        if missing:
+            raise ValidationError(f"{self.name} needs {', '.join(missing)}; call it like {self.usage()}")
+        return {p.name: bound.get(p.name, p.default) for p in self.params}
+
+    def instruction(self, world: World, bound: Mapping[str, Any]) -> Instruction:
+        """Validate ``bound`` arguments against ``world`` and make the Instruction; writes nothing."""
+        raw = self.complete(bound)
+        values = {p.name: p.kind.convert(raw[p.name], p.name, world) for p in self.params}
+        if self.build is not None:
+            return self.build(self, world, values, raw)
+        roles = tuple((p.kind.role, str(values[p.name])) for p in self.params if isinstance(p.kind, ObjectRef))
+        params = {p.name: values[p.name] for p in self.params if not isinstance(p.kind, ObjectRef)}
+        return Instruction(self.name, self.signature(raw), params, roles)
+
+    def signature(self, raw: Mapping[str, Any]) -> str:
+        """The call as the user would type it: ``pickup_brick('red', offset=3)``."""
+        args: list[Any] = []
+        kwargs: dict[str, Any] = {}
+        for p in self.params:
+            value = raw.get(p.name, p.default)
+            if p.shown is Shown.POSITIONAL:
+                args.append({} if value is None and isinstance(p.kind, RoleMapping) else value)
+            elif p.shown is Shown.KEYWORD or any(x != 0 for x in value):
+                kwargs[p.name] = value
+        return call_signature(self.name, args, kwargs)
+
+    # --- derived surfaces
+
+    def python_signature(self, result: Any = Any) -> inspect.Signature:
+        """The Session method's signature: the parameters, then ``wait=`` and ``strict=`` if it takes them."""
+        positional, keyword_only = inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY
+        parameters = [inspect.Parameter("self", positional)]
+        for p in self.params:
+            parameters.append(inspect.Parameter(p.name, positional, default=p.default, annotation=p.kind.annotation))
+        if self.waits:
+            parameters.append(inspect.Parameter("wait", keyword_only, default=True, annotation=bool))
+        if self.takes_strict:
+            parameters.append(inspect.Parameter("strict", keyword_only, default=False, annotation=bool))
+        return inspect.Signature(parameters, return_annotation=result)
+
+    def body_schema(self) -> dict[str, Any]:
+        """The JSON schema of the command's request body, exact: ranges, required names, nothing else."""
+        schema: dict[str, Any] = {
+            "type": "object",
+            "title": f"{self.name} arguments",
+            "properties": {p.name: p.schema() for p in self.params},
+            "additionalProperties": False,
+        }
+        required = [p.name for p in self.params if p.required]
+        if required:
+            schema["required"] = required
+        return schema
+
+    def _names(self) -> str:
+        return ", ".join(self.param_names) or "none"
+
+
+# --- signatures as typed ---------------------------------------------------------------------------
+
+
+def call_signature(name: str, args: Sequence[Any], kwargs: Mapping[str, Any]) -> str:
+    """The call as the user would type it: ``pickup_brick('red', offset=3)``."""
+    parts = [literal(a) for a in args] + [f"{k}={literal(v)}" for k, v in kwargs.items()]
+    return f"{name}({', '.join(parts)})"
+
+
+def literal(value: Any) -> str:
+    if isinstance(value, tuple):
+        value = list(value)
+    if isinstance(value, list):
+        return "[" + ", ".join(literal(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{literal(k)}: {literal(v)}" for k, v in value.items()) + "}"
+    return repr(value)
+
+
+def _number(value: Any, name: str, low: float, high: float, unit: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ValidationError(f"{name} must be a number of {unit} from {low:g} to {high:g}, got {value!r}")
+    if not low <= value <= high:
+        raise ValidationError(f"{name} must be from {low:g} to {high:g} {unit}, got {value!r}")
+    return float(value)
