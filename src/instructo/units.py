@@ -1,4 +1,4 @@
-"""The one place where instruction units (cm, degrees) become SI (m, rad) and back."""
+"""The one place where instruction units (cm, degrees) become SI (m, rad)."""
 
 from __future__ import annotations
 
@@ -12,16 +12,8 @@ def cm_to_m(value_cm: float) -> float:
     return value_cm * M_PER_CM
 
 
-def m_to_cm(value_m: float) -> float:
-    return value_m / M_PER_CM
-
-
 def deg_to_rad(value_deg: float) -> float:
     return math.radians(value_deg)
-
-
-def rad_to_deg(value_rad: float) -> float:
-    return math.degrees(value_rad)
 
 
 def vector_cm_to_m(values_cm: Sequence[float]) -> tuple[float, ...]:

@@ -73,8 +73,6 @@ ADD_AGENT = _add_entity("Agent")
 
 ADD_OBJECT = _add_entity("Object")
 
-GET_AGENT = "MATCH (a:Agent {name: $name}) RETURN properties(a)"
-
 LIST_AGENTS = "MATCH (a:Agent) RETURN properties(a) ORDER BY a.element_id"
 
 LIST_OBJECTS = "MATCH (o:Object) RETURN properties(o) ORDER BY o.element_id"

@@ -147,9 +147,6 @@ class TaskRecord:
             return None
         return self.finished - self.started
 
-    def object_for(self, role: str) -> str | None:
-        return next((name for r, name in self.objects if r == role), None)
-
 
 @dataclass(frozen=True)
 class ObservationRecord:
