@@ -11,7 +11,7 @@ from collections.abc import Callable
 from typing import Any
 
 from instructo.geometry import Pose
-from instructo.robot.actions import GoalHandle
+from instructo.robot.actions import ThreadedGoalHandle
 from instructo.robot.interface import (
     AgentSpec,
     CameraFrame,
@@ -29,17 +29,17 @@ class FakeServer:
     def __init__(self, robot: FakeRobot, name: str) -> None:
         self.robot, self.name = robot, name
         self.goals: list[Any] = []
-        self.active: GoalHandle | None = None
+        self.active: ThreadedGoalHandle | None = None
 
-    def send_goal(self, goal: Any) -> GoalHandle:
-        handle: GoalHandle = FakeHandle(goal, self.name, self.robot)
+    def send_goal(self, goal: Any) -> ThreadedGoalHandle:
+        handle: ThreadedGoalHandle = FakeHandle(goal, self.name, self.robot)
         self.goals.append(goal)
         handle.start()
         self.active = handle
         return handle
 
 
-class FakeHandle(GoalHandle):
+class FakeHandle(ThreadedGoalHandle):
     def __init__(self, goal: Any, server: str, robot: FakeRobot) -> None:
         super().__init__(goal, server)
         self.robot, self.polls = robot, 0

@@ -1,9 +1,10 @@
-"""A thread-safe goal handle shared by every action server implementation.
+"""A thread-safe goal handle that every action server implementation may share.
 
-The client side reads ``status``, ``feedback`` and ``result()`` and may
-``cancel()``; the server side (the twin's simulation loop, or a real-robot
-transport) drives the lifecycle with ``start``, ``publish_feedback`` and one of
-``succeed``, ``abort``, ``preempt``, ``reject``.
+It implements the client side of ``instructo.robot.interface.GoalHandle``
+(``status``, ``feedback``, ``result()``, ``cancel()``); the server side (the
+twin's simulation loop, or a real-robot transport) drives the lifecycle with
+``start``, ``publish_feedback`` and one of ``succeed``, ``abort``, ``preempt``,
+``reject``.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ ValueT = TypeVar("ValueT")
 _goal_ids = itertools.count(1)
 
 
-class GoalHandle(Generic[FeedbackT, ValueT]):
+class ThreadedGoalHandle(Generic[FeedbackT, ValueT]):
     """One goal's life: PENDING -> ACTIVE -> SUCCEEDED | ABORTED | PREEMPTED, or REJECTED."""
 
     def __init__(self, goal: Any, server: str) -> None:
@@ -37,7 +38,7 @@ class GoalHandle(Generic[FeedbackT, ValueT]):
         self._callbacks: list[Callable[[ActionResult[ValueT]], None]] = []
 
     def __repr__(self) -> str:
-        return f"<GoalHandle {self.goal_id} {self._status.value}>"
+        return f"<ThreadedGoalHandle {self.goal_id} {self._status.value}>"
 
     # --- client side ---------------------------------------------------------------------
 

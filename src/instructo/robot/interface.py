@@ -23,14 +23,12 @@ from __future__ import annotations
 import enum
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Generic, Protocol, TypeVar
+from typing import TYPE_CHECKING, Any, Generic, Protocol, TypeVar, runtime_checkable
 
 from instructo.geometry import Pose, Vector3
 
 if TYPE_CHECKING:
     import numpy as np
-
-    from instructo.robot.actions import GoalHandle
 
 
 class GoalStatus(enum.StrEnum):
@@ -113,19 +111,19 @@ class PerceivedObject:
     held: bool
 
 
-ValueT = TypeVar("ValueT")
-GoalT = TypeVar("GoalT", contravariant=True)
-FeedbackT = TypeVar("FeedbackT")
+ValueT_co = TypeVar("ValueT_co", covariant=True)
+GoalT_contra = TypeVar("GoalT_contra", contravariant=True)
+FeedbackT_co = TypeVar("FeedbackT_co", covariant=True)
 
 
 @dataclass(frozen=True)
-class ActionResult(Generic[ValueT]):
+class ActionResult(Generic[ValueT_co]):
     """The end of a goal: ``value`` is the final X_WT (Cartesian), the held object's name or
     None (gripper), or a PerceivedObject (perception)."""
 
     status: GoalStatus
     reason: str = ""
-    value: ValueT | None = None
+    value: ValueT_co | None = None
 
     @property
     def succeeded(self) -> bool:
@@ -194,10 +192,44 @@ class CameraFrame:
 # --- the protocols ---------------------------------------------------------------------------
 
 
-class ActionClient(Protocol[GoalT, FeedbackT, ValueT]):
+@runtime_checkable
+class GoalHandle(Protocol[FeedbackT_co, ValueT_co]):
+    """One goal, seen from the client side: PENDING -> ACTIVE -> a terminal status.
+
+    Every method returns at once except ``result`` with a timeout, so a behaviour's
+    ``update()`` polls it with ``result(timeout=0)``.
+    """
+
+    @property
+    def goal_id(self) -> str: ...
+
+    @property
+    def status(self) -> GoalStatus: ...
+
+    @property
+    def feedback(self) -> FeedbackT_co | None:
+        """The latest feedback the server published, or None before the first."""
+        ...
+
+    def done(self) -> bool: ...
+
+    def result(self, timeout: float | None = None) -> ActionResult[ValueT_co] | None:
+        """The result, waiting up to ``timeout`` seconds (None: forever); None if not done yet."""
+        ...
+
+    def cancel(self) -> None:
+        """Ask the server to stop this goal; it ends PREEMPTED (or as it already ended)."""
+        ...
+
+    def add_done_callback(self, callback: Callable[[ActionResult[ValueT_co]], None]) -> None:
+        """Call ``callback(result)`` once the goal ends (at once if it already has)."""
+        ...
+
+
+class ActionClient(Protocol[GoalT_contra, FeedbackT_co, ValueT_co]):
     """One low-level controller's action server, seen from the client side."""
 
-    def send_goal(self, goal: GoalT) -> GoalHandle[FeedbackT, ValueT]: ...
+    def send_goal(self, goal: GoalT_contra) -> GoalHandle[FeedbackT_co, ValueT_co]: ...
 
 
 class Robot(Protocol):

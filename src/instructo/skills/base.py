@@ -14,14 +14,14 @@ A leaf that fails writes why on the slot; the task's failure reason is that sent
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import py_trees
 from py_trees.common import Status
 
 from instructo.errors import SkillError
 from instructo.geometry import Pose
-from instructo.robot.actions import GoalHandle
-from instructo.robot.interface import ActionClient, CartesianGoal, GripperGoal, PerceivedObject
+from instructo.robot.interface import ActionClient, CartesianGoal, GoalHandle, GripperGoal, PerceivedObject
 from instructo.skills.execution import RobotView, SkillSlot
 from instructo.skills.steps import CARTESIAN, CONDITIONS, GRIPPER, PERCEPTION
 
@@ -29,6 +29,9 @@ from instructo.skills.steps import CARTESIAN, CONDITIONS, GRIPPER, PERCEPTION
 # a goal the robot reports reached is verified as reached after it settles.
 POSITION_TOLERANCE = 0.0025  # m
 ANGLE_TOLERANCE = math.radians(1.5)
+
+# The action server of one base skill; the slot's set-up step decides which goal it is sent.
+BaseSkillClient = ActionClient[Any, object, object]
 
 
 def check_condition(check: str, view: RobotView) -> str | None:
@@ -132,10 +135,10 @@ class PreCondition(py_trees.behaviour.Behaviour):
 class ActionController(py_trees.behaviour.Behaviour):
     """Sends the step's goal to the robot's action server and follows it to its result."""
 
-    def __init__(self, name: str, slot: SkillSlot, view: RobotView, client: ActionClient) -> None:
+    def __init__(self, name: str, slot: SkillSlot, view: RobotView, client: BaseSkillClient) -> None:
         super().__init__(name)
         self.slot, self.view, self.client = slot, view, client
-        self.handle: GoalHandle | None = None
+        self.handle: GoalHandle[object, object] | None = None
 
     def initialise(self) -> None:
         self.handle = self.client.send_goal(self.slot.goal(self.view))
@@ -166,7 +169,7 @@ class ActionController(py_trees.behaviour.Behaviour):
             self.handle = None
 
 
-def base_skill_tree(slot: SkillSlot, view: RobotView, client: ActionClient) -> py_trees.behaviour.Behaviour:
+def base_skill_tree(slot: SkillSlot, view: RobotView, client: BaseSkillClient) -> py_trees.behaviour.Behaviour:
     """Fig. 5 for one base skill."""
     name = slot.base_skill
     run = py_trees.composites.Sequence(

@@ -1,6 +1,6 @@
 """The low-level controllers' goals as they run in the twin: check, start, tick, finish.
 
-Each run wraps one ``GoalHandle``. ``start`` checks the goal against the
+Each run wraps one ``ThreadedGoalHandle``. ``start`` checks the goal against the
 scene and the current state and either rejects it (with a reason in words)
 or starts it; ``tick`` runs after every control period of robot time and
 ends the goal when it is done, blocked, out of time or cancelled. Nothing
@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from instructo.geometry import Pose
-from instructo.robot.actions import GoalHandle
+from instructo.robot.actions import ThreadedGoalHandle
 from instructo.robot.interface import (
     CartesianFeedback,
     CartesianGoal,
@@ -43,7 +43,7 @@ def _mm(metres: float) -> str:
 
 @dataclass
 class CartesianRun:
-    handle: GoalHandle[CartesianFeedback, Pose]
+    handle: ThreadedGoalHandle[CartesianFeedback, Pose]
     path: MinimumJerkPose | None = None
     touched_at: float | None = None  # robot time a guarded move stopped at contact
     server: str = field(default="cartesian", init=False)
@@ -171,7 +171,7 @@ class CartesianRun:
 
 @dataclass
 class GripperRun:
-    handle: GoalHandle[GripperFeedback, str]
+    handle: ThreadedGoalHandle[GripperFeedback, str]
     t0: float = 0.0
     server: str = field(default="gripper", init=False)
 
@@ -229,7 +229,7 @@ class GripperRun:
         return None if held is None else engine.station.scene.bricks[held].name
 
 
-def run_perception(engine: Engine, handle: GoalHandle[None, PerceivedObject]) -> None:
+def run_perception(engine: Engine, handle: ThreadedGoalHandle[None, PerceivedObject]) -> None:
     """Perception answers at once: succeeded with a PerceivedObject, or rejected."""
     goal = handle.goal
     if not isinstance(goal, PerceptionGoal):

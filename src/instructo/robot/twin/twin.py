@@ -43,7 +43,7 @@ from typing import Any, Generic, TypeVar
 
 from instructo.errors import RobotError
 from instructo.geometry import Pose
-from instructo.robot.actions import GoalHandle
+from instructo.robot.actions import ThreadedGoalHandle
 from instructo.robot.interface import (
     AgentSpec,
     CameraFrame,
@@ -74,7 +74,7 @@ ValueT = TypeVar("ValueT")
 Run = CartesianRun | GripperRun
 # A queued request: a function to run on the simulation thread and who waits for it
 # (a future for calls, the goal's handle for submitted goals).
-_Request = tuple[Callable[[], Any], "Future[Any] | GoalHandle[Any, Any]"]
+_Request = tuple[Callable[[], Any], "Future[Any] | ThreadedGoalHandle[Any, Any]"]
 
 
 class _Server(Generic[GoalT, FeedbackT, ValueT]):
@@ -84,8 +84,8 @@ class _Server(Generic[GoalT, FeedbackT, ValueT]):
         self._twin = twin
         self.name = name
 
-    def send_goal(self, goal: GoalT) -> GoalHandle[FeedbackT, ValueT]:
-        handle: GoalHandle[FeedbackT, ValueT] = GoalHandle(goal, self.name)
+    def send_goal(self, goal: GoalT) -> ThreadedGoalHandle[FeedbackT, ValueT]:
+        handle: ThreadedGoalHandle[FeedbackT, ValueT] = ThreadedGoalHandle(goal, self.name)
         self._twin._submit(handle)
         return handle
 
@@ -254,7 +254,7 @@ class DrakeTwin:
             self._cv.notify_all()
         return future.result()
 
-    def _submit(self, handle: GoalHandle[Any, Any]) -> None:
+    def _submit(self, handle: ThreadedGoalHandle[Any, Any]) -> None:
         with self._cv:
             if not self._closed:
                 self._requests.append((lambda: self._accept(handle), handle))
@@ -302,7 +302,7 @@ class DrakeTwin:
             if not requests and self._step_delay() == 0.0:
                 self._tick()
         for _, waiter in requests:  # queued while closing: nobody will run them
-            if isinstance(waiter, GoalHandle):
+            if isinstance(waiter, ThreadedGoalHandle):
                 waiter.reject("the twin is closed")
             else:
                 waiter.set_exception(RobotError("the twin is closed"))
@@ -319,17 +319,17 @@ class DrakeTwin:
         gc.collect()
         self._idle.set()
 
-    def _run_request(self, fn: Callable[[], Any], waiter: Future[Any] | GoalHandle[Any, Any]) -> None:
+    def _run_request(self, fn: Callable[[], Any], waiter: Future[Any] | ThreadedGoalHandle[Any, Any]) -> None:
         try:
             result = fn()
         except Exception as exc:
-            if isinstance(waiter, GoalHandle):
+            if isinstance(waiter, ThreadedGoalHandle):
                 log.exception("the twin failed on goal %s", waiter.goal_id)
                 waiter.abort(f"the twin failed: {exc}")
             else:
                 waiter.set_exception(exc)
             return
-        if not isinstance(waiter, GoalHandle):
+        if not isinstance(waiter, ThreadedGoalHandle):
             waiter.set_result(result)
 
     def _update_idle(self) -> None:
@@ -379,7 +379,7 @@ class DrakeTwin:
             self._publish_observation()
             self._schedule_observation()
 
-    def _accept(self, handle: GoalHandle[Any, Any]) -> None:
+    def _accept(self, handle: ThreadedGoalHandle[Any, Any]) -> None:
         if handle.cancel_requested:
             handle.preempt("cancelled before it started")
             return
