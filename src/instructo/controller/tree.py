@@ -37,8 +37,13 @@ class MainTree:
             self.current.execution.fail(message)
 
     def tick(self) -> py_trees.common.Status:
+        """Read the robot, then tick once; once more on a new reading if a condition asked for one
+        (a step whose action just ended is verified on a reading taken after its result)."""
         self.view.refresh()
         self.root.tick_once()
+        if self.view.fresh_wanted:
+            self.view.refresh()
+            self.root.tick_once()
         return self.root.status
 
     def reset(self) -> None:

@@ -7,8 +7,9 @@
          ├─ <Skill> controller sends the goal to the robot's action server; RUNNING until the result
          └─ <Skill> verified?  post-condition again: the step succeeds only if it now holds
 
-Every leaf's ``update()`` returns at once: robot work runs as an action, polled each tick.
-A leaf that fails writes why on the slot; the task's failure reason is that sentence.
+Every leaf's ``update()`` returns at once: robot work runs as an action, polled each tick,
+and the conditions read the observation taken for the tick (``RobotView``). A leaf that fails
+writes why on the slot; the task's failure reason is that sentence.
 """
 
 from __future__ import annotations
@@ -84,15 +85,22 @@ def _pose_gap(tip: Pose, target: Pose) -> str | None:
 
 
 class PostCondition(py_trees.behaviour.Behaviour):
-    """SUCCESS when the step's post-condition holds; in ``verify`` mode a failure is the step's failure."""
+    """SUCCESS when the step's post-condition holds; in ``verify`` mode a failure is the step's failure.
+
+    It reads the tick's observation and never the robot. Verifying needs a reading taken after
+    the action's result: when the tick's reading is older, it stays RUNNING and asks the view
+    for a fresh one, which the tree's owner takes before ticking again.
+    """
 
     def __init__(self, name: str, slot: SkillSlot, view: RobotView, *, verify: bool = False) -> None:
         super().__init__(name)
         self.slot, self.view, self.verify = slot, view, verify
 
     def update(self) -> Status:
-        if self.verify:
-            self.view.refresh()  # just after an action's result: read the robot again
+        if self.verify and self._reading_predates_result():
+            self.view.want_fresh()
+            self.feedback_message = "waiting for a reading taken after the result"
+            return Status.RUNNING
         try:
             gap = post_condition_gap(self.slot, self.view)
         except SkillError as exc:
@@ -104,6 +112,10 @@ class PostCondition(py_trees.behaviour.Behaviour):
         if self.verify:
             self.slot.failure_reason = f"post-condition not met: {gap}"
         return Status.FAILURE
+
+    def _reading_predates_result(self) -> bool:
+        """The tick's observation was taken before the action's result arrived (in this same tick)."""
+        return self.slot.result_stamp is not None and self.view.stamp <= self.slot.result_stamp
 
 
 class PreCondition(py_trees.behaviour.Behaviour):
@@ -152,7 +164,7 @@ class ActionController(py_trees.behaviour.Behaviour):
             self.feedback_message = f"{progress:.0%}" if progress is not None else self.handle.status.value
             return Status.RUNNING
         if result.succeeded:
-            self.slot.result_value = result.value
+            self.slot.result_value, self.slot.result_stamp = result.value, self.view.stamp
             if isinstance(result.value, PerceivedObject) and self.slot.step is not None:
                 assert self.slot.execution is not None
                 self.slot.execution.perceived[self.slot.step.data["object"]] = result.value

@@ -5,7 +5,7 @@ perception found per role, and how it ends. ``SkillSlot`` is where the
 controller sets up the step a base skill runs next; its ``enabled`` flag is
 the chooser's flag for that base skill. ``RobotView`` holds the robot and the
 observation taken at the start of each tick, so every condition in one tick
-sees the same state.
+sees the same state and none of them waits for the robot.
 """
 
 from __future__ import annotations
@@ -78,15 +78,30 @@ class Execution:
 
 
 class RobotView:
-    """The robot, and one observation per tick that every condition of that tick reads."""
+    """The robot, and one observation per tick that every condition of that tick reads.
+
+    Only the tree's owner calls ``refresh`` (between ticks), so no behaviour's ``update()``
+    waits for the robot. ``stamp`` counts the readings: a condition that needs a reading
+    taken after some event (an action's result) compares stamps and, when the reading is
+    older, asks with ``want_fresh()`` for the tree to be ticked again on a new one.
+    """
 
     def __init__(self, robot: Robot) -> None:
         self.robot = robot
         self.observation: Observation = robot.observe()
+        self.stamp = 0
+        self.fresh_wanted = False
 
     def refresh(self) -> Observation:
+        """Read the robot (this waits for it: call it between ticks, never from a behaviour)."""
         self.observation = self.robot.observe()
+        self.stamp += 1
+        self.fresh_wanted = False
         return self.observation
+
+    def want_fresh(self) -> None:
+        """Ask for another tick, on a reading taken after this one."""
+        self.fresh_wanted = True
 
     @property
     def holding(self) -> bool:
@@ -105,7 +120,8 @@ class SkillSlot:
         self.execution: Execution | None = None
         self.failure_reason: str | None = None
         self.result_value: Any = None
-        self._goal: Any = None
+        self.result_stamp: int | None = None  # RobotView.stamp of the tick that saw the goal's result
+        self._goal: CartesianGoal | GripperGoal | PerceptionGoal | None = None
         self._started = 0.0
 
     @property
@@ -114,7 +130,7 @@ class SkillSlot:
 
     def set_up(self, step: Step, execution: Execution) -> None:
         self.step, self.execution = step, execution
-        self.failure_reason, self.result_value, self._goal = None, None, None
+        self.failure_reason, self.result_value, self.result_stamp, self._goal = None, None, None, None
         self._started = time.monotonic()
 
     def clear(self) -> None:
