@@ -21,7 +21,7 @@ STEPS = {
 
 def raise_flags(tree: MainTree, names: list[str]) -> Execution:
     execution = Execution(1, "test()", [STEPS[n] for n in names], {"target": "red"}, step=len(names))
-    tree.current.execution = execution
+    tree.begin(execution)
     for name in names:
         tree.slots[name].set_up(STEPS[name], execution)
     return execution

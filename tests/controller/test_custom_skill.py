@@ -19,7 +19,7 @@ def test_each_tick_sets_up_the_next_step_then_the_chooser_runs_it():
     robot = FakeRobot(ticks=1)
     tree = MainTree(robot)
     execution = Execution(7, "x()", [LOOK, ABOVE, SUCK], {"target": "red"})
-    tree.current.execution = execution
+    tree.begin(execution)
     custom = tree.root.children[1].children[1]
     flags = []
     for _ in range(20):
@@ -40,7 +40,7 @@ def test_each_tick_sets_up_the_next_step_then_the_chooser_runs_it():
 def test_step_counter_stops_at_the_end_and_guard_turns_false():
     tree = MainTree(FakeRobot(ticks=1))
     execution = Execution(1, "x()", [SUCK], {})
-    tree.current.execution = execution
+    tree.begin(execution)
     tree.tick()  # set up
     assert tree.slots["Gripper"].enabled and execution.step == 1
     tree.tick()  # run
@@ -52,7 +52,7 @@ def test_step_counter_stops_at_the_end_and_guard_turns_false():
 def test_unknown_step_type_returns_false():
     tree = MainTree(FakeRobot())
     execution = Execution(1, "x()", [Step("Teleport", "beam me", {})], {})
-    tree.current.execution = execution
+    tree.begin(execution)
     tree.tick()
     custom = tree.root.children[1].children[1]
     assert custom.status == Status.FAILURE
@@ -64,7 +64,7 @@ def test_a_failing_step_fails_the_task_with_its_reason_and_runs_nothing_after():
     robot.fail_next["cartesian"] = "pose out of reach"
     tree = MainTree(robot)
     execution = Execution(1, "x()", [LOOK, ABOVE, SUCK], {"target": "red"})
-    tree.current.execution = execution
+    tree.begin(execution)
     for _ in range(10):
         tree.tick()
     assert execution.failure == "step 2/3 'Above' failed: Cartesian goal aborted: pose out of reach"
@@ -75,7 +75,7 @@ def test_precondition_failure_names_the_missing_condition():
     tree = MainTree(FakeRobot(ticks=1))
     up = Step("Cartesian", "Move up", {"target": {"frame": "tip", "translation": [0, 0, 0.03]}}, ("holding",))
     execution = Execution(1, "x()", [up], {})
-    tree.current.execution = execution
+    tree.begin(execution)
     for _ in range(4):
         tree.tick()
     assert execution.failure == "step 1/1 'Move up' failed: pre-condition not met: the gripper holds nothing"

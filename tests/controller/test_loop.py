@@ -3,21 +3,14 @@ the same behaviour on the Drake twin is in test_on_twin.py)."""
 
 from __future__ import annotations
 
-import pytest
+import threading
+import time
 
 from instructo.controller.loop import TaskController
-from instructo.kg import AgentRecord, GraphStore, ObjectRecord, TaskRequest, TaskStatus
-from instructo.skills.library import ensure_library
+from instructo.kg import GraphStore, TaskRequest, TaskStatus
+from instructo.robot.interface import CameraFrame
 
 from ..fakes import FakeRobot
-
-
-@pytest.fixture
-def graph(store: GraphStore) -> GraphStore:
-    store.add_agent(AgentRecord("panda"))
-    store.add_object(ObjectRecord("red", "red", (0.04, 0.04, 0.05)))
-    ensure_library(store)
-    return store
 
 
 def request(skill: str, signature: str, params: dict | None = None, objects=()) -> TaskRequest:
@@ -28,11 +21,14 @@ PICKUP = request("pickup_brick", "pickup_brick('red', offset=3)", {"offset": 0.0
 MOVE = request("move_hand", "move_hand(translation=[0, 0, 5])", {"translation": [0, 0, 0.05], "orientation": [0, 0, 0]})
 
 
-def run_until_idle(controller: TaskController, cycles: int = 200) -> None:
-    for _ in range(cycles):
+def run_until_idle(controller: TaskController, timeout: float = 10.0) -> None:
+    """Cycle until no task is held (running, or its frame and record still being written)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
         controller.cycle()
         if controller.status().running_task is None and not controller.queue:
             return
+        time.sleep(0.001)
     raise AssertionError("controller did not go idle")
 
 
@@ -139,3 +135,55 @@ def test_unknown_skill_in_the_graph_fails_without_moving(graph: GraphStore):
     run_until_idle(controller)
     assert graph.task(task.element_id).reason.endswith("is a meta instruction; the controller runs none")
     assert robot.cartesian.goals == []
+
+
+class SlowCamera(FakeRobot):
+    """A camera that renders only when the test lets it."""
+
+    def __init__(self) -> None:
+        super().__init__(ticks=1)
+        self.release = threading.Event()
+
+    def camera_frame(self) -> CameraFrame:
+        assert self.release.wait(5), "the test never released the camera"
+        return super().camera_frame()
+
+
+def test_a_slow_frame_render_stalls_neither_the_cycles_nor_the_tree(graph: GraphStore, tmp_path):
+    robot = SlowCamera()
+    controller = TaskController(graph, robot, agent="panda", frames_dir=tmp_path)
+    try:
+        check_a_slow_render(graph, robot, controller, tmp_path)
+    finally:
+        robot.release.set()
+        controller.close()
+
+
+def check_a_slow_render(graph: GraphStore, robot: SlowCamera, controller: TaskController, tmp_path) -> None:
+    controller.reload_library()
+    first, second = graph.insert_task(MOVE), graph.insert_task(MOVE)
+    deadline = time.monotonic() + 10
+    while not controller.tick_log or controller.tree.progress() is not None:  # until the move ended in the tree
+        assert time.monotonic() < deadline
+        controller.cycle()
+    slowest = 0.0
+    for _ in range(20):  # the render is blocked: cycles and the tree go on
+        start = time.perf_counter()
+        controller.cycle()
+        assert controller.tree_ascii().startswith("[o] Task controller [-]")  # idle
+        slowest = max(slowest, time.perf_counter() - start)
+    assert slowest < 0.5
+    # the task is recorded finished only with its frame, and the next waits for that
+    assert graph.task(first.element_id).status is TaskStatus.RUNNING
+    assert graph.task(second.element_id).status is TaskStatus.QUEUED
+    assert controller.status().running_task == first.element_id
+    stop = graph.insert_task(request("stop", "stop()"))  # answered meanwhile: it cancels the queue
+    controller.cycle()
+    assert graph.task(second.element_id).status is TaskStatus.STOPPED
+    robot.release.set()
+    run_until_idle(controller)
+    done = graph.task(first.element_id)
+    assert done.status is TaskStatus.SUCCEEDED and (tmp_path / done.result["frame"]).exists()
+    stopped = graph.task(stop.element_id)
+    assert stopped.reason == f"nothing was running; cancelled queued tasks #{second.seq}"
+    assert done.finished <= stopped.finished  # endings land in the order they happened

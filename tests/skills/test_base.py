@@ -60,7 +60,7 @@ def test_a_step_whose_action_ends_is_verified_in_the_same_control_cycle():
     robot = CountingRobot()
     tree = MainTree(robot)
     execution = Execution(1, "x()", [SUCK], {})
-    tree.current.execution = execution
+    tree.begin(execution)
     tree.tick()  # Algorithm 1 sets the step up
     before = robot.observed
     tree.tick()  # the goal is sent, its result arrives, and the tree ticks again on a fresh reading

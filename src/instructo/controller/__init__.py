@@ -1,4 +1,5 @@
-"""The behaviour-tree task controller: the main tree (Fig. 4), the chooser, Algorithm 1, the loop."""
+"""The behaviour-tree task controller: the main tree (Fig. 4), the chooser, Algorithm 1, the loop
+and its parts (task queue, undo history, frame recorder, observation writer)."""
 
 from instructo.controller.loop import ControllerStatus, TaskController, TickRecord
 from instructo.controller.tree import MainTree

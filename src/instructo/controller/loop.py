@@ -1,10 +1,24 @@
 """The task controller's loop: poll the graph, tick the tree at a fixed rate, write back.
 
-The graph is the only way in: instructions (stop and undo too) arrive as
-Tasked events, and every status change, observation and camera frame goes
-back to the graph. One task runs at a time, in the order the graph received
-them. A task the controller was running when it died is marked failed at the
-next start; queued tasks then run as usual.
+The graph is the only way in: instructions (stop and undo too) arrive as Tasked events,
+and every status change, observation and camera frame goes back to the graph. One task
+runs at a time, in the order the graph received them. A task the controller was running
+when it died is marked failed at the next start; queued tasks then run as usual.
+
+How the parts fit; ``cycle()`` runs on the loop's thread at ``rate_hz``::
+
+    graph ──poll──► TaskQueue ──take──► set up ──────► MainTree ◄── tick, outcome (each cycle)
+      ▲               │ a stop: end the   │ UndoHistory.before   │ end()
+      │               │ running task,     │ (snapshot)           ▼
+      │               │ cancel the queue  ▼                UndoHistory.after
+      │               ▼                                        │
+      ├── ending ◄─── FrameRecorder's thread: render, save ◄───┘
+      │               (the next task starts once it is recorded)
+      └── batches ◄── ObservationWriter ◄── robot.subscribe
+
+``MainTree`` holds its own lock (a tick against a display of the tree from another
+thread). The camera render and the graph write of a task's ending happen on the frame
+recorder's thread, so a slow render holds up neither the cycles nor ``tree_ascii()``.
 """
 
 from __future__ import annotations
@@ -14,13 +28,16 @@ import logging
 import threading
 import time
 from collections.abc import Callable
+from concurrent.futures import Future
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from instructo.controller import display
+from instructo.controller.frames import FrameRecorder
 from instructo.controller.observations import ObservationWriter
+from instructo.controller.queue import STOP, TaskQueue
 from instructo.controller.tree import MainTree
+from instructo.controller.undo import UndoHistory
 from instructo.errors import InstructoError, ValidationError
 from instructo.kg.records import SkillKind, SkillRecord, TaskRecord, TaskStatus
 from instructo.kg.store import GraphStore
@@ -30,7 +47,8 @@ from instructo.skills.steps import Step, flatten, validate_step
 
 log = logging.getLogger(__name__)
 
-STOP, UNDO = "stop", "undo"
+UNDO = "undo"
+__all__ = ["STOP", "UNDO", "ControllerStatus", "TaskController", "TickRecord"]
 
 
 @dataclass(frozen=True)
@@ -57,6 +75,16 @@ class ControllerStatus:
     alive: bool
 
 
+@dataclass
+class _Run:
+    """The task the controller holds: running in the tree until ``ending`` is set, then being
+    recorded (frame and graph) until ``ending`` is done."""
+
+    task: TaskRecord
+    first_tick_latency: float | None = None
+    ending: Future[None] | None = None
+
+
 class TaskController:
     """Runs the Tasked events of one agent on one robot."""
 
@@ -72,29 +100,27 @@ class TaskController:
         undo_depth: int = 50,
         on_finish: Callable[[TaskRecord], None] | None = None,
     ) -> None:
+        """``on_finish`` is called with each finished task's record, on the frame recorder's
+        thread when frames are saved (``frames_dir``), else on the loop's."""
         self.store, self.robot, self.agent = store, robot, agent
         self.period = 1.0 / rate_hz
         self.frames_dir = Path(frames_dir) if frames_dir is not None else None
-        self.observation_flush_s = observation_flush_s
         self.on_finish = on_finish
         self.tree = MainTree(robot)
+        self.queue = TaskQueue(store, agent)
+        self.undo = UndoHistory(robot, undo_depth)
+        self.frames = FrameRecorder(robot, self.frames_dir, self._note)
         self.library: dict[str, SkillRecord] = {}
-        self.queue: collections.deque[TaskRecord] = collections.deque()
         self.tick_log: collections.deque[TickRecord] = collections.deque(maxlen=5000)
-        self._history: collections.deque[tuple[TaskRecord, Any]] = collections.deque(maxlen=undo_depth)
-        self._observations = ObservationWriter(store, agent)
-        self._unsubscribe: Callable[[], None] | None = None
-        self._cursor = 0
-        self._ticks = 0
-        self._task: TaskRecord | None = None
-        self._task_started = 0.0
-        self._first_tick_latency: float | None = None
-        self._snapshot: Any = None
-        self._lock = threading.RLock()  # guards the tree between the loop and display calls
-        self._stop_event = threading.Event()
-        self._thread: threading.Thread | None = None
-        self._last_flush = time.monotonic()
         self.errors: collections.deque[str] = collections.deque(maxlen=100)
+        self._observations = ObservationWriter(store, agent, observation_flush_s)
+        self._unsubscribe: Callable[[], None] | None = None
+        self._run: _Run | None = None
+        self._ticks = 0
+        self._cycle_lock = threading.Lock()  # one control cycle at a time, whoever calls cycle()
+        self._stop_event = threading.Event()
+        self._wake = threading.Event()  # a task's ending was recorded: the next may start early
+        self._thread: threading.Thread | None = None
 
     # --- life -------------------------------------------------------------------------------
 
@@ -103,23 +129,25 @@ class TaskController:
         self.reload_library()
         self.recover()
         self._unsubscribe = self.robot.subscribe(self._observations)
-        self._thread = threading.Thread(target=self._run, name=f"controller-{self.agent}", daemon=True)
+        self._thread = threading.Thread(target=self._loop, name=f"controller-{self.agent}", daemon=True)
         self._thread.start()
         return self
 
     def close(self, timeout: float = 10.0) -> None:
         """Stop the loop; a running task is stopped and recorded as such."""
         self._stop_event.set()
+        self._wake.set()
         if self._thread is not None:
             self._thread.join(timeout)
             self._thread = None
-        with self._lock:
-            if self._task is not None:
-                self._interrupt(TaskStatus.STOPPED, "the controller shut down while this task ran")
+        with self._cycle_lock:
+            if self._running:
+                self._end(TaskStatus.STOPPED, "the controller shut down while this task ran", interrupt=True)
+        self.frames.close()
         if self._unsubscribe is not None:
             self._unsubscribe()
             self._unsubscribe = None
-        self._flush_observations(force=True)
+        self._observations.flush()
 
     @property
     def alive(self) -> bool:
@@ -127,21 +155,7 @@ class TaskController:
 
     def recover(self) -> list[TaskRecord]:
         """Fail the tasks a dead controller left running; queue what is queued; set the cursor."""
-        latest = self.store.last_tasks(1)
-        self._cursor = latest[0].element_id if latest else 0
-        failed = []
-        for task in self.store.poll_tasks(0, agent=self.agent, statuses=[TaskStatus.RUNNING], limit=10_000):
-            failed.append(
-                self.store.update_task(
-                    task.element_id,
-                    TaskStatus.FAILED,
-                    "interrupted: the controller stopped while this task was running",
-                    finished=time.time(),
-                )
-            )
-        queued = self.store.poll_tasks(0, agent=self.agent, statuses=[TaskStatus.QUEUED], limit=100_000)
-        self.queue.extend(t for t in queued if t.element_id <= self._cursor)
-        return failed
+        return self.queue.recover()
 
     def reload_library(self) -> None:
         self.library = {skill.name: skill for skill in self.store.library()}
@@ -149,33 +163,32 @@ class TaskController:
     # --- what others may ask ----------------------------------------------------------------
 
     def status(self) -> ControllerStatus:
-        with self._lock:
-            execution = self.tree.current.execution
-            return ControllerStatus(
-                running_task=self._task.element_id if self._task else None,
-                running_signature=self._task.signature if self._task else None,
-                step=execution.step if execution else 0,
-                steps=len(execution.steps) if execution else 0,
-                queued=len(self.queue),
-                ticks=self._ticks,
-                alive=self.alive,
-            )
+        """The task held (running, or its ending being recorded), its step, the queue's length."""
+        run, progress = self._run, self.tree.progress()
+        if run is not None and run.ending is not None and run.ending.done():
+            run = None
+        return ControllerStatus(
+            running_task=run.task.element_id if run else None,
+            running_signature=run.task.signature if run else None,
+            step=progress.step if progress else 0,
+            steps=progress.steps if progress else 0,
+            queued=len(self.queue),
+            ticks=self._ticks,
+            alive=self.alive,
+        )
 
     def tree_ascii(self) -> str:
-        with self._lock:
-            return display.ascii_tree(self.tree.root)
+        return self.tree.ascii()
 
     def tree_dot(self) -> str:
-        with self._lock:
-            return display.dot_tree(self.tree.root)
+        return self.tree.dot()
 
     def tree_nodes(self) -> dict[str, Any]:
-        with self._lock:
-            return display.tree_nodes(self.tree.root)
+        return self.tree.nodes()
 
     # --- the loop ---------------------------------------------------------------------------
 
-    def _run(self) -> None:
+    def _loop(self) -> None:
         next_tick = time.monotonic()
         while not self._stop_event.is_set():
             try:
@@ -186,56 +199,58 @@ class TaskController:
             except Exception as exc:  # a bug must not kill the robot's controller
                 log.exception("control cycle crashed")
                 self._note(f"internal error: {exc!r}")
-                with self._lock:
-                    if self._task is not None:
-                        self._interrupt(TaskStatus.FAILED, f"internal error in the controller: {exc!r}")
+                with self._cycle_lock:
+                    if self._running:
+                        self._end(TaskStatus.FAILED, f"internal error in the controller: {exc!r}", interrupt=True)
                 self._stop_event.wait(0.5)
             next_tick += self.period
             delay = next_tick - time.monotonic()
-            if delay > 0:
-                self._stop_event.wait(delay)
-            else:
+            if delay <= 0:
                 next_tick = time.monotonic()  # running late: don't try to catch up
+            elif self._wake.wait(delay):
+                next_tick = time.monotonic()
+            self._wake.clear()
 
     def cycle(self) -> None:
-        """One control cycle: poll, start the next task if idle, tick, finish, flush."""
-        self._poll()
-        with self._lock:
-            if self._task is None:
-                self._start_next()
-            if self._task is not None:
+        """One control cycle: poll, start the next task if idle, tick, flush observations."""
+        with self._cycle_lock:
+            for stop in self.queue.poll():
+                self._stop(stop)
+            self._start_next()
+            if self._running:
                 self._tick()
-        self._flush_observations()
+            self._observations.flush_due()
 
-    def _poll(self) -> None:
-        for task in self.store.poll_tasks(self._cursor, agent=self.agent):
-            self._cursor = max(self._cursor, task.element_id)
-            if task.status is not TaskStatus.QUEUED:
-                continue
-            if task.skill == STOP:
-                with self._lock:
-                    self._handle_stop(task)
-            else:
-                self.queue.append(task)
+    @property
+    def _running(self) -> bool:
+        """A task runs in the tree (it has not ended yet)."""
+        return self._run is not None and self._run.ending is None
 
     def _start_next(self) -> None:
-        while self.queue and self._task is None:
-            task = self.queue.popleft()
-            try:
-                task = self.store.update_task(task.element_id, TaskStatus.RUNNING, started=time.time())
-            except ValidationError:
-                continue  # stopped or taken meanwhile
-            self._task, self._task_started, self._first_tick_latency = task, time.monotonic(), None
+        while True:
+            if self._run is not None:
+                if self._run.ending is None or not self._run.ending.done():
+                    return
+                self._run = None  # the last task's ending is recorded
+            task = self.queue.take()
+            if task is None:
+                return
+            self._run = _Run(task)
             try:
                 self._set_up(task)
             except InstructoError as exc:
-                self._finish(TaskStatus.FAILED, str(exc))
+                self._end(TaskStatus.FAILED, str(exc))
 
     def _set_up(self, task: TaskRecord) -> None:
         """Read the task's context by path traversal (agent, skill parameters, objects and their
         latest observations) and set up its steps for the tree."""
         if task.skill == UNDO:
-            self._undo()
+            undone = self.undo.undo()
+            self._end(
+                TaskStatus.SUCCEEDED,
+                f"restored the scene to before task #{undone.seq} {undone.signature}",
+                extra={"undid": undone.seq},
+            )
             return
         context = self.store.task_context(task.element_id)
         skill = self.library.get(task.skill)
@@ -247,10 +262,10 @@ class TaskController:
         steps = self._steps(task, skill)
         for step in steps:
             validate_step(step)
-        self._snapshot = self.robot.snapshot()
+        self.undo.before(task)
         params = {**context.skill.params, **task.params}
         roles = {c.role: c.record.name for c in context.objects}
-        self.tree.current.execution = Execution(task.element_id, task.signature, steps, roles, params)
+        self.tree.begin(Execution(task.element_id, task.signature, steps, roles, params))
 
     def _steps(self, task: TaskRecord, skill: SkillRecord) -> list[Step]:
         if skill.kind is SkillKind.BASE:
@@ -260,63 +275,62 @@ class TaskController:
         raise ValidationError(f"{task.signature} is a {skill.kind.value} instruction; the controller runs none")
 
     def _tick(self) -> None:
-        assert self._task is not None
-        execution = self.tree.current.execution
-        if execution is None:
-            return
+        run = self._run
+        assert run is not None
         start = time.perf_counter()
         status = self.tree.tick()
         self._ticks += 1
-        if self._first_tick_latency is None:
-            self._first_tick_latency = time.time() - self._task.timestamp
-        leaf = self.tree.running_leaf()
-        selected = leaf.name if leaf is not None else self.tree.root.tip().name if self.tree.root.tip() else ""
+        if run.first_tick_latency is None:
+            run.first_tick_latency = time.time() - run.task.timestamp
+        progress = self.tree.progress()
         self.tick_log.append(
             TickRecord(
                 self._ticks,
                 time.time(),
-                self._task.seq,
-                execution.step,
-                selected,
+                run.task.seq,
+                progress.step if progress else 0,
+                self.tree.selected(),
                 status.value,
                 (time.perf_counter() - start) * 1000,
             )
         )
-        if execution.failure is not None:
-            self._interrupt(TaskStatus.FAILED, execution.failure)
-        elif execution.succeeded:
-            self._finish(TaskStatus.SUCCEEDED, "")
-        elif status.value == "FAILURE":
-            self._interrupt(TaskStatus.FAILED, "the task controller found nothing to run (steps left unrun)")
+        outcome = self.tree.outcome()
+        if outcome is not None and outcome.succeeded:
+            self._end(TaskStatus.SUCCEEDED, "")
+        elif outcome is not None:
+            self._end(TaskStatus.FAILED, outcome.reason, interrupt=True)
 
     # --- endings ----------------------------------------------------------------------------
 
-    def _interrupt(self, status: TaskStatus, reason: str) -> None:
-        """End the running task early: cancel its goal and hold the robot still."""
-        execution = self.tree.current.execution
-        self.tree.reset()
-        self.robot.stop()
-        self.tree.current.execution = execution  # its finished steps go on the record
-        self._finish(status, reason)
-
-    def _finish(self, status: TaskStatus, reason: str, extra: dict[str, Any] | None = None) -> None:
-        task = self._task
-        assert task is not None
-        execution = self.tree.current.execution
-        self.tree.reset()
+    def _end(
+        self, status: TaskStatus, reason: str, *, interrupt: bool = False, extra: dict[str, Any] | None = None
+    ) -> None:
+        """End the running task: out of the tree (``interrupt``: cancel its goal and hold the robot
+        still), onto the undo history; its frame and its record follow on the recorder's thread."""
+        run = self._run
+        assert run is not None and run.ending is None
+        steps = self.tree.end()
+        if interrupt:
+            self.robot.stop()
+        self.undo.after(run.task)
         result: dict[str, Any] = dict(extra or {})
-        if execution is not None:
-            result["steps"] = [r.to_dict() for r in execution.results]
-        if self._first_tick_latency is not None:
-            result["first_tick_latency_s"] = round(self._first_tick_latency, 4)
-        frame = self._save_frame(task)
+        if steps is not None:
+            result["steps"] = [r.to_dict() for r in steps]
+        if run.first_tick_latency is not None:
+            result["first_tick_latency_s"] = round(run.first_tick_latency, 4)
+        try:
+            self._observations.flush()
+        except InstructoError as exc:  # they stay pending; the task's ending must not wait for them
+            self._note(f"observations not written at the end of task {run.task.seq}: {exc}")
+        task = run.task
+        run.ending = self.frames.submit(task.seq, lambda frame: self._record(task, status, reason, result, frame))
+        run.ending.add_done_callback(lambda _: self._wake.set())
+
+    def _record(
+        self, task: TaskRecord, status: TaskStatus, reason: str, result: dict[str, Any], frame: str | None
+    ) -> None:
         if frame:
             result["frame"] = frame
-        if self._snapshot is not None and task.skill != UNDO:
-            self._history.append((task, self._snapshot))
-        self._snapshot = None
-        self._flush_observations(force=True)
-        self._task = None
         try:
             record = self.store.update_task(task.element_id, status, reason, finished=time.time(), result=result)
         except ValidationError as exc:  # stopped from elsewhere meanwhile
@@ -325,73 +339,29 @@ class TaskController:
         if self.on_finish is not None:
             self.on_finish(record)
 
-    def _handle_stop(self, stop_task: TaskRecord) -> None:
+    def _stop(self, stop_task: TaskRecord) -> None:
+        """Stop the running task, cancel the queue, hold the robot still; the stop's own record
+        lands after the stopped task's."""
         stopped = []
-        if self._task is not None:
-            stopped.append(self._task.seq)
-            self._interrupt(TaskStatus.STOPPED, f"stopped by stop() (task #{stop_task.seq})")
+        if self._running:
+            assert self._run is not None
+            stopped.append(self._run.task.seq)
+            self._end(TaskStatus.STOPPED, f"stopped by stop() (task #{stop_task.seq})", interrupt=True)
         else:
             self.robot.stop()
-        cancelled = []
-        while self.queue:
-            task = self.queue.popleft()
-            try:
-                self.store.update_task(
-                    task.element_id,
-                    TaskStatus.STOPPED,
-                    f"cancelled by stop() (task #{stop_task.seq}) before it ran",
-                    finished=time.time(),
-                )
-                cancelled.append(task.seq)
-            except ValidationError:
-                pass
+        cancelled = self.queue.cancel(f"cancelled by stop() (task #{stop_task.seq}) before it ran")
         reason = (f"stopped task #{stopped[0]}" if stopped else "nothing was running") + (
             f"; cancelled queued tasks {', '.join(f'#{s}' for s in cancelled)}" if cancelled else ""
         )
-        self.store.update_task(stop_task.element_id, TaskStatus.RUNNING, started=time.time())
-        self.store.update_task(
-            stop_task.element_id,
-            TaskStatus.SUCCEEDED,
-            reason,
-            finished=time.time(),
-            result={"stopped": stopped, "cancelled": cancelled},
-        )
+        result = {"stopped": stopped, "cancelled": cancelled}
 
-    def _undo(self) -> None:
-        if not self._history:
-            raise ValidationError(
-                "nothing to undo: no robot task ran since this controller started (snapshots live in memory)"
+        def record() -> None:
+            self.store.update_task(stop_task.element_id, TaskStatus.RUNNING, started=time.time())
+            self.store.update_task(
+                stop_task.element_id, TaskStatus.SUCCEEDED, reason, finished=time.time(), result=result
             )
-        undone, snapshot = self._history.pop()
-        self.robot.restore(snapshot)
-        self._finish(
-            TaskStatus.SUCCEEDED,
-            f"restored the scene to before task #{undone.seq} {undone.signature}",
-            {"undid": undone.seq},
-        )
 
-    # --- helpers ----------------------------------------------------------------------------
-
-    def _save_frame(self, task: TaskRecord) -> str | None:
-        if self.frames_dir is None:
-            return None
-        try:
-            from PIL import Image
-
-            frame = self.robot.camera_frame()
-            self.frames_dir.mkdir(parents=True, exist_ok=True)
-            name = f"task-{task.seq:06d}.png"
-            Image.fromarray(frame.image).save(self.frames_dir / name, optimize=False, compress_level=1)
-            return name
-        except Exception as exc:  # a missing picture must not fail the task
-            self._note(f"no camera frame for task {task.seq}: {exc!r}")
-            return None
-
-    def _flush_observations(self, force: bool = False) -> None:
-        now = time.monotonic()
-        if force or now - self._last_flush >= self.observation_flush_s:
-            self._last_flush = now
-            self._observations.flush()
+        self.frames.after(record)
 
     def _note(self, message: str) -> None:
         log.warning(message)

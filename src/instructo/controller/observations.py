@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import threading
+import time
 
 from instructo.kg.records import ObservationRecord
 from instructo.kg.store import GraphStore
@@ -38,19 +39,31 @@ def observation_records(agent: str, observation: Observation) -> list[Observatio
 
 
 class ObservationWriter:
-    """Collects observations from the robot's thread; the controller flushes them to the graph."""
+    """Collects observations from the robot's thread; the controller flushes them to the graph,
+    every ``interval_s`` seconds (wall clock) and whenever a task ends."""
 
-    def __init__(self, store: GraphStore, agent: str) -> None:
-        self.store, self.agent = store, agent
+    def __init__(self, store: GraphStore, agent: str, interval_s: float = 0.5) -> None:
+        self.store, self.agent, self.interval_s = store, agent, interval_s
         self._pending: list[Observation] = []
         self._lock = threading.Lock()
+        self._last_flush = time.monotonic()
         self.written = 0
 
     def __call__(self, observation: Observation) -> None:
         with self._lock:
             self._pending.append(observation)
 
+    def flush_due(self) -> int:
+        """Flush if ``interval_s`` has passed since the last flush; the records written."""
+        if time.monotonic() - self._last_flush < self.interval_s:
+            return 0
+        return self.flush()
+
     def flush(self) -> int:
+        """Write every pending observation to the graph now; the records written.
+
+        If the graph refuses them they stay pending for the next flush."""
+        self._last_flush = time.monotonic()
         with self._lock:
             batch, self._pending = self._pending, []
         if not batch:

@@ -1,15 +1,47 @@
-"""The main behaviour tree (Fig. 4): Fallback(Chooser, Custom Skill)."""
+"""The main behaviour tree (Fig. 4): Fallback(Chooser, Custom Skill), behind a small interface.
+
+The loop drives a task through it with ``begin``, ``tick`` and ``outcome``, and ends it with
+``end``; nothing outside this module touches the execution the nodes share. A lock keeps a
+tick and a display of the tree (from another thread) from interleaving; robot readings are
+taken outside it.
+"""
 
 from __future__ import annotations
 
-import py_trees
+import threading
+from dataclasses import dataclass
+from typing import Any
 
+import py_trees
+from py_trees.common import Status
+
+from instructo.controller import display
 from instructo.controller.chooser import chooser
 from instructo.controller.custom_skill import CurrentExecution, CustomSkillNode, StepsRemaining
 from instructo.robot.interface import Robot
-from instructo.skills.base import base_skill_tree
-from instructo.skills.execution import RobotView, SkillSlot
+from instructo.skills.base import BaseSkillClient, base_skill_tree
+from instructo.skills.execution import Execution, RobotView, SkillSlot, StepResult
 from instructo.skills.steps import CARTESIAN, GRIPPER, PERCEPTION
+
+NOTHING_TO_RUN = "the task controller found nothing to run (steps left unrun)"
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """How a task's run through the tree ended: succeeded, or failed with a reason in words."""
+
+    succeeded: bool
+    reason: str = ""
+
+
+@dataclass(frozen=True)
+class Progress:
+    """The running task and Algorithm 1's step counter."""
+
+    task_id: int  # the Tasked event's element id
+    signature: str
+    step: int
+    steps: int
 
 
 class MainTree:
@@ -19,7 +51,11 @@ class MainTree:
         self.view = RobotView(robot)
         self.current = CurrentExecution()
         self.slots = {name: SkillSlot(name) for name in (CARTESIAN, GRIPPER, PERCEPTION)}
-        clients = {CARTESIAN: robot.cartesian, GRIPPER: robot.gripper, PERCEPTION: robot.perception}
+        clients: dict[str, BaseSkillClient] = {
+            CARTESIAN: robot.cartesian,
+            GRIPPER: robot.gripper,
+            PERCEPTION: robot.perception,
+        }
         skill_trees = [base_skill_tree(slot, self.view, clients[name]) for name, slot in self.slots.items()]
         custom = py_trees.composites.Sequence(
             "Custom skill subtree",
@@ -31,28 +67,78 @@ class MainTree:
             memory=False,
             children=[chooser(list(self.slots.values()), skill_trees, self._refuse), custom],
         )
+        self._lock = threading.Lock()
+
+    # --- a task's run -----------------------------------------------------------------------
+
+    def begin(self, execution: Execution) -> None:
+        """Run ``execution``'s steps from the next tick on."""
+        with self._lock:
+            if self.current.execution is not None:
+                raise RuntimeError(f"task {self.current.execution.task_id} is still running in the tree")
+            self.current.execution = execution
+
+    def tick(self) -> Status:
+        """Read the robot, then tick once; once more on a new reading if a condition asked for one
+        (a step whose action just ended is verified on a reading taken after its result)."""
+        self.view.refresh()
+        with self._lock:
+            self.root.tick_once()
+        if self.view.fresh_wanted:
+            self.view.refresh()
+            with self._lock:
+                self.root.tick_once()
+        return self.root.status
+
+    def outcome(self) -> Outcome | None:
+        """How the task ended, after the last tick; None while it runs (or if none runs)."""
+        execution = self.current.execution
+        if execution is None:
+            return None
+        if execution.failure is not None:
+            return Outcome(False, execution.failure)
+        if execution.succeeded:
+            return Outcome(True)
+        if self.root.status == Status.FAILURE:
+            return Outcome(False, NOTHING_TO_RUN)
+        return None
+
+    def progress(self) -> Progress | None:
+        with self._lock:
+            execution = self.current.execution
+            if execution is None:
+                return None
+            return Progress(execution.task_id, execution.signature, execution.step, len(execution.steps))
+
+    def selected(self) -> str:
+        """The running leaf, or else the last node ticked (what the Custom Skill node set up)."""
+        tip = self.root.tip()
+        return tip.name if tip is not None else ""
+
+    def end(self) -> list[StepResult] | None:
+        """Interrupt whatever runs (cancelling its goal), lower every flag and forget the task;
+        the results of its finished steps, or None if no task was running."""
+        with self._lock:
+            execution, self.current.execution = self.current.execution, None
+            self.root.stop(Status.INVALID)
+            for slot in self.slots.values():
+                slot.clear()
+        return list(execution.results) if execution is not None else None
+
+    # --- seeing it --------------------------------------------------------------------------
+
+    def ascii(self) -> str:
+        with self._lock:
+            return display.ascii_tree(self.root)
+
+    def dot(self) -> str:
+        with self._lock:
+            return display.dot_tree(self.root)
+
+    def nodes(self) -> dict[str, Any]:
+        with self._lock:
+            return display.tree_nodes(self.root)
 
     def _refuse(self, message: str) -> None:
         if self.current.execution is not None:
             self.current.execution.fail(message)
-
-    def tick(self) -> py_trees.common.Status:
-        """Read the robot, then tick once; once more on a new reading if a condition asked for one
-        (a step whose action just ended is verified on a reading taken after its result)."""
-        self.view.refresh()
-        self.root.tick_once()
-        if self.view.fresh_wanted:
-            self.view.refresh()
-            self.root.tick_once()
-        return self.root.status
-
-    def reset(self) -> None:
-        """Interrupt whatever runs (cancelling its goal) and forget the task."""
-        self.root.stop(py_trees.common.Status.INVALID)
-        for slot in self.slots.values():
-            slot.clear()
-        self.current.execution = None
-
-    def running_leaf(self) -> py_trees.behaviour.Behaviour | None:
-        tip = self.root.tip()
-        return tip if tip is not None and tip.status == py_trees.common.Status.RUNNING else None
