@@ -108,7 +108,7 @@ class TaskController:
         self.on_finish = on_finish
         self.tree = MainTree(robot)
         self.queue = TaskQueue(store, agent)
-        self.undo = UndoHistory(robot, undo_depth)
+        self.history = UndoHistory(robot, undo_depth)
         self.frames = FrameRecorder(robot, self.frames_dir, self._note)
         self.library: dict[str, SkillRecord] = {}
         self.tick_log: collections.deque[TickRecord] = collections.deque(maxlen=5000)
@@ -245,7 +245,7 @@ class TaskController:
         """Read the task's context by path traversal (agent, skill parameters, objects and their
         latest observations) and set up its steps for the tree."""
         if task.skill == UNDO:
-            undone = self.undo.undo()
+            undone = self.history.undo()
             self._end(
                 TaskStatus.SUCCEEDED,
                 f"restored the scene to before task #{undone.seq} {undone.signature}",
@@ -262,7 +262,7 @@ class TaskController:
         steps = self._steps(task, skill)
         for step in steps:
             validate_step(step)
-        self.undo.before(task)
+        self.history.before(task)
         params = {**context.skill.params, **task.params}
         roles = {c.role: c.record.name for c in context.objects}
         self.tree.begin(Execution(task.element_id, task.signature, steps, roles, params))
@@ -312,7 +312,7 @@ class TaskController:
         steps = self.tree.end()
         if interrupt:
             self.robot.stop()
-        self.undo.after(run.task)
+        self.history.after(run.task)
         result: dict[str, Any] = dict(extra or {})
         if steps is not None:
             result["steps"] = [r.to_dict() for r in steps]
