@@ -56,6 +56,7 @@ def test_tasks_run_in_order_and_every_status_lands_in_the_graph(graph: GraphStor
     nodes = controller.tree_nodes()
     assert (nodes["name"], nodes["kind"], nodes["status"]) == ("Task controller", "selector", "INVALID")
     assert [c["name"] for c in nodes["children"]] == ["Chooser", "Custom skill subtree"]
+    controller.close()
 
 
 def test_a_failing_skill_fails_its_task_with_a_reason_and_the_queue_goes_on(graph: GraphStore):
