@@ -16,7 +16,7 @@ from instructo.skills.steps import BASE_SKILLS
 
 
 class CurrentExecution:
-    """The task the controller is running now (or None): shared by the loop and these nodes."""
+    """The task the main tree is running (or None), shared by the tree and these nodes."""
 
     def __init__(self) -> None:
         self.execution: Execution | None = None
