@@ -1,6 +1,6 @@
 # instructo: two commands set everything up on a fresh machine.
 #   make demo   creates .venv, installs instructo, runs the AlignBrick experiment
-#   make test   creates .venv, installs instructo with test extras, runs ruff and pytest
+#   make test   creates .venv, installs instructo with test extras, runs ruff, mypy and pytest
 
 PYTHON ?= python3
 VENV   := .venv
@@ -21,10 +21,12 @@ demo: system-deps $(VENV)/.installed
 
 test: system-deps $(VENV)/.installed-test
 	$(BIN)/ruff check src tests bench
+	$(BIN)/mypy
 	$(BIN)/pytest
 
 lint: $(VENV)/.installed-test
 	$(BIN)/ruff check src tests bench
+	$(BIN)/mypy
 
 bench: $(VENV)/.installed
 	@for b in bench/*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
