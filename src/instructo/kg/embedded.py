@@ -24,10 +24,13 @@ import subprocess
 import tempfile
 import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import redis
 import redis.exceptions
+from redis.backoff import NoBackoff
+from redis.retry import Retry
 
 from instructo.errors import GraphUnavailableError
 
@@ -119,7 +122,8 @@ class EmbeddedServer:
             return "down"
         finally:
             probe.close()
-        client = redis.Redis(unix_socket_path=str(self.socket_path), socket_timeout=2, retry=None)
+        # one try, no retries: what redis made of retry=None
+        client = redis.Redis(unix_socket_path=str(self.socket_path), socket_timeout=2, retry=Retry(NoBackoff(), 0))
         try:
             return "ready" if client.ping() else "down"
         except redis.exceptions.BusyLoadingError:
@@ -182,7 +186,7 @@ class EmbeddedServer:
 
 
 @contextlib.contextmanager
-def _locked(path: Path):
+def _locked(path: Path) -> Iterator[None]:
     with open(path, "a") as handle:
         fcntl.flock(handle, fcntl.LOCK_EX)
         try:

@@ -17,7 +17,7 @@ from typing import Any
 
 from instructo.errors import GraphError, ValidationError
 from instructo.kg import cypher
-from instructo.kg.backend import GraphBackend
+from instructo.kg.backend import GraphBackend, QueryResult
 from instructo.kg.records import (
     ALLOWED_TRANSITIONS,
     AgentRecord,
@@ -74,7 +74,7 @@ class GraphStore:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def cypher(self, query: str, params: Mapping[str, Any] | None = None, *, write: bool = False):
+    def cypher(self, query: str, params: Mapping[str, Any] | None = None, *, write: bool = False) -> QueryResult:
         """Run a query of the user's own (``instructo graph``); read-only unless ``write``."""
         return self._backend.query(query, params, read_only=not write)
 
