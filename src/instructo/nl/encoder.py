@@ -164,14 +164,16 @@ class SentenceEncoder:
             x = _layer_norm(x + hidden @ layer.output + layer.output_bias, *layer.output_norm, self._eps)
         tokens = x.reshape(batch, length, d)
         pooled = (tokens * mask[..., None]).sum(axis=1) / np.maximum(mask.sum(axis=1, keepdims=True), 1e-9)
-        return pooled / np.maximum(np.linalg.norm(pooled, axis=1, keepdims=True), 1e-12)
+        unit: np.ndarray = pooled / np.maximum(np.linalg.norm(pooled, axis=1, keepdims=True), 1e-12)
+        return unit
 
 
 def _layer_norm(x: np.ndarray, weight: np.ndarray, bias: np.ndarray, eps: float) -> np.ndarray:
     mean = x.mean(axis=-1, keepdims=True)
     centred = x - mean
     variance = (centred * centred).mean(axis=-1, keepdims=True)
-    return centred / np.sqrt(variance + eps) * weight + bias
+    normed: np.ndarray = centred / np.sqrt(variance + eps) * weight + bias
+    return normed
 
 
 def erf(x: np.ndarray) -> np.ndarray:
@@ -180,7 +182,8 @@ def erf(x: np.ndarray) -> np.ndarray:
     a = np.abs(x)
     t = 1.0 / (1.0 + 0.3275911 * a)
     poly = t * (0.254829592 + t * (-0.284496736 + t * (1.421413741 + t * (-1.453152027 + t * 1.061405429))))
-    return sign * (1.0 - poly * np.exp(-a * a))
+    value: np.ndarray = sign * (1.0 - poly * np.exp(-a * a))
+    return value
 
 
 def _gelu(x: np.ndarray) -> np.ndarray:

@@ -11,7 +11,8 @@ stacking height from the objects' sizes.
 from __future__ import annotations
 
 import re
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 from instructo.api.text import parse
 from instructo.nl.compose import DEFAULT_OFFSET_CM, DEFAULT_SHOW
@@ -55,7 +56,7 @@ def _numbers(text: str, vocabulary: Vocabulary) -> set[float]:
     return said | stacking | {0.0, float(DEFAULT_OFFSET_CM), float(DEFAULT_SHOW)}
 
 
-def _values(arguments: dict) -> list[float]:
+def _values(arguments: Mapping[str, Any]) -> list[float]:
     values: list[float] = []
     for key in ("offset", "n", "orientation", "translation"):
         value = arguments.get(key)

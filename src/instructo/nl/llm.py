@@ -82,7 +82,7 @@ class EndpointTranslator(Translator):
 
     def _first_model(self) -> str:
         try:
-            models = [m.id for m in self.client.models.list()]
+            models: list[str] = [m.id for m in self.client.models.list()]
         except Exception as exc:  # the client's own connection and HTTP errors
             raise ModelUnavailableError(f"the language model endpoint {self.url} did not answer: {exc}") from exc
         if not models:

@@ -188,9 +188,9 @@ class EmbeddingTranslator(Translator):
             names = [s.name for s in vocabulary.custom_skills]
             return self._unknown(clause, word, names, "saved skill", vocabulary, context, suggest)
         if slots.ambiguous_objects:
-            color, names = slots.ambiguous_objects[0]
-            candidates = self._suggest(clause, color, list(names), vocabulary, context) if suggest else []
-            reason = f"{len(names)} objects are {color}: {', '.join(names)}; which one?"
+            color, same_color = slots.ambiguous_objects[0]
+            candidates = self._suggest(clause, color, list(same_color), vocabulary, context) if suggest else []
+            reason = f"{len(same_color)} objects are {color}: {', '.join(same_color)}; which one?"
             return self.abstain(clause, reason, candidates, why="ambiguous")
         scores = self.scores(clause, slots)
         return self._choose(clause, slots, scores, vocabulary, context, suggest)
@@ -309,7 +309,7 @@ def _bank_vectors(encoder: SentenceEncoder, sentences: list[str], cache_dir: Pat
     key = hashlib.sha256("\n".join([encoder.fingerprint, *sentences]).encode()).hexdigest()[:24]
     path = cache_dir / f"nl-bank-{key}.npy"
     try:
-        cached = np.load(path, allow_pickle=False)
+        cached: np.ndarray = np.load(path, allow_pickle=False)
         if cached.shape == (len(sentences), encoder.dimension) and cached.dtype == np.float32:
             return cached
     except (OSError, ValueError):
