@@ -16,8 +16,9 @@ from typing import Any
 
 from instructo.api.text import parse
 from instructo.nl.compose import DEFAULT_OFFSET_CM, DEFAULT_SHOW
-from instructo.nl.slots import PRONOUNS, numbers_in, split_words
+from instructo.nl.slots import numbers_in, split_words
 from instructo.nl.vocabulary import Vocabulary
+from instructo.nl.words import PRONOUNS
 
 
 def ungrounded(text: str, calls: Sequence[str], vocabulary: Vocabulary) -> str | None:

@@ -32,7 +32,7 @@ import yaml
 
 from instructo.api.text import format_calls, parse
 from instructo.errors import ValidationError
-from instructo.nl import slots as slot_words
+from instructo.nl import words as slot_words
 from instructo.nl.clauses import COMMAND_VERBS, split_clauses
 from instructo.nl.compose import INTENTS, Context, MissingError, compose
 from instructo.nl.encoder import SentenceEncoder, load_encoder

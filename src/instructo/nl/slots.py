@@ -11,189 +11,35 @@ guess. Objects, colors and skills come from the vocabulary, so new ones are know
 
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass, field
 
 from instructo.nl.vocabulary import Vocabulary
-
-Vector = tuple[float, float, float]
+from instructo.nl.words import (
+    AXES,
+    CLOCKWISE,
+    COUNTED_NOUNS,
+    DIRECTIONS,
+    FILLER_WORDS,
+    HELD_PHRASES,
+    NAME_MARKERS,
+    NOT_A_NAME,
+    NOUNS,
+    NUMBER_WORDS,
+    ON_WORDS,
+    PRONOUNS,
+    REFERENCE_WORDS,
+    ROTATION_VERBS,
+    SIZE_WORDS,
+    TURNS,
+    UNITS,
+    VERB_DIRECTIONS,
+)
+from instructo.nl.words import Vector as Vector  # re-exported: compose.py imports it from here
 
 _WORD = re.compile(r"[A-Za-z][A-Za-z0-9_]*(?:'[a-z]+)?|\d+(?:\.\d+)?|\.\d+|°|->|[^\sA-Za-z\d]")
 
-NUMBER_WORDS = {
-    "zero": 0,
-    "one": 1,
-    "two": 2,
-    "three": 3,
-    "four": 4,
-    "five": 5,
-    "six": 6,
-    "seven": 7,
-    "eight": 8,
-    "nine": 9,
-    "ten": 10,
-    "eleven": 11,
-    "twelve": 12,
-    "thirteen": 13,
-    "fourteen": 14,
-    "fifteen": 15,
-    "sixteen": 16,
-    "seventeen": 17,
-    "eighteen": 18,
-    "nineteen": 19,
-    "twenty": 20,
-    "thirty": 30,
-    "forty": 40,
-    "fifty": 50,
-    "sixty": 60,
-    "seventy": 70,
-    "eighty": 80,
-    "ninety": 90,
-    "hundred": 100,
-}
-#: Unit word -> (kind, factor to cm or degrees).
-UNITS = {
-    **dict.fromkeys(("mm", "millimeter", "millimeters", "millimetre", "millimetres"), ("length", 0.1)),
-    **dict.fromkeys(("cm", "centimeter", "centimeters", "centimetre", "centimetres", "cms"), ("length", 1.0)),
-    **dict.fromkeys(("m", "meter", "meters", "metre", "metres"), ("length", 100.0)),
-    **dict.fromkeys(("inch", "inches"), ("length", 2.54)),
-    **dict.fromkeys(("deg", "degs", "degree", "degrees", "°"), ("angle", 1.0)),
-    **dict.fromkeys(("rad", "rads", "radian", "radians"), ("angle", 180.0 / math.pi)),
-}
-_LEFT, _RIGHT = (0.0, 1.0, 0.0), (0.0, -1.0, 0.0)
-_FORWARD, _BACK = (1.0, 0.0, 0.0), (-1.0, 0.0, 0.0)
-_UP, _DOWN = (0.0, 0.0, 1.0), (0.0, 0.0, -1.0)
-#: Direction phrases (longest first when matching) -> unit vector in the world frame.
-DIRECTIONS: dict[tuple[str, ...], Vector] = {
-    ("away", "from", "the", "robot"): _FORWARD,
-    ("away", "from", "robot"): _FORWARD,
-    ("towards", "the", "robot"): _BACK,
-    ("toward", "the", "robot"): _BACK,
-    ("towards", "robot"): _BACK,
-    ("toward", "robot"): _BACK,
-    ("closer", "to", "the", "robot"): _BACK,
-    ("on", "top"): _UP,
-    ("left",): _LEFT,
-    ("leftward",): _LEFT,
-    ("leftwards",): _LEFT,
-    ("right",): _RIGHT,
-    ("rightward",): _RIGHT,
-    ("rightwards",): _RIGHT,
-    ("forward",): _FORWARD,
-    ("forwards",): _FORWARD,
-    ("ahead",): _FORWARD,
-    ("away",): _FORWARD,
-    ("farther",): _FORWARD,
-    ("further",): _FORWARD,
-    ("back",): _BACK,
-    ("backward",): _BACK,
-    ("backwards",): _BACK,
-    ("closer",): _BACK,
-    ("nearer",): _BACK,
-    ("up",): _UP,
-    ("upward",): _UP,
-    ("upwards",): _UP,
-    ("higher",): _UP,
-    ("above",): _UP,
-    ("over",): _UP,
-    ("down",): _DOWN,
-    ("downward",): _DOWN,
-    ("downwards",): _DOWN,
-    ("below",): _DOWN,
-    ("under",): _DOWN,
-    ("beneath",): _DOWN,
-    ("underneath",): _DOWN,
-}
-#: Verbs that carry a direction of their own ("raise the hand 5 cm").
-VERB_DIRECTIONS = {
-    **dict.fromkeys(("raise", "raising", "lift", "lifting", "elevate"), _UP),
-    **dict.fromkeys(("lower", "lowering", "descend", "sink"), _DOWN),
-}
-AXES = {"x": 0, "y": 1, "z": 2, "roll": 0, "pitch": 1, "yaw": 2}
-CLOCKWISE = {"clockwise": -1.0, "counterclockwise": 1.0, "anticlockwise": 1.0, "counter": 1.0, "anti": 1.0}
-ROTATION_VERBS = {"rotate", "rotated", "rotating", "turn", "turned", "turning", "spin", "twist", "twisted", "yaw"}
-TURNS = {("quarter", "turn"): 90.0, ("half", "turn"): 180.0, ("half", "a", "turn"): 180.0}
-NOUNS = {"brick", "bricks", "block", "blocks", "cube", "cubes", "one", "box", "object", "piece", "thing"}
-PRONOUNS = {"it", "that", "this", "them"}
-#: Words that may stand before a noun without naming an object.
-_NOT_A_NAME = {
-    "the",
-    "a",
-    "an",
-    "that",
-    "this",
-    "same",
-    "other",
-    "held",
-    "tall",
-    "short",
-    "small",
-    "big",
-    "large",
-    "little",
-    "next",
-    "last",
-    "first",
-    "second",
-    "each",
-    "every",
-    "which",
-    "your",
-    "my",
-    "its",
-    "another",
-    "any",
-    "some",
-    "new",
-    "top",
-    "bottom",
-    "one",
-    "of",
-    "on",
-    "to",
-    "onto",
-    "and",
-    "then",
-    "up",
-    "down",
-    "current",
-    "grabbed",
-    "picked",
-    "lifted",
-    "carried",
-    "previous",
-    "single",
-    "whole",
-    "what",
-    "whatever",
-    "nearest",
-    "closest",
-}
-_ON = {"on", "onto", "upon", "atop", "top"}
-_REF = {
-    "of",
-    "to",
-    "near",
-    "beside",
-    "next",
-    "by",
-    "from",
-    "at",
-    "towards",
-    "toward",
-    "against",
-    "around",
-    "over",
-    "above",
-}
-_FILLER = {"to", "the", "by", "of", "along", "in", "positive", "plus", "more", "further", "a", "an"}
-_FILLER |= {"about", "roughly", "exactly", "another", "extra"}
-_HELD = (("you", "are", "holding"), ("you're", "holding"), ("you", "hold"), ("in", "the", "gripper"), ("held",))
-_SIZE = {"tall": 1, "taller": 1, "big": 1, "large": 1, "high": 1, "short": -1, "small": -1, "little": -1, "low": -1}
 _CAMEL = re.compile(r"[A-Z][a-z0-9]+(?:[A-Z][a-z0-9]*)+|[A-Z][a-z0-9]*(?:_[A-Za-z0-9]+)+")
-_NAME_MARKERS = {"as", "called", "named", "name"}
-_COUNTED = {"task", "step", "instruction", "move", "action", "command", "thing"}
 
 
 @dataclass(frozen=True)
@@ -330,7 +176,7 @@ def _new_name(original: list[str], words: list[str], used: list[bool]) -> str | 
         if w in ("'", '"') and k + 2 < len(original) and original[k + 2] == w:
             used[k + 1] = True
             return original[k + 1]
-    marks = [k for k, w in enumerate(words) if w in _NAME_MARKERS]
+    marks = [k for k, w in enumerate(words) if w in NAME_MARKERS]
     if not marks:
         return None
     tail = [
@@ -385,7 +231,7 @@ def _objects(
 
 def _looks_like_an_object(words: list[str], k: int) -> bool:
     w = words[k]
-    if w in _NOT_A_NAME or w in NOUNS or w in NUMBER_WORDS or w in UNITS or not w.isalpha():
+    if w in NOT_A_NAME or w in NOUNS or w in NUMBER_WORDS or w in UNITS or not w.isalpha():
         return False
     following = words[k + 1] if k + 1 < len(words) else ""
     return (following in NOUNS and following != "one") or (following == "one" and k > 0 and words[k - 1] == "the")
@@ -393,10 +239,10 @@ def _looks_like_an_object(words: list[str], k: int) -> bool:
 
 def _by_size(words: list[str], k: int, names: list[str], vocabulary: Vocabulary) -> str | None:
     for w in words[max(0, k - 2) : k]:
-        if w in _SIZE:
+        if w in SIZE_WORDS:
             heights = sorted(names, key=lambda n: vocabulary.height_cm(n) or 0.0)
             if len({vocabulary.height_cm(n) for n in names}) == len(names):
-                return heights[-1] if _SIZE[w] > 0 else heights[0]
+                return heights[-1] if SIZE_WORDS[w] > 0 else heights[0]
     return None
 
 
@@ -404,9 +250,9 @@ def _relation(words: list[str], k: int) -> str:
     start = max(0, k - 4)
     for j in range(k - 1, start - 1, -1):
         w = words[j]
-        if w in _ON or (w == "of" and j > 0 and words[j - 1] == "top"):
+        if w in ON_WORDS or (w == "of" and j > 0 and words[j - 1] == "top"):
             return "on"
-        if w in _REF:
+        if w in REFERENCE_WORDS:
             return "ref"
         if w in ("the", "a", "an", "tall", "short", "small", "big", "large", "little"):
             continue
@@ -416,7 +262,7 @@ def _relation(words: list[str], k: int) -> str:
 
 def _mark_held(words: list[str], used: list[bool]) -> bool:
     text = " ".join(words)
-    return any(" ".join(p) in text for p in _HELD)
+    return any(" ".join(p) in text for p in HELD_PHRASES)
 
 
 def _pronoun_relation(words: list[str]) -> bool:
@@ -484,7 +330,7 @@ def _number(words: list[str], k: int) -> tuple[float | None, int]:
     if re.fullmatch(r"\d+(?:\.\d+)?|\.\d+", w):
         return sign * float(w), k + 1
     following = words[k + 1] if k + 1 < len(words) else ""
-    if w in NUMBER_WORDS and (w != "one" or following in UNITS or following in _COUNTED):
+    if w in NUMBER_WORDS and (w != "one" or following in UNITS or following in COUNTED_NOUNS):
         value = float(NUMBER_WORDS[w])
         k += 1
         if value >= 20 and k < len(words) and words[k] in NUMBER_WORDS and NUMBER_WORDS[words[k]] < 10:
@@ -566,7 +412,7 @@ def _pair(
 
 
 def _next_direction(words: list[str], k: int, directions: list[_Direction]) -> _Direction | None:
-    while k < len(words) and words[k] in _FILLER:
+    while k < len(words) and words[k] in FILLER_WORDS:
         k += 1
     return next((d for d in directions if d.position == k and not d.paired), None)
 
