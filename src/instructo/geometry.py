@@ -59,7 +59,8 @@ class Pose:
         from pydrake.math import RigidTransform, RotationMatrix
 
         x, y, z, w = self.orientation
-        return RigidTransform(RotationMatrix(DrakeQuaternion(w, x, y, z)), np.array(self.translation))
+        p = np.array(self.translation)
+        return RigidTransform(RotationMatrix(DrakeQuaternion(w, x, y, z)), p)  # type: ignore[arg-type]  # pydrake stubs
 
     @classmethod
     def from_rigid_transform(cls, X: RigidTransform) -> Pose:

@@ -97,10 +97,11 @@ def run_align_brick(session: Session, progress: Callable[[str], None] = print) -
     steps: list[StepRecord] = []
     script = list(ALIGN_BRICK_SCRIPT)
     skill_note = ""
-    if SKILL in session.library or session.store.skill(SKILL) is not None:
-        existing = session.store.skill(SKILL)
+    existing = session.store.skill(SKILL)
+    if SKILL in session.library or existing is not None:
+        learned_from = list(existing.learned_from) if existing is not None else []
         skill_note = (
-            f"{SKILL} was already in the library (learned from tasks {list(existing.learned_from)}); "
+            f"{SKILL} was already in the library (learned from tasks {learned_from}); "
             "this run teaches the first brick again and reuses the saved skill for the others."
         )
         script = [item for item in script if not item[0].startswith("save_last_n_tasks")]

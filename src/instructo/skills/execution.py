@@ -105,7 +105,7 @@ class SkillSlot:
         self.execution: Execution | None = None
         self.failure_reason: str | None = None
         self.result_value: Any = None
-        self._goal: Any = None
+        self._goal: CartesianGoal | GripperGoal | PerceptionGoal | None = None
         self._started = 0.0
 
     @property

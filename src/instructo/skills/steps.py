@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NoReturn
 
 from instructo.errors import ValidationError
 from instructo.kg.records import SkillNode
@@ -157,7 +157,8 @@ def validate_step(step: Step) -> None:
         _require(_positive(data.get("timeout", 2.0)), step, "Gripper 'timeout' must be a positive number of s")
     else:
         target = data.get("target")
-        _require(isinstance(target, Mapping), step, "Cartesian data needs a 'target' mapping")
+        if not isinstance(target, Mapping):
+            _fail(step, "Cartesian data needs a 'target' mapping")
         frame = target.get("frame")
         _require(frame in TARGET_FRAMES, step, f"target 'frame' must be one of {TARGET_FRAMES}")
         if frame == "object":
@@ -175,7 +176,11 @@ def validate_step(step: Step) -> None:
 
 def _require(ok: bool, step: Step, message: str) -> None:
     if not ok:
-        raise ValidationError(f"step {step.name!r}: {message}; got {dict(step.data)}")
+        _fail(step, message)
+
+
+def _fail(step: Step, message: str) -> NoReturn:
+    raise ValidationError(f"step {step.name!r}: {message}; got {dict(step.data)}")
 
 
 def _vector(value: Any, n: int) -> bool:

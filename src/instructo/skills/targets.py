@@ -54,7 +54,8 @@ def target_pose(target: Mapping[str, Any], *, tip: Pose, perceived: Mapping[str,
     frame = target["frame"]
     if frame == "world":
         return Pose(tuple(target["translation"]), tuple(target.get("orientation", (0, 0, 0, 1))))
-    rotation = RotationMatrix(RollPitchYaw(np.asarray(target.get("rotation", (0, 0, 0)), dtype=float)))
+    rpy = np.asarray(target.get("rotation", (0, 0, 0)), dtype=float)
+    rotation = RotationMatrix(RollPitchYaw(rpy))  # type: ignore[arg-type]  # pydrake's stubs: ndarray[float64[3, 1]]
     if frame == "tip":
         p_WT = X_WT.translation() + np.asarray(target.get("translation", (0, 0, 0)), dtype=float)
         return _pose(rotation @ X_WT.rotation(), p_WT)
@@ -97,4 +98,5 @@ def object_for_role(role: str, roles: Mapping[str, str]) -> str:
 
 def _pose(R_WT: RotationMatrix, p_WT: np.ndarray) -> Pose:
     q = R_WT.ToQuaternion()
-    return Pose(tuple(float(v) for v in p_WT), (q.x(), q.y(), q.z(), q.w()))
+    x, y, z = (float(v) for v in p_WT)
+    return Pose((x, y, z), (q.x(), q.y(), q.z(), q.w()))
