@@ -83,14 +83,15 @@ class Station:
     def set_initial_state(self, root_context: Context) -> None:
         """Arm at home, bricks where the scene puts them, nothing held, controllers at rest."""
         plant_context = self.plant.GetMyMutableContextFromRoot(root_context)
-        self.plant.SetPositions(plant_context, self.panda.instance, self.home_positions)
-        self.plant.SetVelocities(plant_context, self.panda.instance, np.zeros(len(self.home_positions)))
+        self.plant.SetPositions(plant_context, self.panda.instance, self.home_positions)  # type: ignore[arg-type]
+        self.plant.SetVelocities(plant_context, self.panda.instance, np.zeros(len(self.home_positions)))  # type: ignore[arg-type]
         for spec, body in zip(self.scene.bricks, self.bricks, strict=True):
             self.plant.SetFreeBodyPose(plant_context, body, spec.initial_pose.to_rigid_transform())
         self.grasp_lock.initialize(plant_context)
-        self.diff_ik.SetPositions(self.diff_ik.GetMyMutableContextFromRoot(root_context), self.home_positions)
+        self.diff_ik.SetPositions(self.diff_ik.GetMyMutableContextFromRoot(root_context), self.home_positions)  # type: ignore[arg-type]
         self.interpolator.set_initial_position(
-            self.interpolator.GetMyMutableContextFromRoot(root_context), self.home_positions
+            self.interpolator.GetMyMutableContextFromRoot(root_context),
+            self.home_positions,  # type: ignore[arg-type]
         )
         home = Pose.from_rigid_transform(self.kinematics.tip_pose(self.home_positions))
         self.pose_source.hold(self.pose_source.GetMyMutableContextFromRoot(root_context), home)
@@ -127,33 +128,32 @@ def build_station(scene: Scene, config: TwinConfig, panda_urdf: Path) -> Station
     home_positions = kinematics.solve_ik(scene.home_tip.to_rigid_transform())
     if home_positions is None:
         raise RobotError(f"scene {scene.name!r}: the home tip pose {scene.home_tip} is out of the Panda's reach")
-    pose_source = builder.AddSystem(MinimumJerkPoseSource(scene.home_tip, lookahead=config.control_period))
-    diff_ik = builder.AddSystem(
-        DifferentialInverseKinematicsIntegrator(
-            kinematics.plant, kinematics.tip_frame, config.control_period, kinematics.params
-        )
+    # AddSystem returns the system it was given, typed only as a System: keep the concrete ones
+    pose_source = MinimumJerkPoseSource(scene.home_tip, lookahead=config.control_period)
+    builder.AddSystem(pose_source)
+    diff_ik = DifferentialInverseKinematicsIntegrator(
+        kinematics.plant, kinematics.tip_frame, config.control_period, kinematics.params
     )
+    builder.AddSystem(diff_ik)
     diff_ik.set_name("differential_ik")
-    interpolator = builder.AddSystem(
-        StateInterpolatorWithDiscreteDerivative(
-            len(home_positions), config.control_period, suppress_initial_transient=True
-        )
+    interpolator = StateInterpolatorWithDiscreteDerivative(
+        len(home_positions), config.control_period, suppress_initial_transient=True
     )
+    builder.AddSystem(interpolator)
     interpolator.set_name("desired_state")
     builder.Connect(pose_source.get_output_port(), diff_ik.GetInputPort("X_AE_desired"))
     builder.Connect(diff_ik.get_output_port(), interpolator.get_input_port())
     builder.Connect(interpolator.get_output_port(), plant.get_desired_state_input_port(panda.instance))
     # 6. The vacuum gripper's grasp model, fed by the plant's body poses.
-    vacuum = builder.AddSystem(
-        VacuumGripper(
-            scene.grasp,
-            int(panda.hand.index()),
-            X_HT(scene.tool),
-            [int(body.index()) for body in bricks],
-            [brick.size for brick in scene.bricks],
-            config.control_period,
-        )
+    vacuum = VacuumGripper(
+        scene.grasp,
+        int(panda.hand.index()),
+        X_HT(scene.tool),
+        [int(body.index()) for body in bricks],
+        [brick.size for brick in scene.bricks],
+        config.control_period,
     )
+    builder.AddSystem(vacuum)
     builder.Connect(plant.get_body_poses_output_port(), vacuum.get_input_port())
     # 7. Sensors and views: the fixed workspace camera; Meshcat on localhost when asked for.
     camera = add_workspace_camera(builder, scene_graph, scene.camera)
@@ -187,12 +187,12 @@ def _add_table(plant: MultibodyPlant, table: TableSpec) -> None:
     instance = plant.AddModelInstance("table")
     body = plant.AddRigidBody("table", instance, SpatialInertia.SolidBoxWithMass(20.0, *table.size))
     x, y = table.center_xy
-    plant.WeldFrames(plant.world_frame(), body.body_frame(), RigidTransform([x, y, -table.size[2] / 2.0]))
+    plant.WeldFrames(plant.world_frame(), body.body_frame(), RigidTransform([x, y, -table.size[2] / 2.0]))  # type: ignore[call-overload]
     rigid = ProximityProperties()
     AddRigidHydroelasticProperties(0.05, rigid)
     AddContactMaterial(dissipation=_DISSIPATION, friction=_FRICTION, properties=rigid)
     plant.RegisterCollisionGeometry(body, RigidTransform(), Box(*table.size), "table", rigid)
-    plant.RegisterVisualGeometry(body, RigidTransform(), Box(*table.size), "table", np.array(table.rgba))
+    plant.RegisterVisualGeometry(body, RigidTransform(), Box(*table.size), "table", np.array(table.rgba))  # type: ignore[arg-type]
 
 
 def _add_brick(plant: MultibodyPlant, brick: BrickSpec) -> RigidBody:
@@ -202,5 +202,5 @@ def _add_brick(plant: MultibodyPlant, brick: BrickSpec) -> RigidBody:
     AddCompliantHydroelasticProperties(min(brick.size) / 2.0, _BRICK_MODULUS, compliant)
     AddContactMaterial(dissipation=_DISSIPATION, friction=_FRICTION, properties=compliant)
     plant.RegisterCollisionGeometry(body, RigidTransform(), Box(*brick.size), brick.name, compliant)
-    plant.RegisterVisualGeometry(body, RigidTransform(), Box(*brick.size), brick.name, np.array(brick.rgba))
+    plant.RegisterVisualGeometry(body, RigidTransform(), Box(*brick.size), brick.name, np.array(brick.rgba))  # type: ignore[arg-type]
     return body

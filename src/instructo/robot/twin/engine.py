@@ -81,10 +81,10 @@ class Engine:
     # --- reading -------------------------------------------------------------------------
 
     def arm_positions(self) -> np.ndarray:
-        return self.station.plant.GetPositions(self._plant_context, self.station.panda.instance)
+        return self.station.plant.GetPositions(self._plant_context, self.station.panda.instance)  # type: ignore[return-value]
 
     def commanded_positions(self) -> np.ndarray:
-        return self.station.diff_ik.get_output_port().Eval(self._ik_context)
+        return self.station.diff_ik.get_output_port().Eval(self._ik_context)  # type: ignore[return-value]
 
     def tip_pose(self) -> Pose:
         """Measured X_WT."""
@@ -112,11 +112,11 @@ class Engine:
         on_tool, on_brick = np.zeros(3), np.zeros(3)
         results = self.station.plant.get_contact_results_output_port().Eval(self._plant_context)
         pairs = []
-        for i in range(results.num_point_pair_contacts()):
-            info = results.point_pair_contact_info(i)  # force on B
+        for i in range(results.num_point_pair_contacts()):  # type: ignore[attr-defined]
+            info = results.point_pair_contact_info(i)  # type: ignore[attr-defined]  # force on B
             pairs.append((info.bodyB_index(), info.bodyA_index(), info.contact_force()))
-        for i in range(results.num_hydroelastic_contacts()):
-            info = results.hydroelastic_contact_info(i)  # force on A, the body of geometry M
+        for i in range(results.num_hydroelastic_contacts()):  # type: ignore[attr-defined]
+            info = results.hydroelastic_contact_info(i)  # type: ignore[attr-defined]  # force on A, the body of geometry M
             surface = info.contact_surface()
             pairs.append((self._body_of[surface.id_M()], self._body_of[surface.id_N()], info.F_Ac_W().translational()))
         for a, b, force_on_a in pairs:
@@ -170,7 +170,7 @@ class Engine:
     def render(self) -> np.ndarray:
         """A color image (H x W x 3 uint8) from the workspace camera, rendered now."""
         image = self.station.camera.color_image_output_port().Eval(self._camera_context)
-        return np.array(image.data[:, :, :3], dtype=np.uint8, copy=True)
+        return np.array(image.data[:, :, :3], dtype=np.uint8, copy=True)  # type: ignore[attr-defined]
 
     # --- writing -------------------------------------------------------------------------
 
@@ -180,8 +180,8 @@ class Engine:
     def hold_here(self) -> None:
         """Hold the arm where it is now: controllers reset to the measured joint positions."""
         q = self.arm_positions()
-        self.station.diff_ik.SetPositions(self._ik_context, q)
-        self.station.interpolator.set_initial_position(self._interp_context, q)
+        self.station.diff_ik.SetPositions(self._ik_context, q)  # type: ignore[arg-type]
+        self.station.interpolator.set_initial_position(self._interp_context, q)  # type: ignore[arg-type]
         here = Pose.from_rigid_transform(self.station.kinematics.tip_pose(q))
         self.station.pose_source.hold(self._pose_context, here)
 
@@ -210,7 +210,7 @@ class Engine:
             abstract = tuple(context.get_abstract_state(i).Clone() for i in range(context.num_abstract_states()))
             parameters = context.get_parameters().Clone() if _has_parameters(context) else None
             systems.append((system.get_name(), discrete, abstract, parameters))
-        return TwinSnapshot(self.time, tuple(systems), id(self))
+        return TwinSnapshot(self.time, tuple(systems), id(self))  # type: ignore[arg-type]
 
     def restore(self, snapshot: TwinSnapshot) -> None:
         if snapshot._owner != id(self):
@@ -222,9 +222,9 @@ class Engine:
             assert system.get_name() == name
             context = system.GetMyMutableContextFromRoot(self.context)
             for i, value in enumerate(discrete):
-                context.SetDiscreteState(i, value)
-            for i, value in enumerate(abstract):
-                context.get_mutable_abstract_state(i).SetFrom(value)
+                context.SetDiscreteState(i, value)  # type: ignore[arg-type]
+            for i, state in enumerate(abstract):
+                context.get_mutable_abstract_state(i).SetFrom(state)
             if parameters is not None:
                 context.get_mutable_parameters().SetFrom(parameters)
         self.simulator.Initialize()  # the simulator refuses to go on from a clock it did not set

@@ -94,6 +94,7 @@ def add_grasp_lock(plant: MultibodyPlant, hand: RigidBody, bricks: tuple[RigidBo
     instance = plant.AddModelInstance("grasp_lock")
     body = plant.AddRigidBody("grasp_frame", instance, SpatialInertia.SolidSphereWithMass(0.01, 0.01))
     joint = plant.AddJoint(QuaternionFloatingJoint("grasp_joint", hand.body_frame(), body.body_frame()))
+    assert isinstance(joint, QuaternionFloatingJoint)  # AddJoint hands back the joint it was given
     plant.set_gravity_enabled(instance, False)
     welds = tuple(plant.AddWeldConstraint(body, RigidTransform(), brick, RigidTransform()) for brick in bricks)
     return GraspLock(plant, hand, joint, bricks, welds)

@@ -65,13 +65,13 @@ class ArmKinematics:
         params.set_time_step(period)
         params.set_joint_position_limits((plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()))
         params.set_joint_velocity_limits((plant.GetVelocityLowerLimits(), plant.GetVelocityUpperLimits()))
-        params.set_nominal_joint_position(READY_POSITIONS)
-        params.set_joint_centering_gain(0.1 * np.eye(plant.num_positions()))
+        params.set_nominal_joint_position(READY_POSITIONS)  # type: ignore[arg-type]
+        params.set_joint_centering_gain(0.1 * np.eye(plant.num_positions()))  # type: ignore[arg-type]
         return params
 
     def tip_pose(self, q: np.ndarray) -> RigidTransform:
         """X_WT at joint positions ``q``."""
-        self.plant.SetPositions(self.context, q)
+        self.plant.SetPositions(self.context, q)  # type: ignore[arg-type]
         return self.tip_frame.CalcPoseInWorld(self.context)
 
     def solve_ik(self, X_WT: RigidTransform, seed: np.ndarray = READY_POSITIONS) -> np.ndarray | None:
@@ -79,14 +79,14 @@ class ArmKinematics:
         ik = InverseKinematics(self.plant)
         world = self.plant.world_frame()
         p = X_WT.translation()
-        ik.AddPositionConstraint(self.tip_frame, np.zeros(3), world, p - 1e-7, p + 1e-7)
+        ik.AddPositionConstraint(self.tip_frame, np.zeros(3), world, p - 1e-7, p + 1e-7)  # type: ignore[call-overload, operator]
         ik.AddOrientationConstraint(self.tip_frame, RotationMatrix(), world, X_WT.rotation(), 1e-6)
         q = ik.q()
         prog = ik.get_mutable_prog()
-        prog.AddQuadraticErrorCost(np.eye(len(seed)), seed, q)
-        prog.SetInitialGuess(q, seed)
+        prog.AddQuadraticErrorCost(np.eye(len(seed)), seed, q)  # type: ignore[arg-type]
+        prog.SetInitialGuess(q, seed)  # type: ignore[arg-type]
         result = Solve(prog)
-        return result.GetSolution(q) if result.is_success() else None
+        return result.GetSolution(q) if result.is_success() else None  # type: ignore[return-value]
 
     def dry_run(self, q0: np.ndarray, path: MinimumJerkPose, settle_steps: int = 20) -> DryRun:
         """Integrate differential IK along ``path`` from ``q0`` at the controller's period."""
@@ -95,8 +95,8 @@ class ArmKinematics:
         stuck = False
         for k in range(1, steps + 1):
             X_desired = path.pose(path.t0 + k * self.period).to_rigid_transform()
-            self.plant.SetPositions(self.context, q)
-            result = DoDifferentialInverseKinematics(self.plant, self.context, X_desired, self.tip_frame, self.params)
+            self.plant.SetPositions(self.context, q)  # type: ignore[arg-type]
+            result = DoDifferentialInverseKinematics(self.plant, self.context, X_desired, self.tip_frame, self.params)  # type: ignore[no-untyped-call]
             if result.status == DifferentialInverseKinematicsStatus.kSolutionFound:
                 q = q + self.period * result.joint_velocities
             else:

@@ -198,8 +198,10 @@ def _write_obj(source: Path, folder: Path, stem: str) -> None:
     import trimesh  # imported here: only the first run converts
 
     scene = trimesh.load(source, force="scene")
+    assert isinstance(scene, trimesh.Scene)  # force="scene" makes one of any mesh file
     groups: dict[tuple[int, ...], list[trimesh.Trimesh]] = {}
     for mesh in scene.dump():
+        assert isinstance(mesh, trimesh.Trimesh)  # a robot's visual meshes: triangles only
         groups.setdefault(_rgba(mesh), []).append(mesh)
     obj = [f"# converted from example-robot-data {source.name} by instructo", f"mtllib {stem}.mtl"]
     mtl = [f"# materials of {stem}.obj"]
@@ -230,9 +232,8 @@ def _write_obj(source: Path, folder: Path, stem: str) -> None:
 def _rgba(mesh: object) -> tuple[int, ...]:
     visual = getattr(mesh, "visual", None)
     material = getattr(visual, "material", None)
-    color = getattr(material, "main_color", None)
-    if color is None:
-        color = getattr(visual, "main_color", (200, 200, 200, 255))
+    material_color = getattr(material, "main_color", None)
+    color = getattr(visual, "main_color", (200, 200, 200, 255)) if material_color is None else material_color
     return tuple(int(c) for c in color)
 
 
@@ -263,14 +264,14 @@ class PandaParts:
 def X_HT(tool: ToolSpec) -> RigidTransform:
     """The tool frame T in the hand frame H: at the suction tip, turned so that T is aligned with W
     when the hand points straight down in the Panda's ready posture (H's x along W's x)."""
-    return RigidTransform(RotationMatrix.MakeXRotation(np.pi), [0.0, 0.0, tool.tip_offset])
+    return RigidTransform(RotationMatrix.MakeXRotation(np.pi), [0.0, 0.0, tool.tip_offset])  # type: ignore[no-any-return, call-overload]
 
 
 def add_panda(plant: MultibodyPlant, urdf: Path, tool: ToolSpec, *, with_tool_geometry: bool = True) -> PandaParts:
     """Add the Panda welded at the world origin, the tool frame ``suction_tip`` on its hand and,
     with ``with_tool_geometry``, the suction rod and cup (visual and collision) and the wrist
     camera housing (visual)."""
-    (instance,) = Parser(plant).AddModels(str(urdf))
+    (instance,) = Parser(plant).AddModels(urdf)
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("panda_link0", instance))
     hand = plant.GetBodyByName("panda_hand", instance)
     tip_frame = plant.AddFrame(FixedOffsetFrame("suction_tip", hand.body_frame(), X_HT(tool)))
@@ -282,18 +283,18 @@ def add_panda(plant: MultibodyPlant, urdf: Path, tool: ToolSpec, *, with_tool_ge
 def _add_tool_geometry(plant: MultibodyPlant, hand: RigidBody, tool: ToolSpec) -> None:
     rod_start = 0.06  # m along H's z: the bottom of the hand's body
     rod_length = tool.tip_offset - tool.cup_length - rod_start
-    rod = RigidTransform([0.0, 0.0, rod_start + rod_length / 2.0])
-    cup = RigidTransform([0.0, 0.0, tool.tip_offset - tool.cup_length / 2.0])
+    rod = RigidTransform([0.0, 0.0, rod_start + rod_length / 2.0])  # type: ignore[call-overload]
+    cup = RigidTransform([0.0, 0.0, tool.tip_offset - tool.cup_length / 2.0])  # type: ignore[call-overload]
     steel = np.array([0.70, 0.72, 0.75, 1.0])
     rubber = np.array([0.12, 0.12, 0.14, 1.0])
-    plant.RegisterVisualGeometry(hand, rod, Cylinder(tool.rod_radius, rod_length), "suction_rod", steel)
-    plant.RegisterVisualGeometry(hand, cup, Cylinder(tool.cup_radius, tool.cup_length), "suction_cup", rubber)
-    camera = RigidTransform(list(tool.camera_position))
-    plant.RegisterVisualGeometry(hand, camera, Box(*tool.camera_size), "wrist_camera", rubber)
+    plant.RegisterVisualGeometry(hand, rod, Cylinder(tool.rod_radius, rod_length), "suction_rod", steel)  # type: ignore[arg-type]
+    plant.RegisterVisualGeometry(hand, cup, Cylinder(tool.cup_radius, tool.cup_length), "suction_cup", rubber)  # type: ignore[arg-type]
+    camera = RigidTransform(list(tool.camera_position))  # type: ignore[call-overload]
+    plant.RegisterVisualGeometry(hand, camera, Box(*tool.camera_size), "wrist_camera", rubber)  # type: ignore[arg-type]
     rigid = ProximityProperties()
     AddRigidHydroelasticProperties(0.004, rigid)
     AddContactMaterial(dissipation=3.0, friction=CoulombFriction(0.8, 0.6), properties=rigid)
     plant.RegisterCollisionGeometry(hand, rod, Cylinder(tool.rod_radius, rod_length), "suction_rod", rigid)
     plant.RegisterCollisionGeometry(hand, cup, Cylinder(tool.cup_radius, tool.cup_length), "suction_cup", rigid)
     # The hand's body as one box (its mesh is visual only); the fingers have no collision geometry.
-    plant.RegisterCollisionGeometry(hand, RigidTransform([0.0, 0.0, 0.02]), Box(0.06, 0.21, 0.08), "hand", rigid)
+    plant.RegisterCollisionGeometry(hand, RigidTransform([0.0, 0.0, 0.02]), Box(0.06, 0.21, 0.08), "hand", rigid)  # type: ignore[call-overload]

@@ -33,15 +33,16 @@ class MinimumJerkPoseSource(LeafSystem):
         self.DeclareAbstractOutputPort(
             "X_WT_desired",
             lambda: AbstractValue.Make(RigidTransform()),
-            self._calc,
+            self._calc,  # type: ignore[arg-type]
             prerequisites_of_calc={self.abstract_state_ticket(self._state), self.time_ticket()},
         )
 
     def trajectory(self, context: Context) -> MinimumJerkPose:
-        return context.get_abstract_state(self._state).get_value()
+        trajectory: MinimumJerkPose = context.get_abstract_state(self._state).get_value()  # type: ignore[call-overload]
+        return trajectory
 
     def set_trajectory(self, context: Context, trajectory: MinimumJerkPose) -> None:
-        context.get_mutable_abstract_state(self._state).set_value(trajectory)
+        context.get_mutable_abstract_state(self._state).set_value(trajectory)  # type: ignore[call-overload]
 
     def hold(self, context: Context, pose: Pose) -> None:
         """Stay at ``pose`` from now on."""

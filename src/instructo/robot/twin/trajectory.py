@@ -39,9 +39,11 @@ def slerp(q0: np.ndarray, q1: np.ndarray, s: float) -> np.ndarray:
         q1, dot = -q1, -dot
     if dot > 0.9995:  # nearly equal: normalised lerp is exact to machine precision here
         q = q0 + s * (q1 - q0)
-        return q / np.linalg.norm(q)
+        unit: np.ndarray = q / np.linalg.norm(q)
+        return unit
     theta = math.acos(dot)
-    return (math.sin((1.0 - s) * theta) * q0 + math.sin(s * theta) * q1) / math.sin(theta)
+    arc: np.ndarray = (math.sin((1.0 - s) * theta) * q0 + math.sin(s * theta) * q1) / math.sin(theta)
+    return arc
 
 
 def move_duration(start: Pose, goal: Pose, speed: float, angular_speed: float, minimum: float = 0.1) -> float:
@@ -76,7 +78,8 @@ class MinimumJerkPose:
     def position(self, t: float) -> np.ndarray:
         s, _, _ = min_jerk_scale(self.progress(t))
         p0 = np.asarray(self.start.translation)
-        return p0 + s * (np.asarray(self.goal.translation) - p0)
+        p: np.ndarray = p0 + s * (np.asarray(self.goal.translation) - p0)
+        return p
 
     def orientation(self, t: float) -> np.ndarray:
         s, _, _ = min_jerk_scale(self.progress(t))
@@ -88,4 +91,4 @@ class MinimumJerkPose:
     def rigid_transform(self, t: float) -> RigidTransform:
         """X_WT(t) as Drake's RigidTransform (what the controller samples 100 times a second)."""
         x, y, z, w = self.orientation(t)
-        return RigidTransform(RotationMatrix(DrakeQuaternion(w, x, y, z)), self.position(t))
+        return RigidTransform(RotationMatrix(DrakeQuaternion(w, x, y, z)), self.position(t))  # type: ignore[arg-type]

@@ -71,6 +71,7 @@ log = logging.getLogger(__name__)
 GoalT = TypeVar("GoalT")
 FeedbackT = TypeVar("FeedbackT")
 ValueT = TypeVar("ValueT")
+ResultT = TypeVar("ResultT")
 Run = CartesianRun | GripperRun
 # A queued request: a function to run on the simulation thread and who waits for it
 # (a future for calls, the goal's handle for submitted goals).
@@ -243,10 +244,10 @@ class DrakeTwin:
 
     # --- requests ------------------------------------------------------------------------
 
-    def _call(self, fn: Callable[[], Any]) -> Any:
+    def _call(self, fn: Callable[[], ResultT]) -> ResultT:
         if threading.current_thread() is self._thread:
             return fn()
-        future: Future[Any] = Future()
+        future: Future[ResultT] = Future()
         with self._cv:
             if self._closed:
                 raise RobotError("the twin is closed")

@@ -62,14 +62,15 @@ class VacuumGripper(LeafSystem):
         self._half = [np.asarray(size, dtype=float) / 2.0 for size in brick_sizes]
         self._poses_port = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
         initial = np.array([0.0, _NONE, 0.0, _NONE, _NONE])
-        self._state_index = self.DeclareDiscreteState(BasicVector(initial))
+        self._state_index = self.DeclareDiscreteState(BasicVector(initial))  # type: ignore[arg-type]
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         self.DeclareStateOutputPort("state", self._state_index)
 
     # --- the loop's view -----------------------------------------------------------------
 
     def _values(self, context: Context) -> np.ndarray:
-        return context.get_discrete_state(self._state_index).get_value()
+        values: np.ndarray = context.get_discrete_state(self._state_index).get_value()  # type: ignore[call-overload]
+        return values
 
     def suction(self, context: Context) -> bool:
         return bool(self._values(context)[_SUCTION] > 0.5)
@@ -84,7 +85,7 @@ class VacuumGripper(LeafSystem):
 
     def set_suction(self, context: Context, on: bool) -> None:
         """Switch the vacuum (the time it went off starts the release timer)."""
-        state = context.get_mutable_discrete_state(self._state_index)
+        state = context.get_mutable_discrete_state(self._state_index)  # type: ignore[call-overload]
         values = state.get_value().copy()
         if on and values[_SUCTION] < 0.5:
             values[_SUCTION], values[_OFF_SINCE] = 1.0, _NONE
@@ -96,7 +97,7 @@ class VacuumGripper(LeafSystem):
     def distances(self, context: Context) -> np.ndarray:
         """Tip-to-surface distance of every brick (m), from the current body poses."""
         poses = self._poses_port.Eval(context)
-        return self._distances(poses)
+        return self._distances(poses)  # type: ignore[arg-type]
 
     # --- the model -----------------------------------------------------------------------
 
@@ -118,7 +119,7 @@ class VacuumGripper(LeafSystem):
             if not suction and values[_OFF_SINCE] >= 0 and now - values[_OFF_SINCE] >= release - 1e-9:
                 values[_HELD], values[_OFF_SINCE] = _NONE, _NONE
         elif suction:
-            distances = self._distances(self._poses_port.Eval(context))
+            distances = self._distances(self._poses_port.Eval(context))  # type: ignore[arg-type]
             nearest = int(np.argmin(distances))
             if distances[nearest] >= self._grasp.distance_threshold:
                 values[_CANDIDATE] = _NONE
@@ -126,4 +127,4 @@ class VacuumGripper(LeafSystem):
                 values[_CANDIDATE], values[_SINCE] = nearest, now
             elif now - values[_SINCE] >= self._grasp.lock_time - 1e-9:
                 values[_HELD], values[_CANDIDATE] = nearest, _NONE
-        discrete_state.get_mutable_vector(self._state_index).set_value(values)
+        discrete_state.get_mutable_vector(self._state_index).set_value(values)  # type: ignore[arg-type]
