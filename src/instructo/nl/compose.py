@@ -15,11 +15,12 @@ from dataclasses import dataclass
 
 from instructo.api.commands import COMMANDS
 from instructo.api.spec import call_signature
-from instructo.nl.slots import Slots, Vector
+from instructo.nl.slots import Slots
 from instructo.nl.vocabulary import Vocabulary
+from instructo.nl.words import Vector
 
-DEFAULT_OFFSET_CM = COMMANDS["pickup_brick"].default("offset")  # drop_brick's too
-DEFAULT_SHOW = COMMANDS["show_last_n_tasks"].default("n")
+DEFAULT_OFFSET_CM: float = COMMANDS["pickup_brick"].default("offset")  # drop_brick's too
+DEFAULT_SHOW: int = COMMANDS["show_last_n_tasks"].default("n")
 
 #: The intents the example bank knows, each to its composer below.
 INTENTS = (

@@ -11,12 +11,14 @@ stacking height from the objects' sizes.
 from __future__ import annotations
 
 import re
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 from instructo.api.text import parse
 from instructo.nl.compose import DEFAULT_OFFSET_CM, DEFAULT_SHOW
-from instructo.nl.slots import PRONOUNS, numbers_in, split_words
+from instructo.nl.slots import numbers_in, split_words
 from instructo.nl.vocabulary import Vocabulary
+from instructo.nl.words import PRONOUNS
 
 
 def ungrounded(text: str, calls: Sequence[str], vocabulary: Vocabulary) -> str | None:
@@ -55,7 +57,7 @@ def _numbers(text: str, vocabulary: Vocabulary) -> set[float]:
     return said | stacking | {0.0, float(DEFAULT_OFFSET_CM), float(DEFAULT_SHOW)}
 
 
-def _values(arguments: dict) -> list[float]:
+def _values(arguments: Mapping[str, Any]) -> list[float]:
     values: list[float] = []
     for key in ("offset", "n", "orientation", "translation"):
         value = arguments.get(key)

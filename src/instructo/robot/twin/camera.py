@@ -39,7 +39,7 @@ def X_WC_looking_at(position: np.ndarray, target: np.ndarray) -> RigidTransform:
         x = np.array([0.0, -1.0, 0.0])
     x /= np.linalg.norm(x)
     y = np.cross(z, x)
-    return RigidTransform(RotationMatrix(np.column_stack([x, y, z])), np.asarray(position, dtype=float))
+    return RigidTransform(RotationMatrix(np.column_stack([x, y, z])), np.asarray(position, dtype=float))  # type: ignore[arg-type]
 
 
 def add_workspace_camera(builder: DiagramBuilder, scene_graph: SceneGraph, spec: CameraSpec) -> RgbdSensor:
@@ -48,14 +48,13 @@ def add_workspace_camera(builder: DiagramBuilder, scene_graph: SceneGraph, spec:
         scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(RenderEngineVtkParams(backend="EGL")))
     intrinsics = CameraInfo(spec.width, spec.height, spec.fov_y)
     core = RenderCameraCore(RENDERER, intrinsics, ClippingRange(0.05, 5.0), RigidTransform())
-    sensor = builder.AddSystem(
-        RgbdSensor(
-            scene_graph.world_frame_id(),
-            X_WC_looking_at(np.array(spec.position), np.array(spec.target)),
-            ColorRenderCamera(core),
-            DepthRenderCamera(core, DepthRange(0.06, 4.9)),
-        )
+    sensor = RgbdSensor(
+        scene_graph.world_frame_id(),
+        X_WC_looking_at(np.array(spec.position), np.array(spec.target)),
+        ColorRenderCamera(core),
+        DepthRenderCamera(core, DepthRange(0.06, 4.9)),
     )
+    builder.AddSystem(sensor)
     sensor.set_name("workspace_camera")
     builder.Connect(scene_graph.get_query_output_port(), sensor.query_object_input_port())
     return sensor

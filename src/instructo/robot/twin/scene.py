@@ -15,6 +15,7 @@ its initial pose is (x, y, size_z / 2) with yaw about W's z.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from collections.abc import Mapping, Sequence
@@ -235,7 +236,7 @@ def _scene_from_dict(data: Mapping[str, Any], default_name: str) -> Scene:
 
 
 def _dataclass_from(cls: type, values: Mapping[str, Any]) -> Any:
-    known = {f for f in cls.__dataclass_fields__}
+    known = {f.name for f in dataclasses.fields(cls)}
     unknown = set(values) - known
     if unknown:
         raise ValueError(f"unknown {cls.__name__} keys {sorted(unknown)}; known: {sorted(known)}")
