@@ -4,6 +4,7 @@ same commands on the Drake twin: test_on_twin.py."""
 
 from __future__ import annotations
 
+import uuid
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -12,6 +13,7 @@ import pytest
 import instructo
 from instructo import Session
 from instructo.api.local import LocalBackend
+from instructo.kg import EmbeddedServer
 
 from ..fakes import FakeRobot
 from ..server.running import ThreadService
@@ -21,9 +23,12 @@ _WORLDS: dict[int, LocalBackend] = {}
 
 
 @pytest.fixture(params=["local", "remote"])
-def session(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[Session]:
-    """A session on a fake robot: here, or through ``instructo.connect`` to a service serving it."""
-    with Session(data_dir=tmp_path / "data", robot=FakeRobot(OBJECTS, ticks=1)) as local:
+def session(request: pytest.FixtureRequest, tmp_path: Path, graph_server: EmbeddedServer) -> Iterator[Session]:
+    """A session on a fake robot: here, or through ``instructo.connect`` to a service serving it.
+
+    Its graph is a fresh one in the test run's graph server."""
+    graph = f"falkordb+unix://{graph_server.socket_path}?graph=api-{uuid.uuid4().hex[:12]}"
+    with Session(data_dir=tmp_path / "data", graph=graph, robot=FakeRobot(OBJECTS, ticks=1)) as local:
         if request.param == "local":
             _WORLDS[id(local)] = local.local
             yield local
