@@ -121,15 +121,23 @@ class LocalBackend:
         return str(url) if url else None
 
     def submit(self, spec: CommandSpec, arguments: Mapping[str, Any], request_id: str | None) -> Any:
-        if request_id is not None and spec.tasked:
-            existing = self.store.task_by_request(request_id)
-            if existing is not None:
-                return self.result(existing)
-        if spec.kind is CommandKind.QUERY:
-            return self._answers()[spec.name](self.check(spec, arguments))
+        existing = self.store.task_by_request(request_id) if request_id is not None and spec.tasked else None
+        if existing is not None and spec.returns == "task" and existing.signature == spec.signature(arguments):
+            return self.result(existing)  # a retry: the task its first attempt wrote, nothing new
         instruction = self.check(spec, arguments)
+        if existing is not None:
+            if existing.signature != instruction.signature:
+                raise ValidationError(
+                    f"request id {request_id!r} was used for task #{existing.seq}, {existing.signature}; "
+                    f"send {instruction.signature} with a new one"
+                )
+            if spec.returns == "task":
+                return self.result(existing)
+            request_id = None  # a retried show_last_n_tasks: answered again, recorded once
+        if spec.kind is CommandKind.QUERY:
+            return self._answers()[spec.name](instruction)
         if spec.kind is CommandKind.META:
-            return self._answers()[spec.name](instruction, request_id)
+            return self._answers()[spec.name](instruction, request_id, existing is None)
         return self.result(self._insert(instruction, request_id))
 
     def check(self, spec: CommandSpec, arguments: Mapping[str, Any]) -> Instruction:
@@ -242,7 +250,8 @@ class LocalBackend:
             "state": lambda _instruction: self.state(),
         }
 
-    def _save_last_n_tasks(self, instruction: Instruction, request_id: str | None) -> TaskResult:
+    def _save_last_n_tasks(self, instruction: Instruction, request_id: str | None, write: bool) -> TaskResult:
+        """Save the skill (``write`` is always true: a retried save has returned its first record)."""
         name, n = instruction.params["name"], instruction.params["n"]
         tasks = self.store.last_tasks(n, include_meta=False)
         if len(tasks) < n:
@@ -257,7 +266,8 @@ class LocalBackend:
         log.info("saved skill %s (%d tasks, roles %s)", name, len(stored.children), roles)
         return record
 
-    def _show_last_n_tasks(self, instruction: Instruction, request_id: str | None) -> Table:
+    def _show_last_n_tasks(self, instruction: Instruction, request_id: str | None, write: bool) -> Table:
+        """The history as a table; recorded unless ``write`` is false (a retry of a recorded one)."""
         tasks = self.store.last_tasks(instruction.params["n"])
         rows = [
             {
@@ -271,7 +281,8 @@ class LocalBackend:
             }
             for t in tasks
         ]
-        self._insert(instruction, request_id, TaskStatus.SUCCEEDED, f"showed {len(rows)} tasks")
+        if write:
+            self._insert(instruction, request_id, TaskStatus.SUCCEEDED, f"showed {len(rows)} tasks")
         return Table(rows, HISTORY_COLUMNS)
 
     def _insert(

@@ -46,6 +46,11 @@ Key = Annotated[
 ERRORS: dict[int | str, dict[str, Any]] = {
     400: {"model": schemas.ErrorOut, "description": "the instruction is not allowed; the message says what is"},
     401: {"model": schemas.ErrorOut, "description": "no token, or a wrong one"},
+    403: {"model": schemas.ErrorOut, "description": "a request from another site's page (its Origin is not this service)"},
+    404: {"model": schemas.ErrorOut, "description": "no such task, frame or path"},
+    409: {"model": schemas.ErrorOut, "description": "the robot could not do it now, or a reused idempotency key"},
+    411: {"model": schemas.ErrorOut, "description": "a body without its length"},
+    413: {"model": schemas.ErrorOut, "description": "the body is too large"},
     422: {"model": schemas.ErrorOut, "description": "the request body is not a JSON object"},
     503: {"model": schemas.ErrorOut, "description": "the graph is unavailable"},
 }

@@ -35,6 +35,10 @@ class Sentence(_Arguments):
     text: Text = Field(description="plain English, e.g. 'pick up the red brick'", examples=["pick up the red brick"])
 
 
+#: [role, object]: a list, not a tuple, so that the document is valid OpenAPI 3.1 (no positional items).
+Pair = Annotated[list[str], Field(min_length=2, max_length=2)]
+
+
 class TranslationOut(BaseModel):
     """What a sentence means as instruction calls (checked), or why it means none."""
 
@@ -65,7 +69,7 @@ class TaskOut(BaseModel):
     finished: float | None
     updated: float | None = Field(description="the last change, UNIX epoch s: a stream cursor")
     source: str
-    objects: list[tuple[str, str]] = Field(description="(role, object) pairs")
+    objects: list[Pair] = Field(description="[role, object] pairs")
     frame_url: str | None = Field(description="the camera frame after the task, if one was saved")
     steps: list[dict[str, Any]]
     details: dict[str, Any]
@@ -179,7 +183,7 @@ def task_out(task: TaskRecord, frames_dir: Path | None) -> TaskOut:
         finished=task.finished,
         updated=task.updated,
         source=task.source,
-        objects=[(role, name) for role, name in task.objects],
+        objects=[[role, name] for role, name in task.objects],
         frame_url=f"/api/tasks/{task.seq}/frame" if frame is not None else None,
         steps=[dict(s) for s in steps],
         details=details,
