@@ -28,6 +28,17 @@ def default_session() -> Session:
         return _session
 
 
+def set_default_session(session: Session | None) -> Session | None:
+    """Make ``session`` the one the bare functions use (``None``: start one on next use).
+
+    Returns the previous default session, not closed: a notebook or a test that made its own
+    session (on its own robot or data folder) hands it to ``from instructo import *`` this way."""
+    global _session
+    with _lock:
+        previous, _session = _session, session
+        return previous
+
+
 def close_default_session() -> None:
     global _session
     with _lock:
