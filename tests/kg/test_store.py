@@ -321,3 +321,21 @@ def test_last_tasks_widens_its_window_past_many_meta_tasks(scene: GraphStore):
         )
     assert [t.signature for t in scene.last_tasks(1, include_meta=False)] == ["pickup_brick('red', offset=3)"]
     assert [t.seq for t in scene.last_tasks(3)] == [8, 9, 10]
+
+
+def test_a_pruned_frame_is_marked_once_and_the_record_stays(scene: GraphStore) -> None:
+    store = scene
+    tasks = [store.insert_task(pickup(c)) for c in ("red", "green")]
+    for i, task in enumerate(tasks, start=1):
+        store.update_task(task.element_id, TaskStatus.RUNNING, started=1.0)
+        store.update_task(task.element_id, TaskStatus.SUCCEEDED, finished=2.0, result={"frame": f"task-{i:06d}.png"})
+    assert store.mark_frames_pruned(["task-000001.png", "task-000404.png"], when=1234.5) == [tasks[0].seq]
+    assert store.mark_frames_pruned(["task-000001.png"]) == []  # once
+    first, second = store.task(tasks[0].element_id), store.task(tasks[1].element_id)
+    assert (first.frame_pruned, first.status, first.result["frame"]) == (
+        1234.5,
+        TaskStatus.SUCCEEDED,
+        "task-000001.png",
+    )
+    assert second.frame_pruned is None
+    assert first in store.tasks_changed(1234.5)  # watchers learn it

@@ -34,6 +34,7 @@ INDEXES = (
     ("Tasked", "seq"),
     ("Tasked", "request_id"),
     ("Tasked", "updated"),
+    ("Tasked", "frame"),
     ("Observed", "element_id"),
 )
 
@@ -203,6 +204,17 @@ LIMIT $limit
 """
 
 COUNT_TASKS = "MATCH (t:Tasked) RETURN count(t)"
+
+# The tasks whose camera frames (file names $names) a frame bound deleted: the record stays, and
+# says when its frame went; `updated` moves so that watchers (the service's stream) learn it.
+MARK_FRAMES_PRUNED = """
+UNWIND $names AS name
+MATCH (t:Tasked {frame: name})
+WHERE t.frame_pruned IS NULL
+SET t.frame_pruned = $now, t.updated = $now
+RETURN t.seq
+ORDER BY t.seq
+"""
 
 # --- observations ------------------------------------------------------------------------------
 

@@ -140,6 +140,7 @@ class TaskRecord:
     result: Mapping[str, Any] = field(default_factory=dict)
     name: str = "Tasked"
     updated: float | None = None  # UNIX epoch, s, of the last write (the writer's clock)
+    frame_pruned: float | None = None  # UNIX epoch, s, when a frame bound deleted its camera frame
 
     @property
     def duration(self) -> float | None:

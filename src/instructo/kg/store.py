@@ -313,6 +313,8 @@ class GraphStore:
             extra["finished"] = float(finished)
         if result is not None:
             extra["result_json"] = _json(result, "task result")
+            if isinstance(result.get("frame"), str):
+                extra["frame"] = result["frame"]  # its camera frame's file name, found by mark_frames_pruned
         params = {
             "id": _int(element_id, "task id"),
             "allowed_from": allowed_from,
@@ -328,6 +330,18 @@ class GraphStore:
         raise ValidationError(
             f"task {element_id} is {current.status.value}; it cannot become {status.value} (only from {allowed_from})"
         )
+
+    def mark_frames_pruned(self, names: Sequence[str], *, when: float | None = None) -> list[int]:
+        """Record that the camera frames ``names`` (file names) were deleted; the seqs of their tasks.
+
+        The tasks keep their records; each gets ``frame_pruned`` (epoch s), once."""
+        params = {
+            "names": [_name(n, "frame name") for n in names],
+            "now": float(when) if when is not None else time.time(),
+        }
+        if not params["names"]:
+            return []
+        return [row[0] for row in self._backend.query(cypher.MARK_FRAMES_PRUNED, params).rows]
 
     def last_tasks(self, n: int, *, include_meta: bool = True) -> list[TaskRecord]:
         """The last ``n`` tasks, oldest first; meta and control instructions only if ``include_meta``."""
@@ -573,6 +587,7 @@ def _task(p: Mapping[str, Any]) -> TaskRecord:
         finished=p.get("finished"),
         result=json.loads(p.get("result_json", "{}")),
         updated=p.get("updated", p["timestamp"]),
+        frame_pruned=p.get("frame_pruned"),
     )
 
 
