@@ -20,6 +20,7 @@ from instructo import Session, TaskFailedError, TaskResult, ValidationError
 from instructo.api.results import Table
 from instructo.errors import ServiceError
 from instructo.remote import RemoteSession
+from instructo.storage import FrameBound
 
 from .fakes import FakeRobot
 from .server.running import ThreadService
@@ -82,6 +83,14 @@ def test_results_are_task_results_with_a_local_frame(robot: RemoteSession, tmp_p
     assert robot.result(result.seq) == result  # the same record, the same cached frame
     dropped = robot.drop_brick(orientation=np.array([0, 0, 0]), offset=np.float64(3))  # NumPy arguments too
     assert dropped.ok and dropped.signature == "drop_brick(offset=3.0)"
+
+
+def test_the_frame_cache_keeps_the_newest_frames_only(robot: RemoteSession, tmp_path: Path):
+    assert robot.frame_bound == FrameBound.from_env()  # 500 frames, 200 MB unless the environment says
+    robot.frame_bound = FrameBound(max_count=2)
+    results = [robot.move_hand(translation=[0, 0, dz]) for dz in (1, 1, -1)]
+    assert all(r.ok and r.frame is not None for r in results)
+    assert sorted((tmp_path / "frames").iterdir()) == [r.frame for r in results[1:]]
 
 
 def test_tables_state_tree_and_text(robot: RemoteSession, capsys: pytest.CaptureFixture[str]):

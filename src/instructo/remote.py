@@ -44,6 +44,7 @@ from instructo.errors import (
     TaskFailedError,
     ValidationError,
 )
+from instructo.storage.frames import FrameBound, prune
 
 log = logging.getLogger("instructo")
 
@@ -87,6 +88,7 @@ class RemoteSession:
         base = Path(os.environ.get("INSTRUCTO_CACHE") or Path.home() / ".cache" / "instructo")
         folder = f"{parts.hostname}_{parts.port or (443 if parts.scheme == 'https' else 80)}"
         self.frames_dir = Path(cache_dir) if cache_dir is not None else base / "remote-frames" / folder
+        self.frame_bound = FrameBound.from_env()  # the cache keeps the newest frames only, like the data folder
         self._http = httpx.Client(
             base_url=self.url,
             headers={"Authorization": f"Bearer {token}", "User-Agent": "instructo-remote"},
@@ -326,6 +328,7 @@ class RemoteSession:
             partial = path.with_suffix(f".{threading.get_ident()}.part")
             partial.write_bytes(content)
             partial.replace(path)
+            prune(self.frames_dir, self.frame_bound)
         return path
 
     def _request(

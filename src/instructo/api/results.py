@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from instructo.kg.records import TaskRecord
+from instructo.kg.store import iso_time
 
 
 @dataclass(frozen=True, repr=False)
@@ -87,10 +88,13 @@ def task_outcome(
     task: TaskRecord, frames_dir: Path | None
 ) -> tuple[Path | None, tuple[Mapping[str, Any], ...], dict[str, Any]]:
     """What the controller wrote on a finished task: its frame file (if it exists in ``frames_dir``),
-    its step results, and any other details."""
+    its step results, and any other details (``frame_pruned``: when a frame bound deleted its frame)."""
     name = task.result.get("frame")
     frame = frames_dir / str(name) if name and frames_dir is not None else None
     details = {k: v for k, v in task.result.items() if k not in ("frame", "steps")}
+    if task.frame_pruned is not None:
+        details["frame_pruned"] = iso_time(task.frame_pruned)
+        frame = None
     return (frame if frame is not None and frame.is_file() else None), tuple(task.result.get("steps", ())), details
 
 

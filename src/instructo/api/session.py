@@ -31,6 +31,7 @@ from instructo.kg.records import AgentRecord, ObjectRecord, SkillKind, SkillReco
 from instructo.robot.interface import Robot
 from instructo.skills.custom import skill_from_tasks
 from instructo.skills.library import ensure_library
+from instructo.storage.frames import FrameBound
 
 log = logging.getLogger("instructo")
 
@@ -63,6 +64,8 @@ class Session:
     ``./.instructo/``). ``graph``: an external graph URL instead of the embedded one.
     ``robot``: ``"twin"`` (the Drake digital twin, started here), a ``Robot`` object (yours to
     close), or None (run nothing here; a controller elsewhere serves the graph).
+    ``frame_bound``: how many camera frames the data folder keeps, and their total size (default
+    ``FrameBound.from_env()``: ``$INSTRUCTO_MAX_FRAMES``, ``$INSTRUCTO_MAX_FRAME_MB``, else 500 and 200 MB).
     """
 
     def __init__(
@@ -77,6 +80,7 @@ class Session:
         agent: str | None = None,
         source: str = "python",
         echo: bool = True,
+        frame_bound: FrameBound | None = None,
     ) -> None:
         self.data_dir = Path(data_dir) if data_dir is not None else default_data_dir()
         self.frames_dir = self.data_dir / "frames"
@@ -105,7 +109,7 @@ class Session:
                 from instructo.controller.loop import TaskController
 
                 self.controller = TaskController(
-                    self.store, self.robot, agent=self.agent, frames_dir=self.frames_dir
+                    self.store, self.robot, agent=self.agent, frames_dir=self.frames_dir, frame_bound=frame_bound
                 ).start()
         except BaseException:
             self.close()

@@ -27,6 +27,7 @@ from instructo.kg.store import GraphStore
 from instructo.robot.interface import Robot
 from instructo.skills.execution import Execution
 from instructo.skills.steps import Step, flatten, validate_step
+from instructo.storage.frames import FrameBound, prune
 
 log = logging.getLogger(__name__)
 
@@ -68,6 +69,7 @@ class TaskController:
         agent: str,
         rate_hz: float = 25.0,
         frames_dir: str | Path | None = None,
+        frame_bound: FrameBound | None = None,
         observation_flush_s: float = 0.5,
         undo_depth: int = 50,
         on_finish: Callable[[TaskRecord], None] | None = None,
@@ -75,6 +77,7 @@ class TaskController:
         self.store, self.robot, self.agent = store, robot, agent
         self.period = 1.0 / rate_hz
         self.frames_dir = Path(frames_dir) if frames_dir is not None else None
+        self.frame_bound = frame_bound or FrameBound.from_env()  # frames_dir keeps the newest frames only
         self.observation_flush_s = observation_flush_s
         self.on_finish = on_finish
         self.tree = MainTree(robot)
@@ -322,6 +325,8 @@ class TaskController:
         except ValidationError as exc:  # stopped from elsewhere meanwhile
             self._note(f"could not record the end of task {task.seq}: {exc}")
             return
+        if frame and self.frames_dir is not None:  # the oldest frames beyond the bound go; their records say so
+            self.store.mark_frames_pruned([p.name for p in prune(self.frames_dir, self.frame_bound)])
         if self.on_finish is not None:
             self.on_finish(record)
 

@@ -22,6 +22,7 @@ from instructo.api.session import Session
 from instructo.api.text import COMMANDS
 from instructo.errors import RobotError, ValidationError
 from instructo.kg.records import TaskRecord
+from instructo.kg.store import iso_time
 from instructo.server import schemas
 from instructo.server.instructions import ERRORS, MAX_WAIT, table_out
 from instructo.server.state import ServiceState, service
@@ -89,6 +90,9 @@ async def task_frame(seq: Seq, state: Service) -> FileResponse:
     """The camera frame saved after the task."""
     record = await _task(state, seq)
     path = _frame_path(state, record)
+    if path is None and record.frame_pruned is not None:
+        pruned = iso_time(record.frame_pruned)
+        raise HTTPException(404, f"task #{seq}'s camera frame was pruned at {pruned} (the data folder's frame bound)")
     if path is None:
         raise HTTPException(404, f"task #{seq} has no camera frame (yet)")
     return FileResponse(path, media_type="image/png", headers={"Cache-Control": "private, max-age=86400"})
