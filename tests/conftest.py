@@ -1,4 +1,8 @@
-"""Session-wide real servers: one embedded FalkorDB for the whole test run."""
+"""Session-wide real servers: one embedded FalkorDB for the whole test run; nothing left running after it.
+
+At the end of the run, every process the run started (found by the mark in its environment, see
+``tests/leftovers.py``) must have exited: one still running fails the run, is named, and is killed.
+"""
 
 from __future__ import annotations
 
@@ -9,6 +13,39 @@ import pytest
 
 from instructo.kg import EmbeddedServer, GraphStore
 from instructo.kg.falkordb_backend import FalkorDBBackend
+
+from . import leftovers
+
+#: Seconds a process the run stopped may take to exit after the last test (a FalkorDB server
+#: fsyncs its append-only file and exits within about a second of SIGTERM).
+LEFTOVER_GRACE_S = 10.0
+_RUN = pytest.StashKey[str]()
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.stash[_RUN] = leftovers.mark_this_run()
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
+    """Fail the run if a process it started is still running once every fixture is torn down."""
+    run = session.config.stash.get(_RUN, None)
+    if run is None:
+        return
+    alive = leftovers.wait_for_leftovers(run, LEFTOVER_GRACE_S)
+    if not alive:
+        return
+    leftovers.kill(alive)
+    reporter = session.config.pluginmanager.get_plugin("terminalreporter")
+    lines = [f"{len(alive)} process(es) the test run started were still running at its end (now killed):"]
+    lines += [f"  {p}" for p in alive]
+    if reporter is not None:
+        reporter.write_sep("=", "processes left behind", red=True)
+        for line in lines:
+            reporter.write_line(line)
+    else:
+        print("\n".join(lines))
+    session.exitstatus = pytest.ExitCode.TESTS_FAILED
 
 
 @pytest.fixture(scope="session")
