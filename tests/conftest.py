@@ -52,7 +52,7 @@ def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
 def graph_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[EmbeddedServer]:
     server = EmbeddedServer(tmp_path_factory.mktemp("graph")).start()
     yield server
-    server.stop()
+    server.stop(wait=True)  # gone before the run's end check, not just no longer serving
 
 
 @pytest.fixture

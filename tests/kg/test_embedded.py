@@ -144,3 +144,11 @@ def test_server_that_cannot_start_reports_its_log(tmp_path: Path):
     blocker.write_text("")
     with pytest.raises((GraphUnavailableError, OSError)):
         EmbeddedServer(blocker).start()
+
+
+def test_stop_with_wait_returns_once_the_server_process_has_exited(tmp_path: Path):
+    server = EmbeddedServer(tmp_path).start()
+    process = server._process
+    assert process is not None and process.poll() is None
+    server.stop(wait=True)
+    assert process.returncode is not None and not server.socket_path.exists()

@@ -74,11 +74,12 @@ class EmbeddedServer:
             self._wait_until_ready(timeout)
         return self
 
-    def stop(self, timeout: float = 10.0) -> None:
+    def stop(self, timeout: float = 10.0, *, wait: bool = False) -> None:
         """Shut the server down cleanly (AOF fsynced) if this object started it.
 
         Returns once the server stopped serving (its socket is gone); the process itself
-        takes a few more seconds to exit and is reaped in the background.
+        may take a few more seconds to exit and is reaped in the background, unless ``wait``:
+        then this returns once it has exited (a test run that must leave no process behind).
         """
         if not self.owned:
             return
@@ -92,6 +93,13 @@ class EmbeddedServer:
             time.sleep(0.01)
         if self.socket_path.exists() and process.poll() is None:
             process.kill()
+        if wait:
+            try:
+                process.wait(max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
+            return
         threading.Thread(target=process.wait, name="falkordb-reaper", daemon=True).start()
 
     def pid(self) -> int | None:
