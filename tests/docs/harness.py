@@ -4,6 +4,7 @@ A page's ```` ```python ```` blocks run one after the other as one script would.
 on the line before a block's fence changes how it runs:
 
     <!-- example: service -->        needs a running service: the page's context starts one first
+    <!-- example: ros2 -->           needs ROS 2: runs where ``rclpy`` imports, else skipped (and reported)
     <!-- example: fails -->          may leave failed tasks (a demonstration of a failure)
     <!-- example: skip <reason> -->  not run; the reason is required (and shown in the test's output)
 
@@ -18,7 +19,7 @@ from collections.abc import Callable, Mapping, MutableMapping
 from dataclasses import dataclass
 from typing import Any, Protocol
 
-MARKS = ("service", "fails", "skip")
+MARKS = ("service", "ros2", "fails", "skip")
 _FENCE = re.compile(r"^(\s*)(`{3,}|~{3,})\s*([\w+-]*)")
 _MARK = re.compile(r"^\s*<!--\s*example:\s*(\S+)\s*(.*?)\s*-->\s*$")
 _PROMPT = re.compile(r"^>>> (.+)$")
@@ -106,6 +107,13 @@ def _mark_before(lines: list[str], fence: int, page: str) -> tuple[str, str]:
     return mark, note
 
 
+def ros2_available() -> bool:
+    """Whether this Python has ROS 2's client library (looked up, not imported)."""
+    import importlib.util
+
+    return importlib.util.find_spec("rclpy") is not None
+
+
 def python_blocks(text: str, page: str) -> list[Block]:
     return [b for b in blocks(text, page) if b.language == "python"]
 
@@ -122,7 +130,7 @@ def run_page(
     namespace = {"__name__": "__main__"} if namespace is None else namespace
     allowed: set[int] = set()
     for block in python_blocks(text, page):
-        if block.mark == "skip":
+        if block.mark == "skip" or (block.mark == "ros2" and not ros2_available()):
             if on_skip is not None:
                 on_skip(block)
             continue

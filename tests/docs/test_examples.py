@@ -114,7 +114,7 @@ def test_page_examples_run_on_the_twin(page: Path, page_context: Any) -> None:
     with page_context() as context:
         run_page(page.read_text(), _page_id(page), context, on_skip=skipped.append)
     for block in skipped:
-        print(f"skipped {block.where}: {block.note}")
+        print(f"skipped {block.where}: {block.note or 'ROS 2 (rclpy) is not installed here'}")
 
 
 @pytest.mark.parametrize("page", WITH_ERRORS, ids=_page_id)
@@ -170,6 +170,17 @@ def test_a_skip_needs_a_reason_and_an_unknown_mark_is_refused() -> None:
     skipped: list[Block] = []
     run_page("<!-- example: skip needs a GPU -->\n```python\nraise SystemExit\n```\n", "gpu.md", on_skip=skipped.append)
     assert [b.note for b in skipped] == ["needs a GPU"]
+
+
+def test_a_ros2_block_runs_only_where_ros2_is(monkeypatch: pytest.MonkeyPatch) -> None:
+    from . import harness
+
+    page = "<!-- example: ros2 -->\n```python\nran = True\n```\n"
+    for available in (False, True):
+        monkeypatch.setattr(harness, "ros2_available", lambda available=available: available)
+        skipped: list[Block] = []
+        namespace = run_page(page, "ros.md", on_skip=skipped.append)
+        assert namespace.get("ran", False) is available and len(skipped) == (not available)
 
 
 class _Tasks:

@@ -13,6 +13,9 @@ from instructo import Session, ValidationError
 from instructo.robot.twin import DrakeTwin
 from instructo.storage import FrameBound, prune
 
+from ..fakes import FakeRobot
+from ..server.running import ThreadService
+
 
 def frames(folder: Path, sizes: list[int]) -> list[Path]:
     """Frames task-000001.png, ... of these sizes, each a second newer than the one before."""
@@ -50,7 +53,9 @@ def test_other_files_and_a_missing_folder_are_left_alone(tmp_path: Path) -> None
 
 @settings(max_examples=60, deadline=None)
 @given(sizes=st.lists(st.integers(1, 100), max_size=12), count=st.integers(1, 8), limit=st.integers(1, 400))
-def test_what_stays_is_the_newest_that_fits(tmp_path_factory: pytest.TempPathFactory, sizes, count, limit) -> None:
+def test_what_stays_is_the_newest_that_fits(
+    tmp_path_factory: pytest.TempPathFactory, sizes: list[int], count: int, limit: int
+) -> None:
     folder = tmp_path_factory.mktemp("frames")
     paths = frames(folder, sizes)
     deleted = prune(folder, FrameBound(max_count=count, max_bytes=limit))
@@ -95,3 +100,18 @@ def test_a_data_folder_past_the_bound_keeps_the_newest_frames_and_a_consistent_g
             assert again.frame is not None and again.frame.is_file() and "frame_pruned" not in again.details
         pruned = session.store.cypher("MATCH (t:Tasked) WHERE t.frame_pruned IS NOT NULL RETURN t.seq ORDER BY t.seq")
         assert [row[0] for row in pruned.rows] == [r.seq for r in results[:2]]
+
+
+def test_the_service_says_a_pruned_frame_was_pruned(tmp_path: Path) -> None:
+    robot = FakeRobot({"red": (0.55, 0.2, 0.025)}, ticks=2)
+    with (
+        Session(data_dir=tmp_path, robot=robot, frame_bound=FrameBound(max_count=1), echo=False) as session,
+        ThreadService(session) as service,
+        service.client() as api,
+    ):
+        first, second = (session.move_hand(translation=[0, 0, dz]) for dz in (1, -1))
+        gone = api.get(f"/api/tasks/{first.seq}/frame")
+        assert gone.status_code == 404 and "camera frame was pruned at" in gone.json()["message"]
+        task = api.get(f"/api/tasks/{first.seq}").json()
+        assert task["frame_url"] is None and task["details"]["frame_pruned"].endswith("+00:00")
+        assert api.get(f"/api/tasks/{second.seq}/frame").status_code == 200
