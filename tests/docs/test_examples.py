@@ -157,6 +157,17 @@ def test_a_broken_example_fails_naming_its_page_and_block() -> None:
         run_page(BROKEN, "broken.md")
 
 
+@pytest.mark.slow
+def test_an_example_whose_task_fails_on_the_twin_fails_its_page(page_context: Any) -> None:
+    page = "```python\nfrom instructo import *\nr = move_hand(translation=[0, 0, -40])  # into the table\n```\n"
+    with page_context() as context, pytest.raises(ExampleError) as failed:
+        run_page(page, "broken.md", context)
+    assert str(failed.value).startswith("broken.md, python block 1 (line 1) left failed tasks: #1 move_hand(")
+    with page_context() as context:  # marked, the same block passes
+        namespace = run_page("<!-- example: fails -->\n" + page, "marked.md", context)
+        assert namespace["r"].status == "failed"
+
+
 def test_examples_share_one_namespace_in_order() -> None:
     namespace = run_page("```python\nx = 2\n```\n\n```python\nx *= 21\n```\n", "ok.md")
     assert namespace["x"] == 42
