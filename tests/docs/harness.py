@@ -15,7 +15,7 @@ are compared with what the code says (``quoted_errors``, ``check_quoted_errors``
 from __future__ import annotations
 
 import re
-from collections.abc import Callable, Mapping, MutableMapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -122,9 +122,9 @@ def run_page(
     text: str,
     page: str,
     context: PageContext | None = None,
-    namespace: MutableMapping[str, Any] | None = None,
+    namespace: dict[str, Any] | None = None,
     on_skip: Callable[[Block], None] | None = None,
-) -> MutableMapping[str, Any]:
+) -> dict[str, Any]:
     """Run the page's Python blocks in order in one namespace; raise ``ExampleError`` at the first
     block that raises, or that leaves a failed task behind (unless marked ``fails``)."""
     namespace = {"__name__": "__main__"} if namespace is None else namespace
@@ -168,7 +168,7 @@ def quoted_errors(text: str, page: str) -> list[QuotedError]:
     return found
 
 
-def check_quoted_errors(quoted: list[QuotedError], namespace: MutableMapping[str, Any]) -> None:
+def check_quoted_errors(quoted: list[QuotedError], namespace: dict[str, Any]) -> None:
     """Evaluate each quoted call in ``namespace``; it must raise that error with that message."""
     for q in quoted:
         where = f"{q.page}, line {q.line}: {q.call}"
