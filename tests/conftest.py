@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import uuid
 from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
 
@@ -20,10 +21,17 @@ from . import leftovers
 #: fsyncs its append-only file and exits within about a second of SIGTERM).
 LEFTOVER_GRACE_S = 10.0
 _RUN = pytest.StashKey[str]()
+_FOLDER = pytest.StashKey[Path]()
 
 
 def pytest_configure(config: pytest.Config) -> None:
     config.stash[_RUN] = leftovers.mark_this_run()
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _run_folder(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> None:
+    """The run's temporary folder: a process still working in it at the end is the run's."""
+    request.config.stash[_FOLDER] = tmp_path_factory.getbasetemp()
 
 
 @pytest.hookimpl(trylast=True)
@@ -32,7 +40,7 @@ def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
     run = session.config.stash.get(_RUN, None)
     if run is None:
         return
-    alive = leftovers.wait_for_leftovers(run, LEFTOVER_GRACE_S)
+    alive = leftovers.wait_for_leftovers(run, session.config.stash.get(_FOLDER, None), LEFTOVER_GRACE_S)
     if not alive:
         return
     leftovers.kill(alive)
@@ -40,6 +48,7 @@ def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
     lines = [f"{len(alive)} process(es) the test run started were still running at its end (now killed):"]
     lines += [f"  {p}" for p in alive]
     if reporter is not None:
+        reporter.write_line("")
         reporter.write_sep("=", "processes left behind", red=True)
         for line in lines:
             reporter.write_line(line)

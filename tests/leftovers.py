@@ -1,10 +1,12 @@
-"""Which processes a test run started are still running: found by a mark in their environment.
+"""Which processes a test run started are still running, whoever their parent is now.
 
-The run puts ``INSTRUCTO_TEST_RUN=<id>`` in its own environment at start; every process it starts
-inherits it (children, grandchildren, and daemons that left their parent, such as an embedded
-graph server whose starter was killed), so ``/proc/<pid>/environ`` finds them all at the end,
-whoever their parent is now. A process started with an environment of its own that drops the
-mark escapes this check.
+Two marks find them at the end, in ``/proc``: the run puts ``INSTRUCTO_TEST_RUN=<id>`` in its own
+environment at start, and every process it starts inherits it (children, grandchildren, daemons
+that left their parent); and a process working in the run's temporary folder, or naming it on
+its command line, is the run's too. The second catches an embedded graph server whose starter
+was killed: redis rewrites the memory of its environment for its process title, but works in
+its data folder. A process with neither mark (its own environment, and a folder elsewhere)
+escapes this check.
 """
 
 from __future__ import annotations
@@ -36,18 +38,24 @@ def mark_this_run() -> str:
     return run
 
 
-def marked_processes(run: str, proc: Path = Path("/proc")) -> list[Leftover]:
-    """Live processes (zombies excluded) other than this one whose environment carries ``run``."""
+def marked_processes(run: str, folder: Path | None = None, proc: Path = Path("/proc")) -> list[Leftover]:
+    """Live processes (zombies excluded) other than this one whose environment carries ``run``, or
+    that work in ``folder`` (or below it) or name it on their command line."""
     needle = f"{MARK}={run}".encode()
+    inside = str(folder.resolve()) if folder is not None else None
     found: list[Leftover] = []
     for entry in proc.iterdir():
         if not entry.name.isdigit() or int(entry.name) == os.getpid():
             continue
         try:
-            if needle not in (entry / "environ").read_bytes().split(b"\0"):
+            command = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace").strip()
+            marked = needle in (entry / "environ").read_bytes().split(b"\0")
+            if not marked and inside is not None:
+                cwd = os.readlink(entry / "cwd")
+                marked = cwd == inside or cwd.startswith(inside + os.sep) or inside in command
+            if not marked:
                 continue
             state = (entry / "stat").read_text().rsplit(")", 1)[1].split()[0]
-            command = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace").strip()
         except (FileNotFoundError, PermissionError, ProcessLookupError, IndexError):
             continue  # gone meanwhile, or another user's
         if state != "Z":
@@ -55,10 +63,10 @@ def marked_processes(run: str, proc: Path = Path("/proc")) -> list[Leftover]:
     return sorted(found, key=lambda p: p.pid)
 
 
-def wait_for_leftovers(run: str, grace: float) -> list[Leftover]:
+def wait_for_leftovers(run: str, folder: Path | None, grace: float) -> list[Leftover]:
     """The marked processes still alive after up to ``grace`` seconds of waiting for them to exit."""
     deadline = time.monotonic() + grace
-    while (alive := marked_processes(run)) and time.monotonic() < deadline:
+    while (alive := marked_processes(run, folder)) and time.monotonic() < deadline:
         time.sleep(0.1)
     return alive
 

@@ -6,6 +6,7 @@ import os
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 from . import leftovers
 
@@ -27,7 +28,21 @@ def test_a_detached_grandchild_of_the_run_is_found_and_killed() -> None:
     deadline = time.monotonic() + 5
     while grandchild in [p.pid for p in leftovers.marked_processes(run)] and time.monotonic() < deadline:
         time.sleep(0.05)
-    assert grandchild not in [p.pid for p in leftovers.wait_for_leftovers(run, 0)]
+    assert grandchild not in [p.pid for p in leftovers.wait_for_leftovers(run, None, 0)]
+
+
+def test_a_process_working_in_the_runs_folder_is_the_runs_without_the_mark(tmp_path: Path) -> None:
+    """Like redis, which overwrites its environment's memory with its process title."""
+    env = {k: v for k, v in os.environ.items() if k != leftovers.MARK}
+    process = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"], cwd=tmp_path / "..", env=env)
+    try:
+        run = os.environ[leftovers.MARK]
+        assert process.pid not in [p.pid for p in leftovers.marked_processes(run)]
+        assert process.pid in [p.pid for p in leftovers.marked_processes(run, tmp_path.parent)]
+        assert process.pid not in [p.pid for p in leftovers.marked_processes(run, tmp_path)]  # works above it
+    finally:
+        process.kill()
+        process.wait()
 
 
 def test_processes_of_another_run_are_not_this_runs() -> None:

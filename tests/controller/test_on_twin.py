@@ -17,6 +17,8 @@ from instructo.kg import GraphStore, SkillKind, SkillNode, SkillRecord, TaskRequ
 from instructo.kg.records import AgentRecord, ObjectRecord
 from instructo.skills.library import ensure_library
 
+from ..server.running import stop_graph_server
+
 CONTROLLER_PROCESS = Path(__file__).with_name("controller_process.py")
 
 
@@ -149,3 +151,4 @@ def test_a_controller_killed_mid_task_is_recovered_by_the_next(tmp_path: Path, t
         if process.poll() is None:
             process.kill()
             process.communicate()
+        stop_graph_server(tmp_path)  # the killed controller's graph server outlives it (by design)
