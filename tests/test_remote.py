@@ -17,6 +17,7 @@ import instructo.remote as remote
 from instructo import Session, TaskResult, ValidationError
 from instructo.api.http import HttpBackend
 from instructo.errors import ServiceError
+from instructo.storage import FrameBound
 
 from .fakes import FakeRobot
 from .server.running import ThreadService
@@ -50,6 +51,16 @@ def test_connect_gives_a_session_whose_frames_are_cached_here(robot: Session, tm
     assert robot.result(result.seq) == result  # the same record, the same cached frame
     dropped = robot.drop_brick(orientation=np.array([0, 0, 0]), offset=np.float64(3))  # NumPy arguments too
     assert dropped.ok and dropped.signature == "drop_brick(offset=3.0)"
+
+
+def test_the_frame_cache_keeps_the_newest_frames_only(robot: Session, tmp_path: Path):
+    backend = robot.backend
+    assert isinstance(backend, HttpBackend)
+    assert backend.frame_bound == FrameBound.from_env()  # 500 frames, 200 MB unless the environment says
+    backend.frame_bound = FrameBound(max_count=2)
+    results = [robot.move_hand(translation=[0, 0, dz]) for dz in (1, 1, -1)]
+    assert all(r.ok and r.frame is not None for r in results)
+    assert sorted((tmp_path / "frames").iterdir()) == [r.frame for r in results[1:]]
 
 
 def test_a_wrong_token_or_no_service_is_a_plain_service_error(service: ThreadService):

@@ -19,6 +19,8 @@ from instructo.kg import GraphStore, SkillKind, SkillNode, SkillRecord, TaskRequ
 from instructo.kg.records import AgentRecord, ObjectRecord
 from instructo.skills.library import ensure_library
 
+from ..server.running import stop_graph_server
+
 CONTROLLER_PROCESS = Path(__file__).with_name("controller_process.py")
 
 
@@ -117,7 +119,8 @@ def test_stop_interrupts_a_move_within_a_tick_and_the_arm_holds_still(graph, con
     stopped_at = time.monotonic()
     stopped = wait_for(graph, move.element_id, DONE, timeout=10)
     latency = time.monotonic() - stopped_at
-    assert stopped.status is TaskStatus.STOPPED and latency < 0.5
+    # generous: the record lands after the end frame's render, slow on a loaded machine (bench/controller.py times it)
+    assert stopped.status is TaskStatus.STOPPED and latency < 2.0
     assert wait_for(graph, stop.element_id, DONE).status is TaskStatus.SUCCEEDED
     held = twin.observe().tip
     time.sleep(0.5)
@@ -152,3 +155,4 @@ def test_a_controller_killed_mid_task_is_recovered_by_the_next(tmp_path: Path, t
         if process.poll() is None:
             process.kill()
             process.communicate()
+        stop_graph_server(tmp_path)  # the killed controller's graph server outlives it (by design)

@@ -2,7 +2,7 @@
 
 from instructo.api import default as _default
 from instructo.api.commands import COMMANDS, command
-from instructo.api.default import close_default_session, default_session, function_names
+from instructo.api.default import close_default_session, default_session, function_names, set_default_session
 from instructo.api.results import Table, TaskResult
 from instructo.api.session import Session
 from instructo.api.spec import CommandSpec, Param
@@ -19,6 +19,7 @@ __all__ = [
     "close_default_session",
     "command",
     "default_session",
+    "set_default_session",
 ]
 __all__ += function_names()  # the commands of the table, then translate and say
 

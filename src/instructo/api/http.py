@@ -36,6 +36,7 @@ from instructo.errors import (
     ValidationError,
 )
 from instructo.kg.records import TaskStatus
+from instructo.storage.frames import FrameBound, prune
 
 RETRIES = 3
 _ERRORS: dict[str, type[InstructoError]] = {
@@ -71,6 +72,7 @@ class HttpBackend:
         base = Path(os.environ.get("INSTRUCTO_CACHE") or Path.home() / ".cache" / "instructo")
         folder = f"{parts.hostname}_{parts.port or (443 if parts.scheme == 'https' else 80)}"
         self.frames_dir = Path(cache_dir) if cache_dir is not None else base / "remote-frames" / folder
+        self.frame_bound = FrameBound.from_env()  # the cache keeps the newest frames only, like the data folder
         self._http = httpx.Client(
             base_url=self.url,
             headers={"Authorization": f"Bearer {token}", "User-Agent": "instructo-remote"},
@@ -161,6 +163,7 @@ class HttpBackend:
             partial = path.with_suffix(f".{threading.get_ident()}.part")
             partial.write_bytes(content)
             partial.replace(path)
+            prune(self.frames_dir, self.frame_bound)
         return path
 
     def _request(

@@ -35,6 +35,7 @@ from instructo.kg.records import (
 from instructo.robot.interface import ObjectSpec, Robot
 from instructo.skills.custom import skill_from_tasks
 from instructo.skills.library import ensure_library
+from instructo.storage.frames import FrameBound
 
 log = logging.getLogger("instructo")
 
@@ -48,6 +49,8 @@ class LocalBackend:
     ``data_dir``: the embedded graph, model caches and camera frames (default ``./.instructo/``).
     ``graph``: an external graph URL instead of the embedded one. ``robot``: ``"twin"`` (started
     here), a ``Robot`` object (its owner closes it), or None (a controller elsewhere serves the graph).
+    ``frame_bound``: how many camera frames the data folder keeps, and their total size (default
+    ``FrameBound.from_env()``: ``$INSTRUCTO_MAX_FRAMES``, ``$INSTRUCTO_MAX_FRAME_MB``, else 500 and 200 MB).
     """
 
     def __init__(
@@ -62,6 +65,7 @@ class LocalBackend:
         agent: str | None = None,
         source: str = "python",
         translator: Translator | None = None,
+        frame_bound: FrameBound | None = None,
     ) -> None:
         self.data_dir = Path(data_dir) if data_dir is not None else default_data_dir()
         self.frames_dir = self.data_dir / "frames"
@@ -89,7 +93,7 @@ class LocalBackend:
                 from instructo.controller.loop import TaskController
 
                 self.controller = TaskController(
-                    self.store, self.robot, agent=self._agent, frames_dir=self.frames_dir
+                    self.store, self.robot, agent=self._agent, frames_dir=self.frames_dir, frame_bound=frame_bound
                 ).start()
         except BaseException:
             self.close()

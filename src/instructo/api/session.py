@@ -28,6 +28,7 @@ from instructo.api.translation import Calls, Translator
 from instructo.errors import RobotError, ServiceError, TaskFailedError, ValidationError
 from instructo.kg.records import TaskStatus
 from instructo.robot.interface import Robot
+from instructo.storage.frames import FrameBound
 
 log = logging.getLogger("instructo")
 
@@ -44,6 +45,7 @@ class Session:
     ``robot``: ``"twin"`` (the Drake digital twin, started here), a ``Robot`` object (yours to
     close), or None (run nothing here; a controller elsewhere serves the graph).
     ``translator``: what ``translate`` and ``say`` use (default: instructo.nl's offline one).
+    ``frame_bound``: how many camera frames the data folder keeps (``storage.frames.FrameBound``).
     ``backend``: a ready backend instead (``instructo.connect`` passes the service's).
     """
 
@@ -60,6 +62,7 @@ class Session:
         source: str = "python",
         echo: bool = True,
         translator: Translator | None = None,
+        frame_bound: FrameBound | None = None,
         backend: Backend | None = None,
     ) -> None:
         self.echo = echo  # show_last_n_tasks prints its table (a service turns this off)
@@ -74,6 +77,7 @@ class Session:
             agent=agent,
             source=source,
             translator=translator,
+            frame_bound=frame_bound,
         )
 
     # The commands of the table are installed here as methods (see ``_install``); mypy sees them through this.
