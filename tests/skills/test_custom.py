@@ -54,12 +54,16 @@ def test_history_becomes_an_object_centric_skill_with_roles():
         "Gripper",
         "Cartesian",  # pickup
         "Perception",
-        "Cartesian",  # move_by_object
+        "Cartesian",  # move_by_object: clear (rise if the tip is low), then move
+        "Cartesian",
         "Cartesian",
         "Gripper",
         "Cartesian",  # drop
     ]
-    move = steps[7].data["target"]
+    assert steps[7].data["target"] == {
+        "frame": "clear", "object": "red", "offset": [0.0, -0.1, 0.08], "clearance": 0.03
+    }
+    move = steps[8].data["target"]
     # an object-relative target, not the absolute pose of the day it was recorded
     assert move == {"frame": "object", "object": "red", "offset": [0.0, -0.1, 0.08], "style": "keep"}
     assert steps[0].data == {"object": "yellow"}

@@ -37,6 +37,18 @@ def test_object_frame_goes_to_key_point_plus_offset_keeping_orientation():
     assert np.allclose(target.translation, (0.5, 0.0, 0.13)) and target.angle_to(DOWN) < 1e-9
 
 
+def test_clear_frame_rises_straight_up_above_a_low_target_and_stays_put_otherwise():
+    low = Pose((0.4, 0.0, 0.06))
+    clear = {"frame": "clear", "object": "target", "offset": [0, 0, 0.01], "clearance": 0.03}
+    up = target_pose(clear, tip=low, perceived=perceived())
+    assert np.allclose(up.translation, (0.4, 0.0, 0.09)) and up.angle_to(low) < 1e-9  # 0.05 + 0.01 + 0.03
+    assert target_pose(clear, tip=DOWN, perceived=perceived()) == DOWN  # high enough already
+    above = Pose((0.5, 0.1, 0.07))  # straight above the target: a vertical move sweeps nothing
+    assert target_pose(clear, tip=above, perceived=perceived()) == above
+    with pytest.raises(SkillError, match="no perception of 'target'"):
+        target_pose(clear, tip=low, perceived={})
+
+
 def test_object_target_without_perception_says_so():
     with pytest.raises(SkillError, match="no perception of 'target'"):
         target_pose({"frame": "object", "object": "target"}, tip=DOWN, perceived={})

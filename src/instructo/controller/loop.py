@@ -39,11 +39,11 @@ from instructo.controller.queue import STOP, TaskQueue
 from instructo.controller.tree import MainTree
 from instructo.controller.undo import UndoHistory
 from instructo.errors import InstructoError, ValidationError
-from instructo.kg.records import SkillKind, SkillRecord, TaskRecord, TaskStatus
+from instructo.kg.records import ObservationRecord, SkillKind, SkillRecord, TaskRecord, TaskStatus
 from instructo.kg.store import GraphStore
 from instructo.robot.interface import Robot
-from instructo.skills.execution import Execution
-from instructo.skills.steps import Step, flatten, validate_step
+from instructo.skills.execution import Execution, StepResult
+from instructo.skills.steps import PERCEPTION, Step, flatten, validate_step
 
 log = logging.getLogger(__name__)
 
@@ -106,7 +106,7 @@ class TaskController:
         self.period = 1.0 / rate_hz
         self.frames_dir = Path(frames_dir) if frames_dir is not None else None
         self.on_finish = on_finish
-        self.tree = MainTree(robot)
+        self.tree = MainTree(robot, on_step=self._step_ended)
         self.queue = TaskQueue(store, agent)
         self.history = UndoHistory(robot, undo_depth)
         self.frames = FrameRecorder(robot, self.frames_dir, self._note)
@@ -316,6 +316,9 @@ class TaskController:
         result: dict[str, Any] = dict(extra or {})
         if steps is not None:
             result["steps"] = [r.to_dict() for r in steps]
+            reported = [r.value for r in steps if r.reported and r.value is not None]
+            if reported:
+                result["value"] = dict(reported[-1])  # TaskResult.value: what locate() saw
         if run.first_tick_latency is not None:
             result["first_tick_latency_s"] = round(run.first_tick_latency, 4)
         try:
@@ -325,6 +328,24 @@ class TaskController:
         task = run.task
         run.ending = self.frames.submit(task.seq, lambda frame: self._record(task, status, reason, result, frame))
         run.ending.add_done_callback(lambda _: self._wake.set())
+
+    def _step_ended(self, step: StepResult) -> None:
+        """A Perception step's sighting becomes an Observed event of its object (source
+        "perception"), queued with the robot's readings so the graph keeps them in time order."""
+        if step.base_skill != PERCEPTION or step.value is None:
+            return
+        seen, reading = step.value, self.tree.view.observation  # taken after the step's result
+        self._observations.add(
+            ObservationRecord(
+                entity=str(seen["name"]),
+                timestamp=reading.wall_time,
+                robot_time=reading.time,
+                translation=tuple(seen["centroid"]),
+                orientation=tuple(seen["orientation"]),
+                held=bool(seen["held"]),
+                source="perception",
+            )
+        )
 
     def _record(
         self, task: TaskRecord, status: TaskStatus, reason: str, result: dict[str, Any], frame: str | None

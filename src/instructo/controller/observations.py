@@ -44,7 +44,7 @@ class ObservationWriter:
 
     def __init__(self, store: GraphStore, agent: str, interval_s: float = 0.5) -> None:
         self.store, self.agent, self.interval_s = store, agent, interval_s
-        self._pending: list[Observation] = []
+        self._pending: list[Observation | ObservationRecord] = []
         self._lock = threading.Lock()
         self._last_flush = time.monotonic()
         self.written = 0
@@ -52,6 +52,11 @@ class ObservationWriter:
     def __call__(self, observation: Observation) -> None:
         with self._lock:
             self._pending.append(observation)
+
+    def add(self, record: ObservationRecord) -> None:
+        """One more record (what a Perception step saw), written in order with the robot's readings."""
+        with self._lock:
+            self._pending.append(record)
 
     def flush_due(self) -> int:
         """Flush if ``interval_s`` has passed since the last flush; the records written."""
@@ -68,7 +73,11 @@ class ObservationWriter:
             batch, self._pending = self._pending, []
         if not batch:
             return 0
-        records = [r for observation in batch for r in observation_records(self.agent, observation)]
+        records = [
+            r
+            for item in batch
+            for r in ([item] if isinstance(item, ObservationRecord) else observation_records(self.agent, item))
+        ]
         try:
             self.written += self.store.write_observations(records)
         except Exception:

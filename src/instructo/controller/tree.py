@@ -9,6 +9,7 @@ taken outside it.
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -47,10 +48,11 @@ class Progress:
 class MainTree:
     """The task controller's tree, its chooser flags (slots) and the task it is running."""
 
-    def __init__(self, robot: Robot) -> None:
+    def __init__(self, robot: Robot, on_step: Callable[[StepResult], None] | None = None) -> None:
+        """``on_step`` is told each step's result as it ends, during the tick (it must not block)."""
         self.view = RobotView(robot)
         self.current = CurrentExecution()
-        self.slots = {name: SkillSlot(name) for name in (CARTESIAN, GRIPPER, PERCEPTION)}
+        self.slots = {name: SkillSlot(name, on_step) for name in (CARTESIAN, GRIPPER, PERCEPTION)}
         clients: dict[str, BaseSkillClient] = {
             CARTESIAN: robot.cartesian,
             GRIPPER: robot.gripper,

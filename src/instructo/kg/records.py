@@ -162,6 +162,7 @@ class ObservationRecord:
     held: bool | None = None
     held_object: str | None = None
     element_id: int | None = None
+    source: str | None = None  # "perception": what a Perception step saw; None: the robot's own reading
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,7 @@ sees the same state and none of them waits for the robot.
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -36,9 +36,11 @@ class StepResult:
     status: str  # "succeeded" | "failed"
     reason: str
     duration: float  # s, wall clock
+    value: Mapping[str, Any] | None = None  # what a Perception step saw (``perceived_value``)
+    reported: bool = False  # the step's data says ``report``: its value is the task's value
 
     def to_dict(self) -> dict[str, Any]:
-        return {
+        out: dict[str, Any] = {
             "index": self.index,
             "base_skill": self.base_skill,
             "name": self.name,
@@ -46,6 +48,22 @@ class StepResult:
             "reason": self.reason,
             "duration": round(self.duration, 4),
         }
+        if self.value is not None:
+            out["value"] = dict(self.value)
+        return out
+
+
+def perceived_value(seen: PerceivedObject) -> dict[str, Any]:
+    """What perception saw, as plain data in metres, world frame: the object's pose as ``state()``
+    gives it (``centroid``, ``orientation`` x y z w, ``held``) plus its ``key_point`` and ``affordances``."""
+    return {
+        "name": seen.name,
+        "centroid": [float(v) for v in seen.pose.translation],
+        "orientation": [float(v) for v in seen.pose.orientation],
+        "held": bool(seen.held),
+        "key_point": [float(v) for v in seen.key_point],
+        "affordances": [[float(v) for v in point] for point in seen.affordances],
+    }
 
 
 @dataclass
@@ -111,11 +129,13 @@ class RobotView:
 class SkillSlot:
     """The set-up of one base skill: the step it runs next and the task it belongs to.
 
-    ``set_up`` is the paper's SetUpTask: it raises this base skill's chooser flag.
+    ``set_up`` is the paper's SetUpTask: it raises this base skill's chooser flag. ``on_finish``
+    is told each step's result as it ends (on the tree's thread; it must not block).
     """
 
-    def __init__(self, base_skill: str) -> None:
+    def __init__(self, base_skill: str, on_finish: Callable[[StepResult], None] | None = None) -> None:
         self.base_skill = base_skill
+        self.on_finish = on_finish
         self.step: Step | None = None
         self.execution: Execution | None = None
         self.failure_reason: str | None = None
@@ -158,16 +178,20 @@ class SkillSlot:
         """Record the step's end on its execution and lower the flag."""
         step, execution = self._require()
         reason = "" if succeeded else (self.failure_reason or f"{step.name} failed")
-        execution.results.append(
-            StepResult(
-                execution.step - 1,
-                self.base_skill,
-                step.name,
-                "succeeded" if succeeded else "failed",
-                reason,
-                time.monotonic() - self._started,
-            )
+        seen = self.result_value if succeeded and isinstance(self.result_value, PerceivedObject) else None
+        result = StepResult(
+            execution.step - 1,
+            self.base_skill,
+            step.name,
+            "succeeded" if succeeded else "failed",
+            reason,
+            time.monotonic() - self._started,
+            perceived_value(seen) if seen is not None else None,
+            bool(step.data.get("report", False)),
         )
+        execution.results.append(result)
+        if self.on_finish is not None:
+            self.on_finish(result)
         if succeeded:
             execution.completed += 1
         else:

@@ -124,11 +124,22 @@ COMPOSITE_SKILLS = (
         SkillKind.COMPOSITE,
         "move_by_object(obj, translation=[0, 0, 0])",
         "Put the tip at the object's key point plus translation (cm, world axes), keeping the tip's "
-        "orientation: a move relative to a reference object.",
-        params={"velocity": 0.10},
+        "orientation: a move relative to a reference object. A tip lower than clearance (m) above that "
+        "point first rises straight up to it, so the move does not sweep across the bricks' tops.",
+        params={"velocity": 0.10, "clearance": 0.03},
         roles=("reference",),
         children=(
             _step("Locate", PERCEPTION, object="reference"),
+            _step(
+                "Clear",
+                CARTESIAN,
+                target={
+                    "frame": "clear",
+                    "object": "reference",
+                    "offset": {"param": "translation"},
+                    "clearance": {"param": "clearance"},
+                },
+            ),
             _step(
                 "Move by object",
                 CARTESIAN,
@@ -143,14 +154,47 @@ COMPOSITE_SKILLS = (
     ),
 )
 
+# The base skills as instructions of their own (the paper's explicit grasp and release): one step each.
+BASE_INSTRUCTIONS = (
+    SkillRecord(
+        "grasp",
+        SkillKind.COMPOSITE,
+        "grasp()",
+        "The Gripper base skill, suction on: succeeds once the vacuum holds an object (the tip within "
+        "2 mm of it for 0.1 s), fails naming the nearest object and its distance after grasp_timeout s.",
+        params={"grasp_timeout": 2.0},
+        children=(_step("Grasp", GRIPPER, suction=True, wait_for_grasp=True, timeout={"param": "grasp_timeout"}),),
+    ),
+    SkillRecord(
+        "release",
+        SkillKind.COMPOSITE,
+        "release()",
+        "The Gripper base skill, suction off: succeeds once the held object is released.",
+        params={"release_timeout": 2.0},
+        children=(_step("Release", GRIPPER, suction=False, timeout={"param": "release_timeout"}),),
+    ),
+    SkillRecord(
+        "locate",
+        SkillKind.COMPOSITE,
+        "locate(obj)",
+        "The Perception base skill: the object's pose, key point and affordances (the task's value), "
+        "written to the graph as an observation.",
+        roles=("target",),
+        children=(_step("Locate", PERCEPTION, object="target", report=True),),
+    ),
+)
+
 META_SKILLS = (
     SkillRecord("show_last_n_tasks", SkillKind.META, "show_last_n_tasks(n=10)", "List the last n tasks"),
     SkillRecord("save_last_n_tasks", SkillKind.META, "save_last_n_tasks(name, n)", "Save the last n tasks as a skill"),
+    SkillRecord(
+        "forget_skill", SkillKind.META, "forget_skill(name)", "Remove a saved skill from the library"
+    ),
     SkillRecord("stop", SkillKind.CONTROL, "stop()", "Interrupt the running task and hold still"),
     SkillRecord("undo", SkillKind.CONTROL, "undo()", "Restore the scene to before the last task"),
 )
 
-BUILT_IN = (*BASE_SKILLS, *COMPOSITE_SKILLS, *META_SKILLS)
+BUILT_IN = (*BASE_SKILLS, *COMPOSITE_SKILLS, *BASE_INSTRUCTIONS, *META_SKILLS)
 
 
 def ensure_library(store: GraphStore) -> list[SkillRecord]:

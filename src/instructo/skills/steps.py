@@ -10,7 +10,8 @@ parameters (style, velocity, ...), so one tree serves every call.
 
 Step data, all SI (m, rad, s), objects named by the role they play:
 
-    Perception  {"object": ROLE}
+    Perception  {"object": ROLE, "report": bool}                                   report: what it saw is
+                                                                                     the task's value
     Gripper     {"suction": bool, "wait_for_grasp": bool, "timeout": s}
     Cartesian   {"target": TARGET, "speed": m/s, "stop_on_grasp": bool}
       TARGET    {"frame": "tip", "translation": [3], "rotation": [3]}                 relative to the tip,
@@ -18,6 +19,9 @@ Step data, all SI (m, rad, s), objects named by the role they play:
                 {"frame": "object", "object": ROLE, "offset": [3], "style": STYLE}    the object's key point
                                                                                      + offset (world axes)
                 {"frame": "world", "translation": [3], "orientation": [4]}           absolute
+                {"frame": "clear", "object": ROLE, "offset": [3], "clearance": m}    straight up to
+                                                                                     clearance above that
+                                                                                     object target (if lower)
       STYLE     "keep" (the tip's orientation), "normal" (suction normal to the object's top face),
                 "oblique" (normal tilted by 30 degrees)
 """
@@ -37,7 +41,7 @@ BASE_SKILLS = (CARTESIAN, GRIPPER, PERCEPTION)
 
 #: Condition checks a skill tree may use, by the name they carry in the graph.
 CONDITIONS = {"holding": "Holding?", "not_holding": "Not holding?"}
-TARGET_FRAMES = ("tip", "object", "world")
+TARGET_FRAMES = ("tip", "object", "world", "clear")
 STYLES = ("keep", "normal", "oblique")
 
 
@@ -152,6 +156,7 @@ def validate_step(step: Step) -> None:
     data = step.data
     if step.base_skill == PERCEPTION:
         _require(isinstance(data.get("object"), str), step, "Perception data needs 'object': a role name")
+        _require(isinstance(data.get("report", False), bool), step, "Perception 'report' must be true or false")
     elif step.base_skill == GRIPPER:
         _require(isinstance(data.get("suction"), bool), step, "Gripper data needs 'suction': true or false")
         _require(_positive(data.get("timeout", 2.0)), step, "Gripper 'timeout' must be a positive number of s")
@@ -161,10 +166,12 @@ def validate_step(step: Step) -> None:
             _fail(step, "Cartesian data needs a 'target' mapping")
         frame = target.get("frame")
         _require(frame in TARGET_FRAMES, step, f"target 'frame' must be one of {TARGET_FRAMES}")
-        if frame == "object":
+        if frame in ("object", "clear"):
             _require(isinstance(target.get("object"), str), step, "an object target needs 'object': a role")
             _require(_vector(target.get("offset", [0, 0, 0]), 3), step, "'offset' must be 3 finite numbers (m)")
             _require(target.get("style", "keep") in STYLES, step, f"'style' must be one of {STYLES}")
+        if frame == "clear":
+            _require(_vector([target.get("clearance", 0.0)], 1), step, "'clearance' must be a number (m)")
         if frame in ("tip", "world"):
             _require(_vector(target.get("translation", [0, 0, 0]), 3), step, "'translation' must be 3 numbers (m)")
         if frame in ("tip", "object"):

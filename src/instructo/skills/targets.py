@@ -20,6 +20,7 @@ from instructo.robot.interface import CartesianGoal, GripperGoal, PerceivedObjec
 
 DEFAULT_SPEED = 0.10  # m/s
 OBLIQUE_TILT = math.radians(30.0)
+VERTICAL_ONLY = 0.01  # m: a move this close to straight down or up sweeps nothing sideways; no need to clear
 
 
 def perception_goal(data: Mapping[str, Any], roles: Mapping[str, str]) -> PerceptionGoal:
@@ -59,6 +60,8 @@ def target_pose(target: Mapping[str, Any], *, tip: Pose, perceived: Mapping[str,
     if frame == "tip":
         p_WT = X_WT.translation() + np.asarray(target.get("translation", (0, 0, 0)), dtype=float)
         return _pose(rotation @ X_WT.rotation(), p_WT)
+    if frame == "clear":
+        return clear_pose(target, tip=tip, perceived=perceived)
     if frame == "object":
         role = target["object"]
         if role not in perceived:
@@ -71,6 +74,21 @@ def target_pose(target: Mapping[str, Any], *, tip: Pose, perceived: Mapping[str,
             R_WT = R_WT @ RotationMatrix.MakeXRotation(OBLIQUE_TILT)
         return _pose(rotation @ R_WT, p_WT)
     raise SkillError(f"unknown target frame {frame!r}")
+
+
+def clear_pose(target: Mapping[str, Any], *, tip: Pose, perceived: Mapping[str, PerceivedObject]) -> Pose:
+    """Straight up from the tip to ``clearance`` above the object target it is about to move to
+    (key point + offset), if it is not that high already: a straight move at the height of a brick's
+    top from one brick to another would sweep the cup across them. No move when the target is
+    (nearly) straight above or below the tip."""
+    role = target["object"]
+    if role not in perceived:
+        raise SkillError(f"no perception of {role!r} before this move; perceive it first")
+    x, y, z = tip.translation
+    goal = np.asarray(perceived[role].key_point) + np.asarray(target.get("offset", (0, 0, 0)), dtype=float)
+    if math.hypot(goal[0] - x, goal[1] - y) < VERTICAL_ONLY:
+        return tip
+    return Pose((x, y, max(z, float(goal[2]) + float(target.get("clearance", 0.0)))), tip.orientation)
 
 
 def normal_orientation(X_WO: Pose, R_WT_now: RotationMatrix) -> RotationMatrix:
