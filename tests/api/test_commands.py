@@ -197,3 +197,40 @@ def test_the_openapi_bodies_are_exact():
     assert translation["items"] == {"type": "number", "minimum": -100.0, "maximum": 100.0}
     assert translation["minItems"] == translation["maxItems"] == 3
     assert command("show_last_n_tasks").body_schema()["properties"]["n"]["maximum"] == 10_000
+
+
+def test_the_base_skill_instructions_are_tasks_of_their_own_skills():
+    assert make("grasp") == Instruction("grasp", "grasp()", {}, ())
+    assert make("release") == Instruction("release", "release()", {}, ())
+    assert make("locate", "Green") == Instruction("locate", "locate('Green')", {}, (("target", "brick7"),))
+    with pytest.raises(ValidationError, match="unknown object 'pink'; known: blue, brick7 \\(green\\), red"):
+        make("locate", "pink")
+    with pytest.raises(ValidationError, match="grasp takes at most 0 positional arguments"):
+        make("grasp", "red")
+
+
+@pytest.mark.parametrize(
+    ("name", "why"),
+    [
+        ("blue", "the name of an object \\(blue\\)"),
+        ("Brick7", "the name of an object \\(brick7\\)"),
+        ("green", "a color \\(of brick7\\)"),
+        ("pink", "a color"),
+        ("grasp", "a command \\(grasp\\)"),
+        ("Move_Hand", "a command \\(move_hand\\)"),
+    ],
+)
+def test_a_skill_may_not_be_named_like_an_object_a_color_or_a_command(name: str, why: str):
+    with pytest.raises(ValidationError, match=f"a skill may not be named '{name}': that is {why}, and instructions"):
+        make("save_last_n_tasks", name, 1)
+    assert make("save_last_n_tasks", "BlueTower", 1).params == {"name": "BlueTower", "n": 1}
+
+
+def test_forget_skill_takes_a_saved_skill_and_refuses_a_built_in_one():
+    forget = make("forget_skill", "AlignBrick")
+    assert forget.skill == "forget_skill" and forget.signature == "forget_skill('AlignBrick')"
+    assert forget.params["name"] is ALIGN
+    with pytest.raises(ValidationError, match="pickup_brick is a built-in composite skill and cannot be removed"):
+        make("forget_skill", "pickup_brick")
+    with pytest.raises(ValidationError, match="no saved skill named 'Nope'; saved skills: AlignBrick"):
+        make("forget_skill", "Nope")

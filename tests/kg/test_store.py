@@ -125,6 +125,32 @@ def test_custom_skill_links_the_tasks_it_was_learned_from(scene: GraphStore):
     assert [row[0] for row in linked] == [t.element_id for t in tasks]
 
 
+def test_a_forgotten_skill_leaves_the_library_and_its_tasks_keep_their_history(scene: GraphStore):
+    custom = SkillRecord(
+        "Twice",
+        SkillKind.CUSTOM,
+        "Twice(mapping)",
+        roles=("brick_red",),
+        children=(SkillNode("step", "s1", "Perception", {"object": "brick_red"}),),
+    )
+    scene.add_skill(custom)
+    request = TaskRequest("Twice", "do_skill_from_library('Twice')", "panda", objects=(("brick_red", "brick_red"),))
+    used = scene.insert_task(request)
+    forgotten = scene.forget_skill("Twice")
+    assert forgotten.name == "Twice" and scene.skill("Twice") is None
+    assert "Twice" not in [s.name for s in scene.library()]
+    context = scene.task_context(used.element_id)  # the task still reaches the skill it ran, and its tree
+    assert context.skill.name == "Twice" and context.task.signature == "do_skill_from_library('Twice')"
+    assert count(scene, "MATCH (:ForgottenSkill {name: 'Twice'})-[:HAS_CHILD]->(:SkillNode) RETURN count(*)") == 1
+    scene.add_skill(custom)  # the name is free again
+    assert scene.skill("Twice") is not None
+    with pytest.raises(ValidationError, match="built-in composite skill; only saved skills can be forgotten"):
+        scene.forget_skill("pickup_brick")
+    with pytest.raises(ValidationError, match="no skill named 'Nope'"):
+        scene.forget_skill("Nope")
+    assert scene.skill("pickup_brick") is not None
+
+
 def test_bad_skill_node_kind_is_refused(scene: GraphStore):
     bad = SkillRecord("Bad", SkillKind.CUSTOM, "Bad()", children=(SkillNode("loop", "x"),))
     with pytest.raises(ValidationError, match="skill node kind must be one of"):

@@ -27,6 +27,7 @@ from instructo.api.spec import (
     Number,
     ObjectRef,
     Param,
+    RemovableSkillName,
     RoleMapping,
     SavedSkillName,
     Shown,
@@ -139,6 +140,20 @@ PAPER_COMMANDS = (
         ),
     ),
     CommandSpec(
+        "grasp",
+        "The Gripper base skill, suction on: succeeds once the vacuum holds an object (the tip within\n"
+        "2 mm of its surface for 0.1 s); fails, naming the nearest object and its distance, when nothing\n"
+        "locks within the skill's timeout (2 s).",
+    ),
+    CommandSpec("release", "The Gripper base skill, suction off: succeeds once the held object is released."),
+    CommandSpec(
+        "locate",
+        "The Perception base skill: the result's ``value`` is the object's pose as ``state()`` gives it\n"
+        "(metres: ``centroid``, ``orientation`` x y z w, ``held``) plus its ``key_point`` and\n"
+        "``affordances``; the sighting is written to the graph as an observation.",
+        (Param("obj", ObjectRef("target"), shown=Shown.POSITIONAL, doc="the object's name or color"),),
+    ),
+    CommandSpec(
         "save_last_n_tasks",
         "Save the last ``n`` robot tasks as the object-centric skill ``name``.",
         (
@@ -155,6 +170,13 @@ PAPER_COMMANDS = (
             Param("mapping", RoleMapping(), None, Shown.POSITIONAL, "objects to substitute, {old: new}"),
         ),
         build=_run_saved_skill,
+    ),
+    CommandSpec(
+        "forget_skill",
+        "Remove a saved skill from the library (built-in skills cannot be removed); the tasks that\n"
+        "used it keep their history.",
+        (Param("name", RemovableSkillName(), shown=Shown.POSITIONAL, doc="a saved skill"),),
+        kind=CommandKind.META,
     ),
     CommandSpec(
         "show_last_n_tasks",

@@ -238,6 +238,7 @@ class LocalBackend:
         return {
             "save_last_n_tasks": self._save_last_n_tasks,
             "show_last_n_tasks": self._show_last_n_tasks,
+            "forget_skill": self._forget_skill,
             "skills": lambda _instruction: self.skills(),
             "state": lambda _instruction: self.state(),
         }
@@ -256,6 +257,21 @@ class LocalBackend:
         record = self.result(self._insert(instruction, request_id, TaskStatus.SUCCEEDED, reason))
         log.info("saved skill %s (%d tasks, roles %s)", name, len(stored.children), roles)
         return record
+
+    def _forget_skill(self, instruction: Instruction, request_id: str | None) -> TaskResult:
+        """Take a saved skill out of the library; the tasks that used it keep it (see GraphStore.forget_skill)."""
+        skill: SkillRecord = instruction.params["name"]
+        self.store.forget_skill(skill.name)
+        self._library = {n: s for n, s in self._library.items() if n != skill.name}  # a new dict, as in save
+        reason = f"forgot {skill.name}; the tasks that ran it keep their history"
+        record = self._insert(
+            Instruction(instruction.skill, instruction.signature, {"name": skill.name}),
+            request_id,
+            TaskStatus.SUCCEEDED,
+            reason,
+        )
+        log.info("forgot skill %s", skill.name)
+        return self.result(record)
 
     def _show_last_n_tasks(self, instruction: Instruction, request_id: str | None) -> Table:
         tasks = self.store.last_tasks(instruction.params["n"])

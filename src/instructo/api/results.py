@@ -12,7 +12,9 @@ from instructo.kg.records import TaskRecord, TaskStatus
 
 @dataclass(frozen=True, repr=False)
 class TaskResult:
-    """The outcome of one instruction: status, reason, duration, and the camera frame after it."""
+    """The outcome of one instruction: status, reason, duration, the camera frame after it, and its
+    ``value``: plain data some instructions give (``locate``: the object's pose, key point and
+    affordances, in metres), None for the others."""
 
     seq: int
     element_id: int
@@ -24,6 +26,7 @@ class TaskResult:
     frame: Path | None = None  # PNG of the workspace camera after the step
     steps: tuple[Mapping[str, Any], ...] = ()
     details: Mapping[str, Any] = field(default_factory=dict)
+    value: Any = None
 
     @classmethod
     def from_record(cls, task: TaskRecord, frames_dir: Path | None) -> TaskResult:
@@ -39,6 +42,7 @@ class TaskResult:
             frame=frame,
             steps=steps,
             details=details,
+            value=task_value(task),
         )
 
     @property
@@ -69,6 +73,7 @@ class TaskResult:
             "frame": str(self.frame) if self.frame else None,
             "steps": [dict(s) for s in self.steps],
             "details": dict(self.details),
+            "value": self.value,
         }
 
     def __str__(self) -> str:
@@ -90,8 +95,13 @@ def task_outcome(
     its step results, and any other details."""
     name = task.result.get("frame")
     frame = frames_dir / str(name) if name and frames_dir is not None else None
-    details = {k: v for k, v in task.result.items() if k not in ("frame", "steps")}
+    details = {k: v for k, v in task.result.items() if k not in ("frame", "steps", "value")}
     return (frame if frame is not None and frame.is_file() else None), tuple(task.result.get("steps", ())), details
+
+
+def task_value(task: TaskRecord) -> Any:
+    """The task's value as the controller wrote it (plain data), or None."""
+    return task.result.get("value")
 
 
 class Table(list[dict[str, Any]]):

@@ -7,7 +7,7 @@ schema. The table of specs is ``instructo.api.commands``.
 
     CommandSpec                   Param(name, kind, default, shown, doc)
       name, doc, params  ───────►   kind: Number | Vector3 | Count | ObjectRef | NewSkillName
-      kind: task | meta | query           | SavedSkillName | RoleMapping | Choice
+      kind: task | meta | query           | SavedSkillName | RemovableSkillName | RoleMapping | Choice
       returns: task | table | state      each: convert(value) -> SI value, schema() -> JSON schema
       build(world, values) -> Instruction (skill, signature as typed, SI params, object roles)
 """
@@ -31,6 +31,12 @@ from instructo.kg.records import SkillKind, SkillRecord
 REQUIRED: Any = inspect.Parameter.empty
 MAX_HISTORY = 10_000
 _SKILL_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,63}")
+#: Color words a skill may not be named after, besides the objects' own colors (an object of that
+#: color may come later, and "the pink brick" must never mean a skill).
+COLOR_WORDS = frozenset({
+    "red", "green", "blue", "yellow", "orange", "purple", "pink", "violet", "magenta", "cyan",
+    "black", "white", "gray", "grey", "brown",
+})
 
 
 class World(Protocol):
@@ -153,10 +159,37 @@ class NewSkillName:
             raise ValidationError(
                 f"the library already has a skill named {value!r} ({library[value].kind.value}); choose another name"
             )
+        confused = confusable(value, world)
+        if confused:
+            raise ValidationError(
+                f"a skill may not be named {value!r}: that is {confused}, and instructions naming it "
+                "would be ambiguous; choose another name, like 'AlignBrick'"
+            )
         return value
 
     def schema(self) -> dict[str, Any]:
         return {"type": "string", "pattern": f"^{_SKILL_NAME.pattern}$"}
+
+
+def confusable(name: str, world: World) -> str | None:
+    """What ``name`` would be confused with (an object, a color or a command), in words; None if nothing.
+
+    Compared case-insensitively: plain English does not tell 'Blue' from 'blue'."""
+    from instructo.api.commands import COMMANDS  # the table is made of specs: imported when first asked
+
+    key = name.lower()
+    for obj in world.catalog.objects.values():
+        if obj.name.lower() == key:
+            return f"the name of an object ({obj.name})"
+    colors = {o.color.lower(): o.name for o in world.catalog.objects.values()}
+    if key in colors:
+        return f"a color (of {colors[key]})"
+    if key in COLOR_WORDS:
+        return "a color"
+    commands = {c.lower(): c for c in COMMANDS}
+    if key in commands:
+        return f"a command ({commands[key]})"
+    return None
 
 
 @dataclass(frozen=True)
@@ -180,6 +213,24 @@ class SavedSkillName:
 
     def schema(self) -> dict[str, Any]:
         return {"type": "string", "minLength": 1}
+
+
+@dataclass(frozen=True)
+class RemovableSkillName(SavedSkillName):
+    """The name of a saved (custom) skill to remove; built-in skills cannot be removed."""
+
+    def convert(self, value: Any, name: str, world: World) -> SkillRecord:
+        library = world.library
+        skill = library.get(value) if isinstance(value, str) else None
+        saved = sorted(s.name for s in library.values() if s.kind is SkillKind.CUSTOM)
+        if skill is None:
+            raise ValidationError(f"no saved skill named {value!r}; saved skills: {', '.join(saved) or 'none yet'}")
+        if skill.kind is not SkillKind.CUSTOM:
+            raise ValidationError(
+                f"{value} is a built-in {skill.kind.value} skill and cannot be removed; "
+                f"forget_skill removes saved skills ({', '.join(saved) or 'none yet'})"
+            )
+        return skill
 
 
 @dataclass(frozen=True)
@@ -215,7 +266,9 @@ class Choice:
         return {"type": "string", "enum": list(self.values)}
 
 
-ParamKind = Number | Vector3 | Count | ObjectRef | NewSkillName | SavedSkillName | RoleMapping | Choice
+ParamKind = (
+    Number | Vector3 | Count | ObjectRef | NewSkillName | SavedSkillName | RemovableSkillName | RoleMapping | Choice
+)
 
 
 class Shown(enum.Enum):

@@ -13,6 +13,7 @@ Graph shape:
     (:Agent:Entity)   (:Object:Entity)
     (:Skill)-[:HAS_CHILD {order}]->(:SkillNode)-[:HAS_CHILD {order}]->...   (both also :SkillPart)
     (:SkillNode)-[:INSTANCE_OF]->(:Skill)         (:Skill)-[:LEARNED_FROM {order}]->(:Tasked)
+    (:ForgottenSkill:SkillPart)       a saved skill removed by forget_skill, its tree and edges kept
     (:Tasked)-[:ASSIGNED_TO]->(:Agent)   (:Tasked)-[:USES]->(:Skill)   (:Tasked)-[:ACTS_ON {role}]->(:Object)
     (:Observed)-[:OF]->(:Entity)   (:Observed)-[:NEXT]->(:Observed)   (:Entity)-[:LATEST]->(:Observed)
 
@@ -126,6 +127,17 @@ LOAD_LIBRARY = "MATCH (s:Skill)" + _SKILL_TREE_RETURN
 
 GET_SKILL = "MATCH (s:Skill {name: $name})" + _SKILL_TREE_RETURN
 
+# Forget a saved skill: it leaves the library (no longer a :Skill, so its name is free again) but
+# stays in the graph as a :ForgottenSkill with its tree, so the tasks that used it keep their USES
+# edge and their history. Built-in skills are never forgotten (kind 'custom' only).
+FORGET_SKILL = """
+MATCH (s:Skill {name: $name})
+WHERE s.kind = 'custom'
+REMOVE s:Skill
+SET s:ForgottenSkill, s.forgotten = $now
+RETURN properties(s)
+"""
+
 # --- tasks -------------------------------------------------------------------------------------
 
 # Idempotent on $request_id: a retried insert returns the task it already made.
@@ -183,7 +195,7 @@ LIMIT $n
 
 TASK_CONTEXT = """
 MATCH (t:Tasked {element_id: $id})-[:ASSIGNED_TO]->(a:Agent)
-MATCH (t)-[:USES]->(s:Skill)
+MATCH (t)-[:USES]->(s:SkillPart)
 OPTIONAL MATCH (a)-[:LATEST]->(ao:Observed)
 OPTIONAL MATCH (t)-[r:ACTS_ON]->(o:Object)
 OPTIONAL MATCH (o)-[:LATEST]->(oo:Observed)

@@ -181,6 +181,21 @@ class GraphStore:
         rows = self._backend.query(cypher.GET_SKILL, {"name": name}).rows
         return _skill(rows[0][0], rows[0][1]) if rows else None
 
+    def forget_skill(self, name: str) -> SkillRecord:
+        """Remove the saved (custom) skill ``name`` from the library; refuses a built-in one.
+
+        The tasks that used it keep their history: the skill stays in the graph, out of the
+        library, as a ``ForgottenSkill`` with its tree, its ``USES`` and ``LEARNED_FROM`` edges."""
+        skill = self.skill(_name(name, "skill name"))
+        if skill is None:
+            raise ValidationError(f"the library has no skill named {name!r}")
+        if skill.kind is not SkillKind.CUSTOM:
+            raise ValidationError(f"{name} is a built-in {skill.kind.value} skill; only saved skills can be forgotten")
+        rows = self._backend.query(cypher.FORGET_SKILL, {"name": name, "now": time.time()}).rows
+        if not rows:  # forgotten by another session meanwhile
+            raise ValidationError(f"the library has no skill named {name!r}")
+        return skill
+
     def library(self) -> list[SkillRecord]:
         """Every skill with its tree, in the order they were added."""
         skills = [_skill(row[0], row[1]) for row in self._backend.query(cypher.LOAD_LIBRARY).rows]
@@ -593,6 +608,8 @@ def _observation_props(r: ObservationRecord) -> dict[str, Any]:
         props["held"] = bool(r.held)
     if r.held_object is not None:
         props["held_object"] = r.held_object
+    if r.source is not None:
+        props["source"] = _name(r.source, "observation source")
     return props
 
 
@@ -608,4 +625,5 @@ def _observation(p: Mapping[str, Any]) -> ObservationRecord:
         held=p.get("held"),
         held_object=p.get("held_object"),
         element_id=p["element_id"],
+        source=p.get("source"),
     )

@@ -12,7 +12,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, WithJsonSchema
 
-from instructo.api.results import task_outcome
+from instructo.api.results import task_outcome, task_value
 from instructo.kg.records import ObservationRecord, TaskContext, TaskRecord
 
 Text = Annotated[Any, WithJsonSchema({"type": "string"})]
@@ -69,6 +69,9 @@ class TaskOut(BaseModel):
     frame_url: str | None = Field(description="the camera frame after the task, if one was saved")
     steps: list[dict[str, Any]]
     details: dict[str, Any]
+    value: Any = Field(
+        None, description="plain data the instruction gives (locate: the object's pose, key point and affordances, m)"
+    )
 
 
 class TableOut(BaseModel):
@@ -122,6 +125,7 @@ class ObservationOut(BaseModel):
     suction: bool | None = None
     held: bool | None = None
     held_object: str | None = None
+    source: str | None = Field(None, description="'perception': what a Perception step saw; else the robot's reading")
 
 
 class ContextObjectOut(BaseModel):
@@ -183,6 +187,7 @@ def task_out(task: TaskRecord, frames_dir: Path | None) -> TaskOut:
         frame_url=f"/api/tasks/{task.seq}/frame" if frame is not None else None,
         steps=[dict(s) for s in steps],
         details=details,
+        value=task_value(task),
     )
 
 
@@ -196,6 +201,7 @@ def observation_out(observation: ObservationRecord) -> ObservationOut:
         suction=observation.suction,
         held=observation.held,
         held_object=observation.held_object,
+        source=observation.source,
     )
 
 
