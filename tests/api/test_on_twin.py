@@ -95,3 +95,86 @@ def test_stop_from_another_thread_ends_a_running_move(session: Session):
     worker.join(30)
     assert stop.ok and result["r"].status == "stopped"
     assert session.move_hand(translation=[0, 0, 2]).ok
+
+
+# --- the base skills as instructions: the paper's own teaching sequence ----------------------------
+
+TEACHING = (
+    "move_by_object('yellow', translation=[0, 0, 0])",
+    "grasp()",
+    "move_hand(translation=[0, 0, 3])",
+    "move_by_object('red', translation=[0, -10, 8])",
+    "move_hand(translation=[0, 0, -3])",
+    "release()",
+)
+
+
+def test_the_papers_teaching_sequence_saved_and_replayed_puts_every_tall_brick_at_its_goal(session: Session, twin):
+    goals = twin.scene.targets
+    taught = session.execute("\n".join(TEACHING))
+    assert [r.signature for r in taught] == list(TEACHING)
+    assert all(r.ok for r in taught), [str(r) for r in taught if not r.ok]
+    saved = session.save_last_n_tasks("AlignByHand", 6)
+    assert saved.ok and saved.reason.endswith("roles yellow, red"), saved.reason
+    for mapping in ({"yellow": "orange", "red": "green"}, {"yellow": "purple", "red": "blue"}):
+        run = session.do_skill_from_library("AlignByHand", mapping)
+        assert run.ok, run.reason
+        assert [s["name"] for s in run.steps].count("Grasp") == 1 and run.steps[-1]["name"] == "Release"
+    for name in ("yellow", "orange", "purple"):
+        pose = twin.observe().object(name).pose
+        assert horizontal(pose.translation, goals[name]) < 0.01, name
+        assert math.degrees(tilt_of(pose)) < 5, name
+        assert not twin.observe().object(name).held
+
+
+def test_grasp_locks_at_the_key_point_and_fails_naming_the_nearest_object_when_nothing_is_there(session: Session):
+    missed = session.grasp()  # the tip starts 25 cm above the bricks
+    assert missed.status == "failed"
+    assert "nothing to grasp within 2 s: the nearest object, 'orange', is " in missed.reason
+    assert "mm from the suction tip" in missed.reason
+    assert session.release().ok  # suction off again: nothing was held
+    assert session.move_by_object("yellow", translation=[0, 0, 0]).ok
+    tip = session.state()["robot"]["tip_translation"]
+    assert tip == pytest.approx(session.locate("yellow").value["key_point"], abs=0.002)  # within the 2 mm seal
+    held = session.grasp()
+    assert held.ok, held.reason
+    assert session.state()["robot"]["held_object"] == "yellow"
+    released = session.release()
+    assert released.ok and session.state()["robot"]["held_object"] is None
+
+
+def test_locate_gives_the_pose_as_state_does_and_writes_the_sighting_to_the_graph(session: Session):
+    located = session.locate("red")
+    assert located.ok and located.signature == "locate('red')"
+    value, seen = located.value, session.state()["objects"]["red"]
+    assert value["centroid"] == pytest.approx(seen["centroid"], abs=1e-6)
+    assert value["orientation"] == pytest.approx(seen["orientation"], abs=1e-6)
+    assert value["held"] is False and value["key_point"][2] == pytest.approx(0.05, abs=0.001)  # the top centre
+    assert len(value["affordances"]) > 1 and value["key_point"] in value["affordances"]
+    rows = session.local.store.cypher(
+        "MATCH (o:Observed {source: 'perception'})-[:OF]->(:Object {name: 'red'}) RETURN o.translation"
+    ).rows
+    assert len(rows) == 1 and rows[0][0] == pytest.approx(value["centroid"])
+    assert session.result(located).value == value  # read back from the graph
+
+
+def test_a_skill_named_like_a_color_is_refused_and_forget_skill_removes_a_saved_one(session: Session):
+    assert session.move_hand(translation=[0, 0, 2]).ok
+    nodes = session.local.store.cypher("MATCH (n) RETURN count(n)").rows[0][0]
+    for name in ("blue", "Yellow", "pink", "Grasp", "state"):
+        with pytest.raises(ValidationError, match=f"a skill may not be named '{name}'"):
+            session.save_last_n_tasks(name, 1)
+    assert session.local.store.cypher("MATCH (n) RETURN count(n)").rows[0][0] == nodes
+    assert session.save_last_n_tasks("Up2", 1).ok
+    ran = session.do_skill_from_library("Up2")
+    assert ran.ok
+    with pytest.raises(ValidationError, match="pickup_brick is a built-in composite skill and cannot be removed"):
+        session.forget_skill("pickup_brick")
+    forgot = session.forget_skill("Up2")
+    assert forgot.ok and forgot.reason == "forgot Up2; the tasks that ran it keep their history"
+    assert "Up2" not in [s["name"] for s in session.skills()]
+    with pytest.raises(ValidationError, match="no saved skill named 'Up2'"):
+        session.do_skill_from_library("Up2")
+    history = [t["signature"] for t in session.show_last_n_tasks(3)]
+    assert history == ["save_last_n_tasks('Up2', 1)", "do_skill_from_library('Up2', {})", "forget_skill('Up2')"]
+    assert session.local.store.task_context(ran.element_id).skill.name == "Up2"

@@ -163,3 +163,24 @@ def test_a_graph_only_session_sees_the_same_history(tmp_path: Path):
             assert graph_only.agent == "panda"
             assert graph_only.move_hand(translation=[0, 0, -5]).ok  # run by the other session's controller
             assert len(graph_only.show_last_n_tasks(2)) == 2
+
+
+def test_grasp_release_locate_and_forget_skill_the_same_here_and_remote(session: Session, world: LocalBackend):
+    located = session.locate("red")
+    assert located.ok and located.value["centroid"] == session.state()["objects"]["red"]["centroid"]
+    assert set(located.value) == {"name", "centroid", "orientation", "held", "key_point", "affordances"}
+    assert located.to_dict()["value"] == located.value
+    assert session.move_by_object("red").ok
+    assert session.grasp().ok and session.state()["robot"]["held_object"] is not None
+    assert session.release().ok and session.state()["robot"]["held_object"] is None
+    assert session.grasp().value is None  # only locate gives a value
+    saved = session.save_last_n_tasks("LocateGrab", 4)
+    assert saved.ok, saved.reason
+    assert session.do_skill_from_library("LocateGrab", {"red": "blue"}).ok
+    with pytest.raises(ValidationError, match="a skill may not be named 'red': that is the name of an object"):
+        session.save_last_n_tasks("red", 1)
+    with pytest.raises(ValidationError, match="undo is a built-in control skill and cannot be removed"):
+        session.forget_skill("undo")
+    assert session.forget_skill("LocateGrab").ok
+    assert "LocateGrab" not in [s["name"] for s in session.skills()]
+    assert [r.signature for r in session.execute("locate('blue'); release()")] == ["locate('blue')", "release()"]
