@@ -1,8 +1,12 @@
 """The narrow seam between the graph store and a graph database.
 
 A backend runs Cypher with parameters and returns plain rows; nothing above
-it sees a driver's types. FalkorDB is the one here; a Neo4j backend over the
-official driver implements the same four methods.
+it sees a driver's types. There is one backend, FalkorDB
+(``falkordb_backend.FalkorDBBackend``, embedded or external). Another graph
+database would implement this protocol (``location``, ``query``,
+``ensure_index``, ``drop_graph``, ``close``); none does yet. The queries in
+``cypher.py`` avoid FalkorDB-only syntax to keep that door open, but they are
+run and tested on FalkorDB only.
 """
 
 from __future__ import annotations

@@ -1,7 +1,8 @@
-"""Every Cypher query instructo runs, in the subset FalkorDB and Neo4j share.
+"""Every Cypher query instructo runs (the user's own, through ``instructo graph``, aside).
 
-Rules kept here (see DESIGN.md): parameters everywhere; no map properties
-(maps are stored as JSON strings); no nested lists in properties (point lists
+They are run and tested on FalkorDB, the one backend (``kg/backend.py``), and kept to plain
+openCypher so that another Cypher database could run them. Rules kept here: parameters
+everywhere; no map properties (maps are stored as JSON strings); no nested lists in properties (point lists
 are stored flat, x1, y1, z1, x2, ...); no ``datetime()`` (epoch seconds as
 floats plus an ISO string); no ``EXISTS {}`` and no ``=~``. FalkorDB has no
 uniqueness constraints, so every write that must be unique checks for its
