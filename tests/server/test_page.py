@@ -138,3 +138,25 @@ def test_plain_english_in_the_console_shows_the_calls_then_runs_them(page, twin_
     run(page, "pick up the pink brick")  # nothing such: no call, words in the page, nothing queued
     page.wait_for_function("document.querySelector('#log').innerText.includes('not understood')")
     assert last_seq(twin_api) == seq
+
+
+def test_the_console_takes_locate_grasp_release_and_forget_skill(page, twin_api: httpx.Client):
+    page.wait_for_selector("#skills li[data-name='grasp']")  # the base-skill instructions are in the library
+    seq = last_seq(twin_api) + 1
+    run(page, "locate('red')")
+    page.wait_for_selector(STATUS.format(seq=seq, status="succeeded"), timeout=60_000)
+    page.wait_for_function("document.querySelector('#log').innerText.includes('red at 55.0, 20.0, 2.5 cm')")
+    assert "key point 55.0, 20.0, 5.0 cm" in page.inner_text("#log")
+    assert twin_api.get(f"/api/tasks/{seq}").json()["value"]["key_point"][2] > 0.049
+    run(page, "release()")  # nothing held: done at once
+    page.wait_for_selector(STATUS.format(seq=seq + 1, status="succeeded"), timeout=60_000)
+    run(page, "save_last_n_tasks('blue', 1)")
+    page.wait_for_function(
+        "document.querySelector('#error-text').textContent.includes(\"a skill may not be named 'blue'\")"
+    )
+    run(page, "save_last_n_tasks('PageRelease', 1)")
+    page.wait_for_selector("#skills li[data-name='PageRelease']", timeout=10_000)
+    run(page, "forget_skill('PageRelease')")
+    page.wait_for_selector("#skills li[data-name='PageRelease']", state="detached", timeout=10_000)
+    run(page, "forget_skill('pickup_brick')")
+    page.wait_for_function("document.querySelector('#error-text').textContent.includes('cannot be removed')")

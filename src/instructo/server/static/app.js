@@ -97,7 +97,7 @@ function upsertTask(task) {
   const terminal = ["succeeded", "failed", "stopped"].includes(task.status);
   if (terminal && task.frame_url && task.seq >= state.frameSeq) showFrame(task);
   if (terminal && (!before || before.status !== task.status)) {
-    if (task.skill === "save_last_n_tasks") loadSkills();
+    if (task.skill === "save_last_n_tasks" || task.skill === "forget_skill") loadSkills();
     loadScene();
   }
   refreshBusy();
@@ -192,6 +192,11 @@ function describe(task) {
   let text = `#${task.seq} ${task.status}`;
   if (task.reason) text += `: ${task.reason}`;
   if (task.duration !== null && task.status !== "queued") text += ` (${task.duration.toFixed(1)} s)`;
+  const value = task.value;
+  if (value && Array.isArray(value.centroid) && Array.isArray(value.key_point)) {
+    // what locate() saw, in cm like the instructions
+    text += ` · ${value.name} at ${value.centroid.map(cm).join(", ")} cm, key point ${value.key_point.map(cm).join(", ")} cm`;
+  }
   return text;
 }
 
