@@ -54,10 +54,18 @@ def same(got: list[str], want: list[str]) -> bool:
         ("undo that", ["undo()"]),
         ("which skills are there?", ["skills()"]),
         ("where are the bricks?", ["state()"]),
+        ("grasp", ["grasp()"]),
+        ("turn the suction on, please", ["grasp()"]),
+        ("release", ["release()"]),
+        ("switch the suction off", ["release()"]),
+        ("release the brick", ["drop_brick(offset=3)"]),  # a held brick is put down, as before
+        ("where is the red brick?", ["locate('red')"]),
+        ("locate the purple block", ["locate('purple')"]),
+        ("go to the blue brick", ["move_by_object('blue', translation=[0, 0, 0])"]),
     ],
 )
 def test_each_command_from_several_phrasings(translator: EmbeddingTranslator, text: str, want: list[str]):
-    held = "red" if any(w in text for w in ("drop", "let go", "put the brick down")) else None
+    held = "red" if any(w in text for w in ("drop", "let go", "put the brick down", "release the")) else None
     got = calls(translator, text, scene(held=held))
     assert same(got, want), f"{text!r}: {got}"
 

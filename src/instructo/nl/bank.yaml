@@ -47,7 +47,6 @@ drop:
   - drop it rotated by 90 degrees
   - put it down rotated 45 degrees
   - release the brick after turning it by 90 degrees
-  - turn off the suction
   - drop the held brick here
   - leave the brick here
   - put the block down right here
@@ -238,6 +237,37 @@ undo:
   - oops, undo it
   - restore the previous state
 
+grasp:
+  - grasp
+  - grasp now
+  - turn the suction on
+  - switch the vacuum on
+  - suction on
+  - start the suction
+  - switch on the vacuum gripper
+  - grip whatever is under the cup
+
+release:
+  - release
+  - suction off
+  - turn the suction off
+  - turn off the suction
+  - switch the vacuum off
+  - switch off the vacuum gripper
+  - stop the suction
+
+locate:
+  - where is the red brick
+  - locate the blue brick
+  - locate the green block with the camera
+  - locate the yellow block
+  - please locate the orange brick
+  - where is the yellow one
+  - where exactly is the orange brick
+  - tell me where the purple brick is
+  - what is the position of the red block
+  - locate it
+
 skills:
   - list the skills
   - what skills do you know
@@ -253,7 +283,6 @@ state:
   - show the state of the scene
   - where are the bricks
   - what is the state of the robot
-  - where is the red brick
   - what is the robot holding
   - give me the current positions
   - where is the hand now

@@ -30,6 +30,9 @@ INTENTS = (
     "move_by_object",
     "place",
     "carry",
+    "grasp",
+    "release",
+    "locate",
     "do_skill",
     "save",
     "show",
@@ -89,6 +92,34 @@ def _drop(slots: Slots, context: Context, vocabulary: Vocabulary) -> list[str]:
         raise MissingError(f"the robot holds the {context.held} brick, not the {named[0]} one")
     context.held = None
     return [_drop_call(_offset(slots), slots.rotation)]
+
+
+def _grasp(slots: Slots, context: Context, vocabulary: Vocabulary) -> list[str]:
+    if slots.objects or slots.pronoun:
+        raise MissingError("grasp() takes what is under the cup; to pick up a brick, say 'pick up the red brick'")
+    if slots.has("off", "release", "stop"):
+        raise MissingError("suction on or off?")
+    return ["grasp()"]
+
+
+def _release(slots: Slots, context: Context, vocabulary: Vocabulary) -> list[str]:
+    if slots.objects or slots.pronoun or slots.distances or any(slots.rotation):
+        raise MissingError("to put a brick down, say e.g. 'drop the brick'")
+    if slots.has("on") and not slots.has("off"):
+        raise MissingError("suction on or off?")
+    context.held = None
+    return ["release()"]
+
+
+def _locate(slots: Slots, context: Context, vocabulary: Vocabulary) -> list[str]:
+    if not slots.has("where", "locate", "position", "located"):  # "go to the blue brick" is a move
+        raise MissingError("to locate a brick, ask e.g. 'where is the red brick'")
+    named = sorted({m.name for m in slots.objects})
+    if len(named) > 1:
+        raise MissingError(f"one brick at a time: which of {', '.join(named)}?")
+    target = _the_object(slots, context, prefer="direct")
+    context.last = target
+    return [call_signature("locate", [target], {})]
 
 
 def _move_hand(slots: Slots, context: Context, vocabulary: Vocabulary) -> list[str]:
@@ -336,6 +367,9 @@ _COMPOSERS: dict[str, Callable[[Slots, Context, Vocabulary], list[str]]] = {
     "move_by_object": _move_by_object,
     "place": _place,
     "carry": _carry,
+    "grasp": _grasp,
+    "release": _release,
+    "locate": _locate,
     "do_skill": _do_skill,
     "save": _save,
     "show": _show,
