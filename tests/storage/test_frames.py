@@ -90,7 +90,8 @@ def test_a_data_folder_past_the_bound_keeps_the_newest_frames_and_a_consistent_g
     with Session(data_dir=tmp_path, robot=twin, frame_bound=FrameBound(max_count=3), echo=False) as session:
         results = [session.move_hand(translation=[0, 0, dz]) for dz in (2, 2, -2, -2, 2)]
         assert all(r.ok for r in results), [str(r) for r in results]
-        assert sorted(p.name for p in session.local.frames_dir.iterdir()) == [f"task-{r.seq:06d}.png" for r in results[-3:]]
+        kept = sorted(p.name for p in session.local.frames_dir.iterdir())
+        assert kept == [f"task-{r.seq:06d}.png" for r in results[-3:]]
         for old in results[:2]:
             again = session.result(old.seq)
             assert again.frame is None and again.status == "succeeded"
@@ -98,7 +99,8 @@ def test_a_data_folder_past_the_bound_keeps_the_newest_frames_and_a_consistent_g
         for new in results[-3:]:
             again = session.result(new.seq)
             assert again.frame is not None and again.frame.is_file() and "frame_pruned" not in again.details
-        pruned = session.local.store.cypher("MATCH (t:Tasked) WHERE t.frame_pruned IS NOT NULL RETURN t.seq ORDER BY t.seq")
+        query = "MATCH (t:Tasked) WHERE t.frame_pruned IS NOT NULL RETURN t.seq ORDER BY t.seq"
+        pruned = session.local.store.cypher(query)
         assert [row[0] for row in pruned.rows] == [r.seq for r in results[:2]]
 
 

@@ -13,7 +13,9 @@ from instructo.kg.store import iso_time
 
 @dataclass(frozen=True, repr=False)
 class TaskResult:
-    """The outcome of one instruction: status, reason, duration, and the camera frame after it."""
+    """The outcome of one instruction: status, reason, duration, the camera frame after it, and its
+    ``value``: plain data some instructions give (``locate``: the object's pose, key point and
+    affordances, in metres), None for the others."""
 
     seq: int
     element_id: int
@@ -25,6 +27,7 @@ class TaskResult:
     frame: Path | None = None  # PNG of the workspace camera after the step
     steps: tuple[Mapping[str, Any], ...] = ()
     details: Mapping[str, Any] = field(default_factory=dict)
+    value: Any = None
 
     @classmethod
     def from_record(cls, task: TaskRecord, frames_dir: Path | None) -> TaskResult:
@@ -40,6 +43,7 @@ class TaskResult:
             frame=frame,
             steps=steps,
             details=details,
+            value=task_value(task),
         )
 
     @property
@@ -70,6 +74,7 @@ class TaskResult:
             "frame": str(self.frame) if self.frame else None,
             "steps": [dict(s) for s in self.steps],
             "details": dict(self.details),
+            "value": self.value,
         }
 
     def __str__(self) -> str:
@@ -91,11 +96,16 @@ def task_outcome(
     its step results, and any other details (``frame_pruned``: when a frame bound deleted its frame)."""
     name = task.result.get("frame")
     frame = frames_dir / str(name) if name and frames_dir is not None else None
-    details = {k: v for k, v in task.result.items() if k not in ("frame", "steps")}
+    details = {k: v for k, v in task.result.items() if k not in ("frame", "steps", "value")}
     if task.frame_pruned is not None:
         details["frame_pruned"] = iso_time(task.frame_pruned)
         frame = None
     return (frame if frame is not None and frame.is_file() else None), tuple(task.result.get("steps", ())), details
+
+
+def task_value(task: TaskRecord) -> Any:
+    """The task's value as the controller wrote it (plain data), or None."""
+    return task.result.get("value")
 
 
 class Table(list[dict[str, Any]]):

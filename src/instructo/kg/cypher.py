@@ -1,7 +1,8 @@
-"""Every Cypher query instructo runs, in the subset FalkorDB and Neo4j share.
+"""Every Cypher query instructo runs (the user's own, through ``instructo graph``, aside).
 
-Rules kept here (see DESIGN.md): parameters everywhere; no map properties
-(maps are stored as JSON strings); no nested lists in properties (point lists
+They are run and tested on FalkorDB, the one backend (``kg/backend.py``), and kept to plain
+openCypher so that another Cypher database could run them. Rules kept here: parameters
+everywhere; no map properties (maps are stored as JSON strings); no nested lists in properties (point lists
 are stored flat, x1, y1, z1, x2, ...); no ``datetime()`` (epoch seconds as
 floats plus an ISO string); no ``EXISTS {}`` and no ``=~``. FalkorDB has no
 uniqueness constraints, so every write that must be unique checks for its
@@ -13,6 +14,7 @@ Graph shape:
     (:Agent:Entity)   (:Object:Entity)
     (:Skill)-[:HAS_CHILD {order}]->(:SkillNode)-[:HAS_CHILD {order}]->...   (both also :SkillPart)
     (:SkillNode)-[:INSTANCE_OF]->(:Skill)         (:Skill)-[:LEARNED_FROM {order}]->(:Tasked)
+    (:ForgottenSkill:SkillPart)       a saved skill removed by forget_skill, its tree and edges kept
     (:Tasked)-[:ASSIGNED_TO]->(:Agent)   (:Tasked)-[:USES]->(:Skill)   (:Tasked)-[:ACTS_ON {role}]->(:Object)
     (:Observed)-[:OF]->(:Entity)   (:Observed)-[:NEXT]->(:Observed)   (:Entity)-[:LATEST]->(:Observed)
 
@@ -127,6 +129,17 @@ LOAD_LIBRARY = "MATCH (s:Skill)" + _SKILL_TREE_RETURN
 
 GET_SKILL = "MATCH (s:Skill {name: $name})" + _SKILL_TREE_RETURN
 
+# Forget a saved skill: it leaves the library (no longer a :Skill, so its name is free again) but
+# stays in the graph as a :ForgottenSkill with its tree, so the tasks that used it keep their USES
+# edge and their history. Built-in skills are never forgotten (kind 'custom' only).
+FORGET_SKILL = """
+MATCH (s:Skill {name: $name})
+WHERE s.kind = 'custom'
+REMOVE s:Skill
+SET s:ForgottenSkill, s.forgotten = $now
+RETURN properties(s)
+"""
+
 # --- tasks -------------------------------------------------------------------------------------
 
 # Idempotent on $request_id: a retried insert returns the task it already made.
@@ -184,7 +197,7 @@ LIMIT $n
 
 TASK_CONTEXT = """
 MATCH (t:Tasked {element_id: $id})-[:ASSIGNED_TO]->(a:Agent)
-MATCH (t)-[:USES]->(s:Skill)
+MATCH (t)-[:USES]->(s:SkillPart)
 OPTIONAL MATCH (a)-[:LATEST]->(ao:Observed)
 OPTIONAL MATCH (t)-[r:ACTS_ON]->(o:Object)
 OPTIONAL MATCH (o)-[:LATEST]->(oo:Observed)
