@@ -95,3 +95,77 @@ def test_stop_from_another_thread_ends_a_running_move(session: Session):
     worker.join(30)
     assert stop.ok and result["r"].status == "stopped"
     assert session.move_hand(translation=[0, 0, 2]).ok
+
+
+class RecordingClient:
+    """An action client that notes every goal before passing it on."""
+
+    def __init__(self, client, goals: list) -> None:
+        self.client, self.goals = client, goals
+
+    def send_goal(self, goal):
+        self.goals.append(goal)
+        return self.client.send_goal(goal)
+
+
+class RecordingRobot:
+    """The twin, with every goal sent to its three servers noted in ``goals``."""
+
+    def __init__(self, robot) -> None:
+        self.robot, self.goals = robot, []
+        self.cartesian = RecordingClient(robot.cartesian, self.goals)
+        self.gripper = RecordingClient(robot.gripper, self.goals)
+        self.perception = RecordingClient(robot.perception, self.goals)
+
+    def __getattr__(self, name: str):
+        return getattr(self.robot, name)
+
+
+def test_a_second_pickup_while_holding_is_refused_naming_what_is_held_and_nothing_moves(tmp_path, twin):
+    recorder = RecordingRobot(twin)
+    with Session(data_dir=tmp_path, robot=recorder) as s:
+        assert s.pickup_brick("red", offset=3).ok
+        before, sent = twin.observe(), len(recorder.goals)
+        again = s.pickup_brick("blue", offset=3)
+    assert again.status == "failed"
+    assert "step 1/6 'Locate' failed: pre-condition not met: the gripper already holds red" in again.reason
+    assert len(recorder.goals) == sent  # not one goal was sent: nothing moved
+    after = twin.observe()
+    assert after.held_object == "red" and after.tip.distance_to(before.tip) < 1e-3  # (settling only)
+    assert after.object("blue").pose.distance_to(before.object("blue").pose) < 1e-6
+
+
+def test_a_saved_skill_replays_the_goals_it_was_taught_with(tmp_path, twin):
+    from instructo.robot.interface import CartesianGoal, PerceptionGoal
+
+    recorder = RecordingRobot(twin)
+    start = twin.snapshot()
+    with Session(data_dir=tmp_path, robot=recorder) as s:
+        assert s.pickup_brick("yellow", offset=3).ok
+        assert s.move_by_object("red", translation=[0, -10, 8]).ok
+        assert s.drop_brick(offset=3).ok
+        taught = list(recorder.goals)
+        assert s.save_last_n_tasks("AlignBrick", 3).ok
+        twin.restore(start)
+        recorder.goals.clear()
+        assert s.do_skill_from_library("AlignBrick", {}).ok  # the same objects, from the same start
+        replayed = list(recorder.goals)
+        twin.restore(start)
+        recorder.goals.clear()
+        assert s.do_skill_from_library("AlignBrick", {"yellow": "orange", "red": "green"}).ok
+        mapped = list(recorder.goals)
+    assert [type(g) for g in replayed] == [type(g) for g in taught] == [type(g) for g in mapped]
+    speeds = [g.speed for g in taught if isinstance(g, CartesianGoal)]
+    assert 0.06 in speeds and 0.03 in speeds  # drop_brick's and the descent's own speeds were sent
+    for was, now, other in zip(taught, replayed, mapped, strict=True):
+        if isinstance(was, CartesianGoal):
+            assert (now.speed, now.angular_speed) == (was.speed, was.angular_speed)
+            assert now.stop_on_grasp == was.stop_on_grasp
+            assert (other.speed, other.stop_on_grasp) == (was.speed, was.stop_on_grasp)
+            # the same targets, to the physics' round-off
+            assert now.target.distance_to(was.target) < 1e-4 and now.target.angle_to(was.target) < 1e-4
+        elif isinstance(was, PerceptionGoal):
+            assert now == was
+            assert other.object_name == {"yellow": "orange", "red": "green"}[was.object_name]
+        else:
+            assert now == was == other  # suction, waiting for the grasp, timeouts

@@ -6,7 +6,7 @@ from py_trees.common import Status
 
 from instructo.controller.tree import MainTree
 from instructo.skills.execution import Execution
-from instructo.skills.steps import Step
+from instructo.skills.steps import Condition, Step
 
 from ..fakes import FakeRobot
 
@@ -73,7 +73,8 @@ def test_a_failing_step_fails_the_task_with_its_reason_and_runs_nothing_after():
 
 def test_precondition_failure_names_the_missing_condition():
     tree = MainTree(FakeRobot(ticks=1))
-    up = Step("Cartesian", "Move up", {"target": {"frame": "tip", "translation": [0, 0, 0.03]}}, ("holding",))
+    move = {"target": {"frame": "tip", "translation": [0, 0, 0.03]}}
+    up = Step("Cartesian", "Move up", move, (Condition("holding"),))
     execution = Execution(1, "x()", [up], {})
     tree.begin(execution)
     for _ in range(4):

@@ -66,3 +66,21 @@ def test_a_step_whose_action_ends_is_verified_in_the_same_control_cycle():
     tree.tick()  # the goal is sent, its result arrives, and the tree ticks again on a fresh reading
     assert execution.succeeded and execution.results[0].status == "succeeded"
     assert robot.observed == before + 2
+
+
+def test_conditions_about_a_role_are_about_the_object_playing_it():
+    from instructo.skills.base import check_condition
+    from instructo.skills.steps import Condition
+
+    robot = FakeRobot({"red": (0.5, 0.2, 0.025), "blue": (0.5, -0.2, 0.025)})
+    robot.held = "blue"
+    view = RobotView(robot)
+    roles = {"target": "red"}
+    assert check_condition(Condition("holding"), view, roles) is None  # holding any object
+    assert check_condition(Condition("holding", "target"), view, roles) == "the gripper holds blue, not red"
+    assert check_condition(Condition("not_holding"), view, roles) == "the gripper already holds blue"
+    assert check_condition(Condition("not_holding", "target"), view, roles) is None
+    robot.held = None
+    view.refresh()
+    assert check_condition(Condition("holding", "target"), view, roles) == "the gripper holds nothing, not red"
+    assert "needs an object for role 'target'" in str(check_condition(Condition("holding", "target"), view, {}))

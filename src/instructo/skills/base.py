@@ -15,6 +15,7 @@ writes why on the slot; the task's failure reason is that sentence.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Any
 
 import py_trees
@@ -24,7 +25,7 @@ from instructo.errors import SkillError
 from instructo.geometry import Pose
 from instructo.robot.interface import ActionClient, CartesianGoal, GoalHandle, GripperGoal, PerceivedObject
 from instructo.skills.execution import RobotView, SkillSlot
-from instructo.skills.steps import CARTESIAN, CONDITIONS, GRIPPER, PERCEPTION
+from instructo.skills.steps import CARTESIAN, CONDITIONS, GRIPPER, PERCEPTION, Condition
 
 # A move has arrived within these; a little looser than a robot's own goal tolerance (2 mm), so that
 # a goal the robot reports reached is verified as reached after it settles.
@@ -35,14 +36,27 @@ ANGLE_TOLERANCE = math.radians(1.5)
 BaseSkillClient = ActionClient[Any, object, object]
 
 
-def check_condition(check: str, view: RobotView) -> str | None:
-    """None if ``check`` holds now, else why not, in words."""
-    if check == "holding":
-        return None if view.holding else "the gripper holds nothing"
-    if check == "not_holding":
-        held = view.observation.held_object
-        return None if held is None else f"the gripper still holds {held}"
-    return f"unknown check {check!r} (known: {sorted(CONDITIONS)})"
+def check_condition(condition: Condition, view: RobotView, roles: Mapping[str, str]) -> str | None:
+    """None if ``condition`` holds now, else why not, in words (naming what is held).
+
+    A condition about a role (Holding? the target) is about the object the task gives that role."""
+    held = view.observation.held_object
+    wanted = None
+    if condition.role is not None:
+        wanted = roles.get(condition.role)
+        if wanted is None:
+            return f"{condition} needs an object for role {condition.role!r}; the task gives {dict(roles)}"
+    if condition.check == "holding":
+        if held is None:
+            return "the gripper holds nothing" + ("" if wanted is None else f", not {wanted}")
+        if wanted is not None and held != wanted:
+            return f"the gripper holds {held}, not {wanted}"
+        return None
+    if condition.check == "not_holding":
+        if held is None or (wanted is not None and held != wanted):
+            return None
+        return f"the gripper already holds {held}"
+    return f"unknown check {condition.check!r} (known: {sorted(CONDITIONS)})"
 
 
 def post_condition_gap(slot: SkillSlot, view: RobotView) -> str | None:
@@ -70,8 +84,8 @@ def post_condition_gap(slot: SkillSlot, view: RobotView) -> str | None:
         role = step.data["object"]
         if not isinstance(slot.result_value, PerceivedObject) or role not in slot.execution.perceived:
             return f"{role!r} not located yet"
-    for check in step.postconditions:
-        gap = check_condition(check, view)
+    for condition in step.postconditions:
+        gap = check_condition(condition, view, slot.execution.roles)
         if gap:
             return gap
     return None
@@ -127,9 +141,9 @@ class PreCondition(py_trees.behaviour.Behaviour):
 
     def update(self) -> Status:
         step = self.slot.step
-        assert step is not None
-        for check in step.preconditions:
-            gap = check_condition(check, self.view)
+        assert step is not None and self.slot.execution is not None
+        for condition in step.preconditions:
+            gap = check_condition(condition, self.view, self.slot.execution.roles)
             if gap:
                 self.slot.failure_reason = f"pre-condition not met: {gap}"
                 self.feedback_message = gap

@@ -23,8 +23,9 @@ def _step(name: str, base_skill: str, **data: object) -> SkillNode:
     return SkillNode("step", name, base_skill, data)
 
 
-def _check(check: str) -> SkillNode:
-    return SkillNode("condition", CONDITIONS[check], data={"check": check})
+def _check(check: str, role: str | None = None) -> SkillNode:
+    """A condition node; with ``role``, about the object playing it (Holding? the target)."""
+    return SkillNode("condition", CONDITIONS[check], data={"check": check} | ({"object": role} if role else {}))
 
 
 _OFFSET_UP = [0.0, 0.0, {"param": "offset"}]
@@ -46,6 +47,7 @@ COMPOSITE_SKILLS = (
         params={"style": "normal", "velocity": 0.10, "approach_velocity": 0.03, "grasp_timeout": 2.0},
         roles=("target",),
         children=(
+            _check("not_holding"),  # a second pickup while holding fails, naming what is held; nothing moves
             _step("Locate", PERCEPTION, object="target"),
             _step(
                 "Approach",
@@ -75,9 +77,9 @@ COMPOSITE_SKILLS = (
                 "sequence",
                 "Pick up",
                 children=(
-                    _check("holding"),
+                    _check("holding", "target"),
                     _step("Move up", CARTESIAN, target={"frame": "tip", "translation": _OFFSET_UP}),
-                    _check("holding"),
+                    _check("holding", "target"),
                 ),
             ),
         ),

@@ -35,10 +35,25 @@ from instructo.kg.records import SkillNode
 CARTESIAN, GRIPPER, PERCEPTION = "Cartesian", "Gripper", "Perception"
 BASE_SKILLS = (CARTESIAN, GRIPPER, PERCEPTION)
 
-#: Condition checks a skill tree may use, by the name they carry in the graph.
+#: Condition checks a skill tree may use, by the name they carry in the graph. A condition node's data
+#: is ``{"check": CHECK}`` or ``{"check": CHECK, "object": ROLE}``: bound to the object playing ROLE
+#: (Holding? the task's target, not any object).
 CONDITIONS = {"holding": "Holding?", "not_holding": "Not holding?"}
 TARGET_FRAMES = ("tip", "object", "world")
 STYLES = ("keep", "normal", "oblique")
+
+
+@dataclass(frozen=True)
+class Condition:
+    """A check on the robot (``holding``, ``not_holding``), about the object playing ``role``, or any
+    object when ``role`` is None."""
+
+    check: str
+    role: str | None = None
+
+    def __str__(self) -> str:
+        name = CONDITIONS.get(self.check, self.check)
+        return name if self.role is None else f"{name} ({self.role})"
 
 
 @dataclass(frozen=True)
@@ -48,32 +63,36 @@ class Step:
     base_skill: str
     name: str
     data: Mapping[str, Any] = field(default_factory=dict)
-    preconditions: tuple[str, ...] = ()
-    postconditions: tuple[str, ...] = ()
+    preconditions: tuple[Condition, ...] = ()
+    postconditions: tuple[Condition, ...] = ()
 
     def roles(self) -> tuple[str, ...]:
-        """The object roles this step refers to."""
+        """The object roles this step refers to (its data's and its conditions')."""
         target = self.data.get("target", {})
         found = [self.data.get("object"), target.get("object") if isinstance(target, Mapping) else None]
-        return tuple(r for r in found if isinstance(r, str))
+        found += [c.role for c in (*self.preconditions, *self.postconditions)]
+        return tuple(dict.fromkeys(r for r in found if isinstance(r, str)))
 
 
 def flatten(children: Sequence[SkillNode], params: Mapping[str, Any] | None = None) -> list[Step]:
     """The steps of a skill tree, in order, with ``{"param": name}`` values filled from ``params``."""
     params = params or {}
     steps: list[Step] = []
-    pending: list[str] = []
+    pending: list[Condition] = []
 
     def visit(nodes: Sequence[SkillNode]) -> None:
         for node in nodes:
             if node.kind == "sequence":
                 visit(node.children)
             elif node.kind == "condition":
-                check = node.data.get("check")
+                check, role = node.data.get("check"), substitute(node.data.get("object"), params)
                 if check not in CONDITIONS:
                     raise ValidationError(
                         f"condition {node.name!r} checks {check!r}; known checks: {sorted(CONDITIONS)}"
                     )
+                if role is not None and not isinstance(role, str):
+                    raise ValidationError(f"condition {node.name!r} is about {role!r}; give a role name or none")
+                condition = Condition(check, role)
                 if steps:
                     last = steps[-1]
                     steps[-1] = Step(
@@ -81,10 +100,10 @@ def flatten(children: Sequence[SkillNode], params: Mapping[str, Any] | None = No
                         last.name,
                         last.data,
                         last.preconditions,
-                        (*last.postconditions, check),
+                        (*last.postconditions, condition),
                     )
                 else:
-                    pending.append(check)
+                    pending.append(condition)
             elif node.kind == "step":
                 data = substitute(node.data, params)
                 steps.append(Step(node.base_skill or "", node.name, data, tuple(pending)))
@@ -129,26 +148,37 @@ def rename_roles(data: Any, mapping: Mapping[str, str], key: str | None = None) 
 def bind_tree(
     children: Sequence[SkillNode], params: Mapping[str, Any], roles: Mapping[str, str]
 ) -> tuple[SkillNode, ...]:
-    """A skill tree with its parameters filled in and its roles renamed: how one task ran it."""
+    """A skill tree with its parameters filled in and its roles renamed: how one task ran it.
+
+    The skill-wide ``velocity`` a Cartesian step ran with (its skill's, or the call's) is written
+    into the step as its ``speed``, so the bound tree moves as the task did wherever it runs."""
     return tuple(
         SkillNode(
             node.kind,
             node.name,
             node.base_skill,
-            rename_roles(substitute(node.data, params), roles),
+            rename_roles(_with_speed(node, substitute(node.data, params), params), roles),
             bind_tree(node.children, params, roles),
         )
         for node in children
     )
 
 
+def _with_speed(node: SkillNode, data: Mapping[str, Any], params: Mapping[str, Any]) -> Mapping[str, Any]:
+    if node.kind == "step" and node.base_skill == CARTESIAN and "speed" not in data and "velocity" in params:
+        return {**data, "speed": params["velocity"]}
+    return data
+
+
 def validate_step(step: Step) -> None:
     """Refuse a step the base skills cannot run, saying what is allowed."""
     if step.base_skill not in BASE_SKILLS:
         raise ValidationError(f"step {step.name!r} uses {step.base_skill!r}; base skills are {BASE_SKILLS}")
-    for check in (*step.preconditions, *step.postconditions):
-        if check not in CONDITIONS:
-            raise ValidationError(f"step {step.name!r} checks {check!r}; known checks: {sorted(CONDITIONS)}")
+    for condition in (*step.preconditions, *step.postconditions):
+        if condition.check not in CONDITIONS:
+            raise ValidationError(
+                f"step {step.name!r} checks {condition.check!r}; known checks: {sorted(CONDITIONS)}"
+            )
     data = step.data
     if step.base_skill == PERCEPTION:
         _require(isinstance(data.get("object"), str), step, "Perception data needs 'object': a role name")
