@@ -86,7 +86,12 @@ class FakeRobot:
                 if not near:
                     handle.abort("nothing to grasp")
                     return
-                self.held = near[0]
+                tip = self.tip.translation  # the object nearest the tip
+
+                def gap(name: str) -> float:
+                    return sum((a - b) ** 2 for a, b in zip(self.positions[name], tip, strict=True))
+
+                self.held = min(near, key=gap)
             handle.succeed(self.held)
         elif isinstance(goal, PerceptionGoal):
             if goal.object_name not in self.positions:

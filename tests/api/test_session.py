@@ -8,12 +8,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import instructo
 from instructo import Session, TaskFailedError, TaskResult, ValidationError
 from instructo.api.local import LocalBackend
 from instructo.api.results import Table
 from instructo.kg.records import TaskStatus
 
 from ..fakes import FakeRobot
+from ..server.running import ThreadService
 from .conftest import OBJECTS
 
 
@@ -114,7 +116,7 @@ def test_state_tree_and_text(session: Session):
 
 def test_save_refuses_more_tasks_than_the_history_has(session: Session, world: LocalBackend):
     session.move_hand(translation=[0, 0, 5])
-    with pytest.raises(ValidationError, match="holds only 1 robot tasks; cannot save 2"):
+    with pytest.raises(ValidationError, match="history holds only 1 robot tasks that were not undone; cannot save 2"):
         session.save_last_n_tasks("Two", 2)
     assert world.store.skill("Two") is None
 
@@ -152,7 +154,7 @@ def test_a_saved_skill_survives_a_restart(tmp_path: Path):
         first.save_last_n_tasks("Lift", 1)
     with Session(data_dir=tmp_path, robot=FakeRobot(OBJECTS, ticks=1)) as second:
         assert second.do_skill_from_library("Lift").ok
-        first_task = second.show_last_n_tasks(3)[0]
+        first_task = second.show_last_n_tasks(3, everyone=True)[0]  # the first session's
         assert first_task["signature"] == "move_hand(translation=[0, 0, 5])"
 
 
@@ -162,4 +164,49 @@ def test_a_graph_only_session_sees_the_same_history(tmp_path: Path):
         with Session(data_dir=tmp_path, robot=None) as graph_only:
             assert graph_only.agent == "panda"
             assert graph_only.move_hand(translation=[0, 0, -5]).ok  # run by the other session's controller
-            assert len(graph_only.show_last_n_tasks(2)) == 2
+            assert len(graph_only.show_last_n_tasks(2, everyone=True)) == 2
+
+
+def test_two_sessions_on_one_robot_keep_their_histories_apart(tmp_path: Path):
+    with (
+        Session(data_dir=tmp_path, robot=FakeRobot(OBJECTS, ticks=1)) as alice,
+        Session(data_dir=tmp_path, robot=None) as bob,
+    ):
+        assert alice.id != bob.id
+        alice.move_hand(translation=[0, 0, 5])
+        bob.move_hand(translation=[0, 5, 0])  # run by alice's controller, recorded as bob's
+        alice.move_hand(translation=[0, 0, -5])
+        store = alice.local.store
+        assert [t.session for t in store.last_tasks(3)] == [alice.id, bob.id, alice.id]
+        mine = [r["signature"] for r in alice.show_last_n_tasks(5)]
+        assert mine == ["move_hand(translation=[0, 0, 5])", "move_hand(translation=[0, 0, -5])"]
+        assert [r["signature"] for r in bob.show_last_n_tasks(5)] == ["move_hand(translation=[0, 5, 0])"]
+        everyone = alice.show_last_n_tasks(5, everyone=True)
+        assert [r["session"] for r in everyone][:3] == [alice.id, bob.id, alice.id]
+        assert "session" in everyone.columns
+        saved = alice.save_last_n_tasks("UpDown", 2)  # alice's two moves, not bob's between them
+        assert saved.ok and "from tasks #1, #3" in saved.reason
+        with pytest.raises(ValidationError, match="this session's history holds only 1 robot tasks"):
+            bob.save_last_n_tasks("Two", 2)
+        both = bob.save_last_n_tasks("Three", 3, everyone=True)
+        assert both.ok and "from tasks #1, #2, #3" in both.reason
+        assert both.signature == "save_last_n_tasks('Three', 3, everyone=True)"
+        assert store.task(both.element_id).session == bob.id
+
+
+def test_two_clients_of_one_service_keep_their_histories_apart(tmp_path: Path):
+    with (
+        Session(data_dir=tmp_path / "data", robot=FakeRobot(OBJECTS, ticks=1), echo=False) as served,
+        ThreadService(served) as service,
+        instructo.connect(service.url, service.token, cache_dir=tmp_path / "a") as alice,
+        instructo.connect(service.url, service.token, cache_dir=tmp_path / "b") as bob,
+    ):
+        assert len({alice.id, bob.id, served.id}) == 3
+        alice.move_hand(translation=[0, 0, 5])
+        bob.pickup_brick("red")
+        alice.move_hand(translation=[0, 0, -5])
+        assert [t.session for t in served.local.store.last_tasks(3)] == [alice.id, bob.id, alice.id]
+        assert [r["seq"] for r in alice.show_last_n_tasks(5)] == [1, 3]
+        assert [r["seq"] for r in bob.show_last_n_tasks(5)] == [2]
+        assert [r["seq"] for r in bob.show_last_n_tasks(5, everyone=True)] == [1, 2, 3, 4, 5]  # shows too
+        assert "from tasks #1, #3" in alice.save_last_n_tasks("UpDown", 2).reason

@@ -213,17 +213,21 @@ json_values = st.recursive(
 )
 
 
-def bad_bodies(properties: list[str]) -> st.SearchStrategy[Any]:
-    """Bodies no instruction accepts: not an object, an unknown argument, or a known one with a bad value."""
+def bad_bodies(properties: list[str], flags: frozenset[str] = frozenset()) -> st.SearchStrategy[Any]:
+    """Bodies no instruction accepts: not an object, an unknown argument, or a known one with a bad value.
+
+    ``flags``: the boolean arguments, for which True and False are good values (so never sent alone)."""
     unknown = st.dictionaries(
         st.text(min_size=1, max_size=12).filter(lambda k: k not in properties), json_values, min_size=1
     )
     not_an_object = json_values.filter(lambda v: not isinstance(v, dict))
     if not properties:  # stop(), undo(), skills(), state(): any argument is one too many
         return st.one_of(not_an_object, unknown)
-    return st.one_of(
-        not_an_object, st.dictionaries(st.sampled_from(properties), st.sampled_from(BAD_VALUES), min_size=1), unknown
-    )
+    bad_values = {
+        name: [v for v in BAD_VALUES if not (name in flags and isinstance(v, bool))] for name in properties
+    }
+    known = st.sampled_from(properties).flatmap(lambda name: st.sampled_from(bad_values[name]).map(lambda v: (name, v)))
+    return st.one_of(not_an_object, st.lists(known, min_size=1, max_size=3).map(dict), unknown)
 
 
 def test_malformed_bodies_for_every_instruction_in_the_openapi_document(baseline: httpx.Client):
@@ -241,7 +245,8 @@ def test_malformed_bodies_for_every_instruction_in_the_openapi_document(baseline
         schema = operation["requestBody"]["content"]["application/json"]["schema"]
         if "$ref" in schema:
             schema = schemas[schema["$ref"].rsplit("/", 1)[-1]]
-        refuses_bad_bodies(baseline, path, list(schema["properties"]))()
+        flags = frozenset(n for n, p in schema["properties"].items() if p.get("type") == "boolean")
+        refuses_bad_bodies(baseline, path, list(schema["properties"]), flags)()
 
 
 @FUZZ
@@ -256,9 +261,9 @@ def test_translate_never_fails_and_never_runs_anything(baseline: httpx.Client, b
         assert_refused(response)
 
 
-def refuses_bad_bodies(client: httpx.Client, path: str, properties: list[str]):
+def refuses_bad_bodies(client: httpx.Client, path: str, properties: list[str], flags: frozenset[str]):
     @settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
-    @given(body=bad_bodies(properties))
+    @given(body=bad_bodies(properties, flags))
     def check(body: Any) -> None:
         assert_refused(client.post(path, content=json.dumps(body), headers={"Content-Type": "application/json"}))
 

@@ -35,11 +35,19 @@ class Backend(Protocol):
     @property
     def meshcat_url(self) -> str | None: ...
 
-    def submit(self, spec: CommandSpec, arguments: Mapping[str, Any], request_id: str | None) -> Any:
+    @property
+    def session_id(self) -> str:
+        """Who this backend's commands are from: written on every Tasked event it sends."""
+        ...
+
+    def submit(
+        self, spec: CommandSpec, arguments: Mapping[str, Any], request_id: str | None, session: str | None = None
+    ) -> Any:
         """Validate and run (or queue) one command; a TaskResult, a Table or a plain dict.
 
         With ``request_id``, a command that was written before under that id is not written again:
-        its task is returned."""
+        its task is returned. ``session``: whose command it is, if not this backend's own (a
+        service passes its client's)."""
         ...
 
     def task(self, seq: int, wait: float) -> TaskResult:

@@ -22,6 +22,7 @@ from instructo.api.spec import (
     CommandKind,
     CommandSpec,
     Count,
+    Flag,
     Instruction,
     NewSkillName,
     Number,
@@ -57,6 +58,7 @@ OFFSET = Number(0.0, MAX_OFFSET_CM, Unit.CM)
 ANGLES = Vector3(MAX_ANGLE_DEG, Unit.DEGREES)
 TRANSLATION = Vector3(MAX_TRANSLATION_CM, Unit.CM)
 ZERO = (0, 0, 0)
+EVERYONE = Flag()
 
 
 def _run_saved_skill(
@@ -140,10 +142,12 @@ PAPER_COMMANDS = (
     ),
     CommandSpec(
         "save_last_n_tasks",
-        "Save the last ``n`` robot tasks as the object-centric skill ``name``.",
+        "Save this session's last ``n`` robot tasks (undone ones skipped) as the object-centric skill\n"
+        "``name``; ``everyone=True`` takes them from every session on the robot.",
         (
             Param("name", NewSkillName(), shown=Shown.POSITIONAL, doc="the new skill's name"),
             Param("n", Count(), shown=Shown.POSITIONAL, doc="how many of the last robot tasks it is made of"),
+            Param("everyone", EVERYONE, False, Shown.UNLESS_DEFAULT, "from every session's tasks, not only this one's"),
         ),
         kind=CommandKind.META,
     ),
@@ -158,8 +162,12 @@ PAPER_COMMANDS = (
     ),
     CommandSpec(
         "show_last_n_tasks",
-        "Print the last ``n`` tasks and return them as dicts, oldest first.",
-        (Param("n", Count(), 10, Shown.POSITIONAL, "how many tasks"),),
+        "Print this session's last ``n`` tasks (``everyone=True``: every session's) and return them as\n"
+        "dicts, oldest first; an undone task says by which undo.",
+        (
+            Param("n", Count(), 10, Shown.POSITIONAL, "how many tasks"),
+            Param("everyone", EVERYONE, False, Shown.UNLESS_DEFAULT, "every session's tasks, not only this one's"),
+        ),
         kind=CommandKind.META,
         returns="table",
     ),

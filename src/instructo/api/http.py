@@ -38,6 +38,7 @@ from instructo.errors import (
 from instructo.kg.records import TaskStatus
 
 RETRIES = 3
+SESSION_HEADER = "X-Instructo-Session"  # the client's session id: the service writes it on the client's tasks
 _ERRORS: dict[str, type[InstructoError]] = {
     cls.__name__: cls
     for cls in (ValidationError, GraphError, GraphUnavailableError, RobotError, SkillError, TaskFailedError)
@@ -67,13 +68,18 @@ class HttpBackend:
         if not isinstance(token, str) or not token:
             raise ValidationError("a token is needed: the one `instructo serve` printed (or INSTRUCTO_TOKEN)")
         self.url = f"{parts.scheme}://{parts.netloc}"
+        self.session_id = uuid.uuid4().hex
         self.frames, self.timeout = frames, timeout
         base = Path(os.environ.get("INSTRUCTO_CACHE") or Path.home() / ".cache" / "instructo")
         folder = f"{parts.hostname}_{parts.port or (443 if parts.scheme == 'https' else 80)}"
         self.frames_dir = Path(cache_dir) if cache_dir is not None else base / "remote-frames" / folder
         self._http = httpx.Client(
             base_url=self.url,
-            headers={"Authorization": f"Bearer {token}", "User-Agent": "instructo-remote"},
+            headers={
+                "Authorization": f"Bearer {token}",
+                "User-Agent": "instructo-remote",
+                SESSION_HEADER: self.session_id,
+            },
             timeout=timeout,
         )
         self._closed = False
@@ -96,9 +102,12 @@ class HttpBackend:
         url = self._info.get("meshcat_url")
         return str(url) if url else None
 
-    def submit(self, spec: CommandSpec, arguments: Mapping[str, Any], request_id: str | None) -> Any:
+    def submit(
+        self, spec: CommandSpec, arguments: Mapping[str, Any], request_id: str | None, session: str | None = None
+    ) -> Any:
         key = request_id or uuid.uuid4().hex
-        data = self._request("POST", f"/api/commands/{spec.name}", body=arguments, key=key).json()
+        extra = {SESSION_HEADER: session} if session else None
+        data = self._request("POST", f"/api/commands/{spec.name}", body=arguments, key=key, headers=extra).json()
         if spec.returns == "table":
             return Table(data["rows"], data["columns"])
         if spec.returns == "state":
@@ -172,11 +181,12 @@ class HttpBackend:
         key: str | None = None,
         params: Mapping[str, Any] | None = None,
         extra_time: float = 0.0,
+        headers: Mapping[str, str] | None = None,
     ) -> httpx.Response:
         """One request, retried with the same idempotency key if the connection fails."""
         if self._closed:
             raise ServiceError("this session is closed; connect again")
-        headers = {"Idempotency-Key": key} if key else {}
+        headers = dict(headers or {}) | ({"Idempotency-Key": key} if key else {})
         content = None
         if body is not None:
             content = json.dumps(body, default=_plain, allow_nan=True)

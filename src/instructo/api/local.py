@@ -11,6 +11,7 @@ from __future__ import annotations
 import logging
 import os
 import time
+import uuid
 from collections.abc import Callable, Mapping
 from datetime import datetime
 from pathlib import Path
@@ -39,7 +40,7 @@ from instructo.skills.library import ensure_library
 log = logging.getLogger("instructo")
 
 POLL_S = 0.02
-HISTORY_COLUMNS = ["seq", "time", "signature", "status", "duration", "reason"]
+HISTORY_COLUMNS = ["seq", "time", "signature", "status", "undone", "duration", "reason"]
 
 
 class LocalBackend:
@@ -48,6 +49,9 @@ class LocalBackend:
     ``data_dir``: the embedded graph, model caches and camera frames (default ``./.instructo/``).
     ``graph``: an external graph URL instead of the embedded one. ``robot``: ``"twin"`` (started
     here), a ``Robot`` object (its owner closes it), or None (a controller elsewhere serves the graph).
+    ``session_id``: who this backend's tasks are from, written on each Tasked event (default: a new
+    uuid); ``submit`` takes another for a service's client. The history commands read the caller's
+    own tasks unless asked for everyone's.
     """
 
     def __init__(
@@ -62,7 +66,9 @@ class LocalBackend:
         agent: str | None = None,
         source: str = "python",
         translator: Translator | None = None,
+        session_id: str | None = None,
     ) -> None:
+        self.session_id = session_id or uuid.uuid4().hex
         self.data_dir = Path(data_dir) if data_dir is not None else default_data_dir()
         self.frames_dir = self.data_dir / "frames"
         self.source = source
@@ -120,7 +126,11 @@ class LocalBackend:
         url = getattr(self.robot, "meshcat_url", None)
         return str(url) if url else None
 
-    def submit(self, spec: CommandSpec, arguments: Mapping[str, Any], request_id: str | None) -> Any:
+    def submit(
+        self, spec: CommandSpec, arguments: Mapping[str, Any], request_id: str | None, session: str | None = None
+    ) -> Any:
+        """``session``: the session the command is from (a service's client), else this backend's own."""
+        caller = session or self.session_id
         if request_id is not None and spec.tasked:
             existing = self.store.task_by_request(request_id)
             if existing is not None:
@@ -129,8 +139,8 @@ class LocalBackend:
             return self._answers()[spec.name](self.check(spec, arguments))
         instruction = self.check(spec, arguments)
         if spec.kind is CommandKind.META:
-            return self._answers()[spec.name](instruction, request_id)
-        return self.result(self._insert(instruction, request_id))
+            return self._answers()[spec.name](instruction, request_id, caller)
+        return self.result(self._insert(instruction, request_id, caller))
 
     def check(self, spec: CommandSpec, arguments: Mapping[str, Any]) -> Instruction:
         """The Instruction ``arguments`` make against the graph as it is now; writes nothing."""
@@ -242,42 +252,54 @@ class LocalBackend:
             "state": lambda _instruction: self.state(),
         }
 
-    def _save_last_n_tasks(self, instruction: Instruction, request_id: str | None) -> TaskResult:
+    def _save_last_n_tasks(self, instruction: Instruction, request_id: str | None, caller: str) -> TaskResult:
         name, n = instruction.params["name"], instruction.params["n"]
-        tasks = self.store.last_tasks(n, include_meta=False)
+        everyone = instruction.params.get("everyone", False)
+        session = None if everyone else caller
+        tasks = self.store.last_tasks(n, include_meta=False, session=session, include_undone=False)
         if len(tasks) < n:
-            raise ValidationError(f"the history holds only {len(tasks)} robot tasks; cannot save {n}")
+            whose = "" if everyone else "this session's "
+            raise ValidationError(
+                f"{whose}history holds only {len(tasks)} robot tasks that were not undone; cannot save {n}"
+                + ("" if everyone else " (everyone=True saves from every session's tasks)")
+            )
         colors = {o.name: o.color for o in self.catalog.objects.values()}
         skill = skill_from_tasks(name, tasks, self.library, colors=colors)
         stored = self.store.add_skill(skill)
         self._library = {**self._library, stored.name: stored}  # a new dict: other threads may be reading
         roles = ", ".join(stored.roles)
         reason = f"saved {name} from tasks {', '.join(f'#{t.seq}' for t in tasks)}; roles {roles}"
-        record = self.result(self._insert(instruction, request_id, TaskStatus.SUCCEEDED, reason))
+        record = self.result(self._insert(instruction, request_id, caller, TaskStatus.SUCCEEDED, reason))
         log.info("saved skill %s (%d tasks, roles %s)", name, len(stored.children), roles)
         return record
 
-    def _show_last_n_tasks(self, instruction: Instruction, request_id: str | None) -> Table:
-        tasks = self.store.last_tasks(instruction.params["n"])
+    def _show_last_n_tasks(self, instruction: Instruction, request_id: str | None, caller: str) -> Table:
+        everyone = instruction.params.get("everyone", False)
+        tasks = self.store.last_tasks(instruction.params["n"], session=None if everyone else caller)
         rows = [
             {
                 "seq": t.seq,
                 "time": datetime.fromtimestamp(t.timestamp).strftime("%H:%M:%S"),
                 "signature": t.signature,
                 "status": t.status.value,
+                "undone": f"by #{t.undone_by}" if t.undone else None,
                 "duration": t.duration,
                 "reason": t.reason,
                 "timestamp": t.timestamp,
+                "undone_by": t.undone_by,
+                "session": t.session,
             }
             for t in tasks
         ]
-        self._insert(instruction, request_id, TaskStatus.SUCCEEDED, f"showed {len(rows)} tasks")
-        return Table(rows, HISTORY_COLUMNS)
+        self._insert(instruction, request_id, caller, TaskStatus.SUCCEEDED, f"showed {len(rows)} tasks")
+        columns = [*HISTORY_COLUMNS[:2], "session", *HISTORY_COLUMNS[2:]] if everyone else HISTORY_COLUMNS
+        return Table(rows, columns)
 
     def _insert(
         self,
         instruction: Instruction,
         request_id: str | None,
+        session: str,
         status: TaskStatus = TaskStatus.QUEUED,
         reason: str = "",
     ) -> TaskRecord:
@@ -290,6 +312,7 @@ class LocalBackend:
             source=self.source,
             status=status,
             reason=reason,
+            session=session,
         )
         return self.store.insert_task(request, request_id=request_id)
 

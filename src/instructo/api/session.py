@@ -90,16 +90,18 @@ class Session:
         wait: bool = True,
         strict: bool = False,
         request_id: str | None = None,
+        session_id: str | None = None,
     ) -> Any:
         """Run one command by name with its arguments by name (what ``execute`` and the service use).
 
         ``wait`` and ``strict`` go to the commands that take them. With ``request_id`` a retry is
-        safe: if a task with that id exists, its result is returned and nothing new is written."""
+        safe: if a task with that id exists, its result is returned and nothing new is written.
+        ``session_id``: the session the command is from, if not this one (a service's client)."""
         spec = command(name)
         if arguments is not None and not isinstance(arguments, Mapping):
             raise ValidationError(f"the arguments of {name} must be a mapping by name, got {type(arguments).__name__}")
         bound = spec.complete(spec.bind((), arguments or {}))
-        return self._run(spec, bound, wait=wait, strict=strict, request_id=request_id)
+        return self._run(spec, bound, wait=wait, strict=strict, request_id=request_id, session_id=session_id)
 
     def execute(self, text: str, *, wait: bool = True, strict: bool = False) -> list[Any]:
         """Run instructions given as text (parsed, never executed as Python); one result per call.
@@ -154,6 +156,12 @@ class Session:
         return self.backend.agent
 
     @property
+    def id(self) -> str:
+        """This session's id (a uuid), written on each of its Tasked events: ``show_last_n_tasks`` and
+        ``save_last_n_tasks`` read its own tasks unless given ``everyone=True``."""
+        return self.backend.session_id
+
+    @property
     def meshcat_url(self) -> str | None:
         return self.backend.meshcat_url
 
@@ -193,10 +201,17 @@ class Session:
             raise RobotError("this session is closed; start a new Session() (or connect again)")
 
     def _run(
-        self, spec: CommandSpec, bound: Mapping[str, Any], *, wait: bool, strict: bool, request_id: str | None
+        self,
+        spec: CommandSpec,
+        bound: Mapping[str, Any],
+        *,
+        wait: bool,
+        strict: bool,
+        request_id: str | None,
+        session_id: str | None = None,
     ) -> Any:
         self._check_open()
-        result = self.backend.submit(spec, {k: _plain(v) for k, v in bound.items()}, request_id)
+        result = self.backend.submit(spec, {k: _plain(v) for k, v in bound.items()}, request_id, session_id)
         if isinstance(result, Table) and self.echo and spec.name == "show_last_n_tasks":
             print(result)
         if isinstance(result, TaskResult) and wait and spec.waits:

@@ -7,7 +7,7 @@ schema. The table of specs is ``instructo.api.commands``.
 
     CommandSpec                   Param(name, kind, default, shown, doc)
       name, doc, params  ───────►   kind: Number | Vector3 | Count | ObjectRef | NewSkillName
-      kind: task | meta | query           | SavedSkillName | RoleMapping | Choice
+      kind: task | meta | query           | SavedSkillName | RoleMapping | Choice | Flag
       returns: task | table | state      each: convert(value) -> SI value, schema() -> JSON schema
       build(world, values) -> Instruction (skill, signature as typed, SI params, object roles)
 """
@@ -215,7 +215,22 @@ class Choice:
         return {"type": "string", "enum": list(self.values)}
 
 
-ParamKind = Number | Vector3 | Count | ObjectRef | NewSkillName | SavedSkillName | RoleMapping | Choice
+@dataclass(frozen=True)
+class Flag:
+    """True or False (nothing else: not 0, 1 or a word)."""
+
+    annotation: Any = bool
+
+    def convert(self, value: Any, name: str, world: World) -> bool:
+        if not isinstance(value, bool):
+            raise ValidationError(f"{name} must be True or False, got {value!r}")
+        return value
+
+    def schema(self) -> dict[str, Any]:
+        return {"type": "boolean"}
+
+
+ParamKind = Number | Vector3 | Count | ObjectRef | NewSkillName | SavedSkillName | RoleMapping | Choice | Flag
 
 
 class Shown(enum.Enum):
@@ -224,6 +239,7 @@ class Shown(enum.Enum):
     POSITIONAL = "positional"
     KEYWORD = "keyword"
     UNLESS_ZERO = "unless zero"  # a keyword, left out while it is all zeros (its default)
+    UNLESS_DEFAULT = "unless default"  # a keyword, left out while it equals its default
 
 
 @dataclass(frozen=True)
@@ -347,6 +363,9 @@ class CommandSpec:
             value = raw.get(p.name, p.default)
             if p.shown is Shown.POSITIONAL:
                 args.append({} if value is None and isinstance(p.kind, RoleMapping) else value)
+            elif p.shown is Shown.UNLESS_DEFAULT:
+                if value != p.default:
+                    kwargs[p.name] = value
             elif p.shown is Shown.KEYWORD or any(x != 0 for x in value):
                 kwargs[p.name] = value
         return call_signature(self.name, args, kwargs)

@@ -15,6 +15,9 @@ Graph shape:
     (:SkillNode)-[:INSTANCE_OF]->(:Skill)         (:Skill)-[:LEARNED_FROM {order}]->(:Tasked)
     (:Tasked)-[:ASSIGNED_TO]->(:Agent)   (:Tasked)-[:USES]->(:Skill)   (:Tasked)-[:ACTS_ON {role}]->(:Object)
     (:Observed)-[:OF]->(:Entity)   (:Observed)-[:NEXT]->(:Observed)   (:Entity)-[:LATEST]->(:Observed)
+    (:Tasked {skill: 'undo'})-[:UNDID]->(:Tasked)        (the undone task also carries undone_by: the undo's seq)
+
+A Tasked event's ``session`` is the session (or service client) that sent it.
 
 Every node carries an ``element_id`` from one counter, so ids are unique across the graph and
 Tasked ids give the order in which the graph received the tasks; Tasked events also carry a
@@ -176,9 +179,20 @@ MATCH (q:Counter {name: 'task'})
 WITH q.value - $window AS floor
 MATCH (t:Tasked)
 WHERE t.seq > floor AND ($include_meta OR NOT t.kind IN ['meta', 'control'])
+  AND ($session IS NULL OR t.session = $session)
+  AND ($include_undone OR t.undone_by IS NULL)
 RETURN properties(t), floor
 ORDER BY t.seq DESC
 LIMIT $n
+"""
+
+# One write: the edge and the mark, only if the task is not undone yet and the undo is an undo().
+MARK_UNDONE = """
+MATCH (t:Tasked {element_id: $id}), (u:Tasked {element_id: $undo})
+WHERE t.undone_by IS NULL AND u.skill = 'undo'
+CREATE (u)-[:UNDID]->(t)
+SET t.undone_by = u.seq, t.updated = $now
+RETURN properties(t)
 """
 
 TASK_CONTEXT = """

@@ -106,7 +106,7 @@ class TaskRequest:
     """A new Tasked event as the instruction layer asks for it (already validated there).
 
     ``objects`` pairs each involved object with the role it plays, in order, e.g.
-    ``(("target", "red"),)``.
+    ``(("target", "red"),)``. ``session``: the session (or service client) that sent it.
     """
 
     skill: str
@@ -117,6 +117,7 @@ class TaskRequest:
     source: str = "python"
     status: TaskStatus = TaskStatus.QUEUED
     reason: str = ""
+    session: str = ""
 
 
 @dataclass(frozen=True)
@@ -140,6 +141,12 @@ class TaskRecord:
     result: Mapping[str, Any] = field(default_factory=dict)
     name: str = "Tasked"
     updated: float | None = None  # UNIX epoch, s, of the last write (the writer's clock)
+    session: str = ""  # the session (or service client) that sent it; "" in graphs older than sessions
+    undone_by: int | None = None  # the seq of the undo() that undid it
+
+    @property
+    def undone(self) -> bool:
+        return self.undone_by is not None
 
     @property
     def duration(self) -> float | None:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import time
 import uuid
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -33,6 +34,7 @@ from instructo.kg.records import (
     TaskStatus,
 )
 
+_SESSION_ID = re.compile(r"[A-Za-z0-9_.:-]{1,64}")
 _INSERTABLE_STATUSES = (TaskStatus.QUEUED, TaskStatus.SUCCEEDED, TaskStatus.FAILED)
 _SKILL_NODE_KINDS = ("step", "condition", "sequence")
 
@@ -214,6 +216,7 @@ class GraphStore:
             "status": request.status.value,
             "reason": _text(request.reason, "reason"),
             "source": _name(request.source, "source"),
+            "session": _session(request.session) if request.session else "",
             "timestamp": now,
             "time_iso": iso_time(now),
             "updated": now,
@@ -329,17 +332,40 @@ class GraphStore:
             f"task {element_id} is {current.status.value}; it cannot become {status.value} (only from {allowed_from})"
         )
 
-    def last_tasks(self, n: int, *, include_meta: bool = True) -> list[TaskRecord]:
-        """The last ``n`` tasks, oldest first; meta and control instructions only if ``include_meta``."""
+    def last_tasks(
+        self, n: int, *, include_meta: bool = True, session: str | None = None, include_undone: bool = True
+    ) -> list[TaskRecord]:
+        """The last ``n`` tasks, oldest first; meta and control instructions only if ``include_meta``;
+        only those ``session`` sent if it is given; undone ones only if ``include_undone``."""
         if isinstance(n, bool) or not isinstance(n, int) or n < 0:
             raise ValidationError(f"n must be a whole number >= 0, got {n!r}")
+        if session is not None:
+            _session(session)
         window = n
         while True:
-            params = {"n": n, "window": window, "include_meta": include_meta}
+            params = {
+                "n": n,
+                "window": window,
+                "include_meta": include_meta,
+                "session": session,
+                "include_undone": include_undone,
+            }
             rows = self._backend.query(cypher.LAST_TASKS, params).rows
             if len(rows) == n or window >= self.count_tasks() or n == 0:
                 return [_task(row[0]) for row in reversed(rows)]
             window *= 4
+
+    def mark_undone(self, element_id: int, undo_id: int) -> TaskRecord:
+        """Record that the undo() task ``undo_id`` undid task ``element_id``: an UNDID edge, and the
+        undo's seq as the task's ``undone_by``. Refuses a task undone already, or an undo that is not one."""
+        params = {"id": _int(element_id, "task id"), "undo": _int(undo_id, "undo task id"), "now": time.time()}
+        rows = self._backend.query(cypher.MARK_UNDONE, params).rows
+        if rows:
+            return _task(rows[0][0])
+        task, undo = self.task(element_id), self.task(undo_id)  # raise for unknown ids
+        if undo.skill != "undo":
+            raise ValidationError(f"task #{undo.seq} {undo.signature} is not an undo()")
+        raise ValidationError(f"task #{task.seq} {task.signature} was undone already, by #{task.undone_by}")
 
     def task_context(self, element_id: int) -> TaskContext:
         """The task with its agent, skill, objects and the latest observation of each."""
@@ -424,6 +450,15 @@ def iso_time(epoch_seconds: float) -> str:
 def _name(value: Any, what: str) -> str:
     if not isinstance(value, str) or not value.strip():
         raise ValidationError(f"{what} must be a non-empty string, got {value!r}")
+    return value
+
+
+def _session(value: Any) -> str:
+    """A session id: 1 to 64 letters, digits, '-', '_', '.' or ':' (a uuid, a client's name)."""
+    if not isinstance(value, str) or not _SESSION_ID.fullmatch(value):
+        raise ValidationError(
+            f"a session id is 1 to 64 letters, digits, '-', '_', '.' or ':' (e.g. a uuid), got {value!r}"
+        )
     return value
 
 
@@ -573,6 +608,8 @@ def _task(p: Mapping[str, Any]) -> TaskRecord:
         finished=p.get("finished"),
         result=json.loads(p.get("result_json", "{}")),
         updated=p.get("updated", p["timestamp"]),
+        session=p.get("session") or "",
+        undone_by=p.get("undone_by"),
     )
 
 

@@ -43,6 +43,17 @@ Key = Annotated[
         description="any unique string; a retry with the same key returns the first attempt's task",
     ),
 ]
+Caller = Annotated[
+    str | None,
+    Header(
+        alias="X-Instructo-Session",
+        min_length=1,
+        max_length=64,
+        pattern=r"^[A-Za-z0-9_.:-]+$",
+        description="the client's session id (instructo.connect sends one); its tasks carry it, and "
+        "show_last_n_tasks and save_last_n_tasks read its own tasks. Without it: the service's own",
+    ),
+]
 ERRORS: dict[int | str, dict[str, Any]] = {
     400: {"model": schemas.ErrorOut, "description": "the instruction is not allowed; the message says what is"},
     401: {"model": schemas.ErrorOut, "description": "no token, or a wrong one"},
@@ -53,9 +64,14 @@ ERRORS: dict[int | str, dict[str, Any]] = {
 router = APIRouter(prefix="/api", tags=["instructions"])
 
 
-async def submit(state: ServiceState, name: str, arguments: dict[str, Any], key: str | None) -> Any:
-    """Validate and write one instruction (in a worker thread); its result, without waiting."""
-    return await run_in_threadpool(state.session.submit, name, arguments, wait=False, request_id=key)
+async def submit(
+    state: ServiceState, name: str, arguments: dict[str, Any], key: str | None, caller: str | None = None
+) -> Any:
+    """Validate and write one instruction (in a worker thread) for session ``caller`` (None: the
+    service's own); its result, without waiting."""
+    return await run_in_threadpool(
+        state.session.submit, name, arguments, wait=False, request_id=key, session_id=caller
+    )
 
 
 async def finished(state: ServiceState, result: TaskResult, wait: float) -> schemas.TaskOut:
@@ -99,8 +115,8 @@ def command_route(spec: CommandSpec) -> APIRoute:
     """``POST /api/commands/<name>``: its body schema, its answer and its help come from the spec."""
     response_model: Any = {"task": schemas.TaskOut, "table": schemas.TableOut, "state": dict[str, Any]}[spec.returns]
 
-    async def endpoint(request: Request, state: Service, wait: Wait = 0, key: Key = None) -> Any:
-        result = await submit(state, spec.name, await arguments_of(request, spec), key)
+    async def endpoint(request: Request, state: Service, wait: Wait = 0, key: Key = None, caller: Caller = None) -> Any:
+        result = await submit(state, spec.name, await arguments_of(request, spec), key, caller)
         if isinstance(result, TaskResult):
             return await finished(state, result, wait if spec.waits else 0)
         return table_out(result) if isinstance(result, Table) else result
@@ -129,7 +145,9 @@ def command_routes() -> list[APIRoute]:
 
 
 @router.post("/execute", response_model=schemas.ExecuteOut, responses=ERRORS)
-async def execute(body: schemas.Instructions, state: Service, wait: Wait = 0, key: Key = None) -> schemas.ExecuteOut:
+async def execute(
+    body: schemas.Instructions, state: Service, wait: Wait = 0, key: Key = None, caller: Caller = None
+) -> schemas.ExecuteOut:
     """Text instructions, parsed and never executed as Python: calls of the commands with literal
     arguments, one per line or separated by ``;``. All are checked for form before the first is
     queued; they are queued in order (``wait`` applies to the last)."""
@@ -138,7 +156,7 @@ async def execute(body: schemas.Instructions, state: Service, wait: Wait = 0, ke
     for index, call in enumerate(calls):
         try:
             request_id = f"{key}#{index}" if key else None
-            results.append(await submit(state, call.name, call.bound(), request_id))
+            results.append(await submit(state, call.name, call.bound(), request_id, caller))
         except ValidationError as exc:
             queued = [r for r in results if isinstance(r, TaskResult)]
             if not queued:

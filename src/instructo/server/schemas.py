@@ -65,6 +65,8 @@ class TaskOut(BaseModel):
     finished: float | None
     updated: float | None = Field(description="the last change, UNIX epoch s: a stream cursor")
     source: str
+    session: str = Field(description="the session (or service client) that sent it")
+    undone_by: int | None = Field(description="the seq of the undo() that undid it, if one did")
     objects: list[tuple[str, str]] = Field(description="(role, object) pairs")
     frame_url: str | None = Field(description="the camera frame after the task, if one was saved")
     steps: list[dict[str, Any]]
@@ -179,6 +181,8 @@ def task_out(task: TaskRecord, frames_dir: Path | None) -> TaskOut:
         finished=task.finished,
         updated=task.updated,
         source=task.source,
+        session=task.session,
+        undone_by=task.undone_by,
         objects=[(role, name) for role, name in task.objects],
         frame_url=f"/api/tasks/{task.seq}/frame" if frame is not None else None,
         steps=[dict(s) for s in steps],

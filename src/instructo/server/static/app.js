@@ -6,6 +6,18 @@
 const $ = (selector) => document.querySelector(selector);
 const HISTORY_KEY = "instructo.console.history";
 const MAX_ROWS = 300;
+// This page's session: the service writes it on the tasks sent from here, so show_last_n_tasks and
+// save_last_n_tasks typed here read this page's own tasks (everyone=True: every session's).
+const SESSION_ID = pageSession();
+
+function pageSession() {
+  let id = sessionStorage.getItem("instructo.session");
+  if (!id) {
+    id = `page-${Math.random().toString(36).slice(2, 12)}${Date.now().toString(36)}`;
+    sessionStorage.setItem("instructo.session", id);
+  }
+  return id;
+}
 
 const state = {
   tasks: new Map(), // seq -> task
@@ -22,7 +34,11 @@ const state = {
 // --- talking to the service ------------------------------------------------------------------
 
 async function api(path, options = {}) {
-  const init = { credentials: "same-origin", headers: { Accept: "application/json" }, ...options };
+  const init = {
+    credentials: "same-origin",
+    headers: { Accept: "application/json", "X-Instructo-Session": SESSION_ID },
+    ...options,
+  };
   if (options.body !== undefined) {
     init.method = init.method || "POST";
     init.headers["Content-Type"] = "application/json";
@@ -125,6 +141,11 @@ function renderRow(task, fresh) {
   cells[1].textContent = clock(task.timestamp);
   cells[2].textContent = task.signature;
   cells[3].replaceChildren(pill(task.status));
+  if (task.undone_by !== null && task.undone_by !== undefined) {
+    const undone = pill("undone");
+    undone.textContent = `undone by #${task.undone_by}`;
+    cells[3].append(" ", undone);
+  }
   cells[4].textContent = task.duration === null ? "" : `${task.duration.toFixed(1)} s`;
   cells[5].textContent = task.reason;
   $("#history-empty").hidden = true;
