@@ -1,11 +1,12 @@
 """A tiny kinematic stand-in for a robot, for fast unit tests of one piece (never for integration).
 
 Goals finish after ``ticks`` result polls; Cartesian goals put the tip on target; the gripper
-"grasps" whatever object is named in ``graspable`` when suction is on.
+"grasps" the object named in ``graspable`` nearest its tip when suction is on.
 """
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable
 from typing import Any
@@ -129,6 +130,14 @@ class FakeRobot:
 
     def restore(self, snapshot: Any) -> None:
         self.tip, self.suction, self.held = snapshot
+
+    def encode_snapshot(self, snapshot: Any) -> bytes:
+        tip, suction, held = snapshot
+        return json.dumps([list(tip.translation), list(tip.orientation), suction, held]).encode()
+
+    def decode_snapshot(self, data: bytes) -> Any:
+        translation, orientation, suction, held = json.loads(data)
+        return (Pose(tuple(translation), tuple(orientation)), suction, held)
 
     def camera_frame(self) -> CameraFrame:
         import numpy as np

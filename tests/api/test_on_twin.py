@@ -169,3 +169,46 @@ def test_a_saved_skill_replays_the_goals_it_was_taught_with(tmp_path, twin):
             assert other.object_name == {"yellow": "orange", "red": "green"}[was.object_name]
         else:
             assert now == was == other  # suction, waiting for the grasp, timeouts
+
+
+def test_an_undone_task_is_marked_in_the_history_and_left_out_of_a_saved_skill(session: Session):
+    assert session.pickup_brick("yellow", offset=3).ok
+    wrong = session.move_by_object("red", translation=[0, 10, 8])
+    undone = session.undo()
+    assert undone.ok and f"before task #{wrong.seq}" in undone.reason
+    assert session.move_by_object("red", translation=[0, -10, 8]).ok
+    assert session.drop_brick(offset=3).ok
+    history = session.show_last_n_tasks(10)
+    row = next(r for r in history if r["seq"] == wrong.seq)
+    assert row["undone_by"] == undone.seq and row["undone"] == f"by #{undone.seq}"
+    assert f"by #{undone.seq}" in str(history)
+    saved = session.save_last_n_tasks("AlignBrick", 3)
+    assert saved.ok and f"#{wrong.seq}" not in saved.reason, saved.reason
+    skill = session.local.store.skill("AlignBrick")
+    assert [c.name for c in skill.children] == [
+        "pickup_brick('yellow', offset=3)",
+        "move_by_object('red', translation=[0, -10, 8])",
+        "drop_brick(offset=3)",
+    ]
+
+
+def test_undo_works_after_the_session_restarts(tmp_path, session_twin):
+    twin, start = session_twin
+    twin.restore(start)
+    home = twin.observe().tip
+    with Session(data_dir=tmp_path, robot=twin) as first:
+        assert first.move_hand(translation=[0, 0, 5]).ok
+        assert twin.wait_until_idle(30)
+        before = twin.observe()  # the state before the pickup: the arm 5 cm up
+        picked = first.pickup_brick("green", offset=3)
+        assert picked.ok
+    twin.restore(start)  # a new process's twin starts from the scene; the new controller remembers nothing
+    with Session(data_dir=tmp_path, robot=twin) as second:
+        undone = second.undo()  # from the snapshot kept in the data folder
+        assert undone.ok and f"before task #{picked.seq} pickup_brick('green', offset=3)" in undone.reason
+        after = twin.observe()
+        assert after.held_object is None and after.objects == before.objects  # bitwise
+        assert after.tip.distance_to(before.tip) < 1e-9 and after.tip.distance_to(home) > 0.04
+        assert second.local.store.task(picked.element_id).undone_by == undone.seq
+        assert "before task #1 move_hand" in second.undo().reason  # and the one before it
+    assert list((tmp_path / "undo" / twin.agent.name).iterdir()) == []

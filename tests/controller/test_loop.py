@@ -121,9 +121,33 @@ def test_undo_restores_the_state_before_the_last_task(graph: GraphStore):
     assert robot.snapshot() == before
     record = graph.task(undo.element_id)
     assert record.status is TaskStatus.SUCCEEDED and record.result["undid"] == moved.seq
+    assert graph.task(moved.element_id).undone_by == undo.seq  # the record says so, and by which undo
+    edges = graph.cypher("MATCH (u:Tasked)-[:UNDID]->(t:Tasked) RETURN u.seq, t.seq").rows
+    assert edges == [[undo.seq, moved.seq]]
+    assert [t.seq for t in graph.last_tasks(5, include_meta=False, include_undone=False)] == []
     again = graph.insert_task(request("undo", "undo()"))
     run_until_idle(controller)
     assert graph.task(again.element_id).reason.startswith("nothing to undo")
+
+
+def test_undo_works_after_the_controller_restarts_from_the_data_folder(graph: GraphStore, tmp_path):
+    robot = FakeRobot(ticks=1)
+    first = TaskController(graph, robot, agent="panda", undo_dir=tmp_path / "undo")
+    first.reload_library()
+    before = robot.snapshot()
+    moved = graph.insert_task(MOVE)
+    run_until_idle(first)
+    first.close()
+    fresh = FakeRobot(ticks=1)  # a new process: a new robot, nothing in memory
+    fresh.restore(robot.snapshot())
+    second = TaskController(graph, fresh, agent="panda", undo_dir=tmp_path / "undo")
+    second.reload_library()
+    undo = graph.insert_task(request("undo", "undo()"))
+    run_until_idle(second)
+    assert graph.task(undo.element_id).result["undid"] == moved.seq
+    assert fresh.snapshot() == before and graph.task(moved.element_id).undone_by == undo.seq
+    assert list((tmp_path / "undo").iterdir()) == []  # undone: forgotten on disk too
+    second.close()
 
 
 def test_unknown_skill_in_the_graph_fails_without_moving(graph: GraphStore):

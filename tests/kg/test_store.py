@@ -248,6 +248,36 @@ def test_last_tasks_oldest_first_with_or_without_meta(scene: GraphStore):
         scene.last_tasks(-1)
 
 
+def test_last_tasks_of_one_session_and_without_the_undone(scene: GraphStore):
+    scene.add_skill(SkillRecord("undo", SkillKind.CONTROL, "undo()"))
+    red = scene.insert_task(pickup("red", session="alice"))
+    green = scene.insert_task(pickup("green", session="bob"))
+    blue = scene.insert_task(pickup("blue", session="alice"))
+    assert green.session == "bob" and scene.task(green.element_id).session == "bob"
+    assert [t.seq for t in scene.last_tasks(5, session="alice")] == [red.seq, blue.seq]
+    assert [t.seq for t in scene.last_tasks(5, session="carol")] == []
+    undo = scene.insert_task(TaskRequest("undo", "undo()", "panda", session="alice"))
+    marked = scene.mark_undone(blue.element_id, undo.element_id)
+    assert marked.undone and marked.undone_by == undo.seq and marked.updated >= blue.updated
+    assert count(scene, "MATCH (:Tasked {skill: 'undo'})-[:UNDID]->(t:Tasked) RETURN count(t)") == 1
+    kept = scene.last_tasks(5, include_meta=False, session="alice", include_undone=False)
+    assert [t.seq for t in kept] == [red.seq]
+    with pytest.raises(ValidationError, match=f"was undone already, by #{undo.seq}"):
+        scene.mark_undone(blue.element_id, undo.element_id)
+    with pytest.raises(ValidationError, match="is not an undo"):
+        scene.mark_undone(red.element_id, green.element_id)
+    assert not scene.task(red.element_id).undone
+
+
+@pytest.mark.parametrize("session", ["a b", "x" * 65, "name;drop", 7])
+def test_bad_session_ids_are_refused(scene: GraphStore, session):
+    with pytest.raises(ValidationError, match="session id"):
+        scene.insert_task(pickup(session=session))
+    with pytest.raises(ValidationError, match="session id"):
+        scene.last_tasks(1, session=session)
+    assert scene.count_tasks() == 0
+
+
 # --- observations and context ----------------------------------------------------------------
 
 

@@ -95,7 +95,11 @@ class LocalBackend:
                 from instructo.controller.loop import TaskController
 
                 self.controller = TaskController(
-                    self.store, self.robot, agent=self._agent, frames_dir=self.frames_dir
+                    self.store,
+                    self.robot,
+                    agent=self._agent,
+                    frames_dir=self.frames_dir,
+                    undo_dir=self.data_dir / "undo" / self._agent,
                 ).start()
         except BaseException:
             self.close()

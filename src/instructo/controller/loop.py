@@ -98,17 +98,19 @@ class TaskController:
         frames_dir: str | Path | None = None,
         observation_flush_s: float = 0.5,
         undo_depth: int = 50,
+        undo_dir: str | Path | None = None,
         on_finish: Callable[[TaskRecord], None] | None = None,
     ) -> None:
         """``on_finish`` is called with each finished task's record, on the frame recorder's
-        thread when frames are saved (``frames_dir``), else on the loop's."""
+        thread when frames are saved (``frames_dir``), else on the loop's. ``undo_dir``: where the
+        snapshot before each task is kept (the newest ``undo_depth``), so undo works after a restart."""
         self.store, self.robot, self.agent = store, robot, agent
         self.period = 1.0 / rate_hz
         self.frames_dir = Path(frames_dir) if frames_dir is not None else None
         self.on_finish = on_finish
         self.tree = MainTree(robot)
         self.queue = TaskQueue(store, agent)
-        self.history = UndoHistory(robot, undo_depth)
+        self.history = UndoHistory(robot, undo_depth, undo_dir)
         self.frames = FrameRecorder(robot, self.frames_dir, self._note)
         self.library: dict[str, SkillRecord] = {}
         self.tick_log: collections.deque[TickRecord] = collections.deque(maxlen=5000)
@@ -246,6 +248,10 @@ class TaskController:
         latest observations) and set up its steps for the tree."""
         if task.skill == UNDO:
             undone = self.history.undo()
+            try:  # the record says so: (undo)-[:UNDID]->(task), and the task's undone_by
+                self.store.mark_undone(undone.element_id, task.element_id)
+            except ValidationError as exc:  # undone already (by a controller that died before forgetting it)
+                self._note(f"task #{undone.seq} not marked undone: {exc}")
             self._end(
                 TaskStatus.SUCCEEDED,
                 f"restored the scene to before task #{undone.seq} {undone.signature}",

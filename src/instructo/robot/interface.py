@@ -271,6 +271,15 @@ class Robot(Protocol):
         """Return to a snapshot exactly (cancels running goals first)."""
         ...
 
+    def encode_snapshot(self, snapshot: Any) -> bytes:
+        """A snapshot as bytes, to keep on disk (undo after a restart)."""
+        ...
+
+    def decode_snapshot(self, data: bytes) -> Any:
+        """A snapshot for ``restore`` from ``encode_snapshot``'s bytes, written by this robot (or one of
+        the same model and scene) in any process; RobotError if the bytes are not one."""
+        ...
+
     def camera_frame(self) -> CameraFrame:
         """A fresh image from the fixed workspace camera."""
         ...

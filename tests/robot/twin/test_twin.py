@@ -300,6 +300,27 @@ def test_a_snapshot_keeps_the_grasp(twin):
     assert twin.observe().object("purple").pose.translation[2] > held.object("purple").pose.translation[2] + 0.09
 
 
+def test_an_encoded_snapshot_restores_every_pose_and_the_grasp_from_its_bytes(twin):
+    from instructo.errors import RobotError
+
+    top, _, _ = pick(twin, "purple")
+    assert twin.wait_until_idle(TIMEOUT)
+    data = twin.encode_snapshot(twin.snapshot())  # what undo keeps on disk: bytes, no pickles
+    held = twin.observe()
+    assert isinstance(data, bytes) and data.startswith(b"PK")  # an npz
+    assert grip(twin, False).succeeded
+    assert move(twin, offset(top, dy=-0.1, dz=0.1)).succeeded and twin.wait_until_idle(TIMEOUT)
+    twin.restore(twin.decode_snapshot(data))  # as a new process would, with nothing in memory
+    restored = twin.observe()
+    assert restored.time == held.time and restored.joint_positions == held.joint_positions
+    assert restored.objects == held.objects  # bitwise equal poses
+    assert restored.held_object == "purple" and restored.suction
+    assert move(twin, offset(top, dz=0.1)).succeeded  # the lock still carries it
+    assert twin.observe().object("purple").pose.translation[2] > held.object("purple").pose.translation[2] + 0.09
+    with pytest.raises(RobotError, match="not a snapshot"):
+        twin.decode_snapshot(b"yesterday")
+
+
 def test_restore_rejects_what_is_not_a_snapshot(twin):
     from instructo.errors import RobotError
 

@@ -9,7 +9,8 @@ switch suction, apply the vacuum's grasp decision, snapshot and restore).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -38,11 +39,19 @@ class TwinSnapshot:
 
     Restoring is exact (bitwise). Running the same goals again from a snapshot reproduces the motion
     to round-off (1e-16 m seen), not always bitwise: the order in which the geometry engine's
-    broad phase reports contact pairs depends on its history, which is not state."""
+    broad phase reports contact pairs depends on its history, which is not state.
+
+    ``portable`` is the part that can be written down (``DrakeTwin.encode_snapshot``) and restored
+    on another twin of the same scene, in another process: every system's discrete state (the
+    plant's positions and velocities, the controllers, the vacuum), the motion under way and the
+    held brick. It leaves out the contact solver's memory of its last step, so a snapshot restored
+    from it (``_systems`` empty) puts every body where it was, to the bit, but the motion after it
+    may differ from the original's by the solver's round-off."""
 
     time: float  # robot clock at the snapshot, s
     _systems: tuple[tuple[str, tuple[np.ndarray, ...], tuple[AbstractValue, ...], Parameters | None], ...]
     _owner: int
+    portable: Mapping[str, np.ndarray] = field(default_factory=dict)
 
 
 class Engine:
@@ -210,9 +219,28 @@ class Engine:
             abstract = tuple(context.get_abstract_state(i).Clone() for i in range(context.num_abstract_states()))
             parameters = context.get_parameters().Clone() if _has_parameters(context) else None
             systems.append((system.get_name(), discrete, abstract, parameters))
-        return TwinSnapshot(self.time, tuple(systems), id(self))  # type: ignore[arg-type]
+        return TwinSnapshot(self.time, tuple(systems), id(self), self.portable())  # type: ignore[arg-type]
+
+    def portable(self) -> dict[str, np.ndarray]:
+        """The state as named arrays (see ``TwinSnapshot.portable``)."""
+        arrays = {"time": np.array([self.time])}
+        for system in self._stateful_systems():
+            context = system.GetMyContextFromRoot(self.context)
+            for i in range(context.num_discrete_state_groups()):
+                arrays[f"{system.get_name()}/{i}"] = np.array(context.get_discrete_state(i).get_value(), copy=True)
+        path = self.path()
+        start, goal = path.start, path.goal
+        arrays["path"] = np.array(
+            [*start.translation, *start.orientation, *goal.translation, *goal.orientation, path.t0, path.duration]
+        )
+        held = self.held()
+        arrays["held"] = np.array([-1 if held is None else held])
+        return arrays
 
     def restore(self, snapshot: TwinSnapshot) -> None:
+        if not snapshot._systems:
+            self._restore_portable(snapshot.portable)
+            return
         if snapshot._owner != id(self):
             raise ValueError("this snapshot was taken of another twin")
         self.context.SetTime(snapshot.time)
@@ -229,6 +257,29 @@ class Engine:
                 context.get_mutable_parameters().SetFrom(parameters)
         self.simulator.Initialize()  # the simulator refuses to go on from a clock it did not set
         if self.path().t_end > self.time:  # a motion was under way: its goal is gone, so hold
+            self.hold_here()
+
+    def _restore_portable(self, arrays: Mapping[str, np.ndarray]) -> None:
+        """Return to a portable state (checked against this twin's first: the same systems and sizes)."""
+        now = self.portable()
+        if set(arrays) != set(now) or any(np.shape(arrays[k]) != np.shape(v) for k, v in now.items()):
+            raise ValueError("this snapshot is of another robot or scene: its state does not fit this twin")
+        held = int(arrays["held"][0])
+        if held >= len(self.station.bricks):
+            raise ValueError(f"this snapshot holds brick {held}; the scene has {len(self.station.bricks)}")
+        self.context.SetTime(float(arrays["time"][0]))
+        for system in self._stateful_systems():
+            context = system.GetMyMutableContextFromRoot(self.context)
+            for i in range(context.num_discrete_state_groups()):
+                context.SetDiscreteState(i, np.asarray(arrays[f"{system.get_name()}/{i}"]))  # type: ignore[arg-type]
+        p = [float(v) for v in arrays["path"]]
+        start, goal = Pose(tuple(p[0:3]), tuple(p[3:7])), Pose(tuple(p[7:10]), tuple(p[10:14]))  # type: ignore[arg-type]
+        self.start_path(MinimumJerkPose(start, goal, p[14], p[15]))
+        self.station.grasp_lock.release(self._plant_context)  # the held brick's weld (G's pose is in the state)
+        if held >= 0:
+            self.station.plant.SetConstraintActiveStatus(self._plant_context, self.station.grasp_lock.welds[held], True)
+        self.simulator.Initialize()
+        if self.path().t_end > self.time:
             self.hold_here()
 
     def _stateful_systems(self) -> list[System]:

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import atexit
 import gc
+import io
 import logging
 import math
 import queue
@@ -40,6 +41,8 @@ from collections.abc import Callable
 from concurrent.futures import Future
 from pathlib import Path
 from typing import Any, Generic, TypeVar
+
+import numpy as np
 
 from instructo.errors import RobotError
 from instructo.geometry import Pose
@@ -67,6 +70,7 @@ from instructo.robot.twin.scene import Scene, load_scene
 __all__ = ["DrakeTwin"]
 
 log = logging.getLogger(__name__)
+_SCENE_KEY = "scene"  # in an encoded snapshot: the agent's, the scene's and the bricks' names
 
 GoalT = TypeVar("GoalT")
 FeedbackT = TypeVar("FeedbackT")
@@ -187,6 +191,30 @@ class DrakeTwin:
     def snapshot(self) -> TwinSnapshot:
         return self._call(lambda: self._engine.snapshot())
 
+    def encode_snapshot(self, snapshot: TwinSnapshot) -> bytes:
+        """``snapshot``'s portable part as bytes (NumPy's npz, no pickles), with the scene's names."""
+        if not isinstance(snapshot, TwinSnapshot):
+            raise RobotError(f"encode_snapshot takes a DrakeTwin.snapshot(), not {type(snapshot).__name__}")
+        buffer = io.BytesIO()
+        arrays: dict[str, Any] = {**snapshot.portable, _SCENE_KEY: np.array(self._fingerprint())}
+        np.savez(buffer, allow_pickle=False, **arrays)
+        return buffer.getvalue()
+
+    def decode_snapshot(self, data: bytes) -> TwinSnapshot:
+        """A snapshot from ``encode_snapshot``'s bytes (of this scene, from any process), for ``restore``."""
+        try:
+            with np.load(io.BytesIO(data), allow_pickle=False) as loaded:
+                arrays = {name: loaded[name] for name in loaded.files}
+        except (OSError, ValueError, EOFError) as exc:
+            raise RobotError(f"not a snapshot of the twin: {exc}") from exc
+        scene = [str(v) for v in arrays.pop(_SCENE_KEY, np.array([]))]
+        if scene != self._fingerprint():
+            raise RobotError(f"this snapshot is of {scene or 'an unknown scene'}, not {self._fingerprint()}")
+        return TwinSnapshot(float(arrays["time"][0]), (), 0, arrays)
+
+    def _fingerprint(self) -> list[str]:
+        return [self.agent.name, self.scene.name, *self.scene.brick_names]
+
     def restore(self, snapshot: TwinSnapshot) -> None:
         """Return to ``snapshot`` exactly; running goals end PREEMPTED first. A snapshot taken during
         a move restores every pose, with the arm holding still (the move's goal is gone)."""
@@ -197,7 +225,7 @@ class DrakeTwin:
             self._preempt_all("restored a snapshot")
             try:
                 self._engine.restore(snapshot)
-            except ValueError as exc:
+            except (ValueError, KeyError) as exc:
                 raise RobotError(str(exc)) from exc
             self._settle_until = self._settle_limit = self._engine.time
             self._publish_observation()
