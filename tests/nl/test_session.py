@@ -60,7 +60,7 @@ def test_it_means_the_brick_of_the_last_task(session: Session):
 
 
 def test_a_skill_saved_during_the_session_is_understood(session: Session):
-    session.local.robot.graspable = {"yellow"}
+    session.local.robot.graspable = {"yellow", "blue"}  # (the fake grasps the one nearest its tip)
     session.say("pick up the yellow brick")
     session.say("move the hand 10 cm to the right")
     session.say("drop it")
