@@ -80,6 +80,8 @@ def test_objects_by_name_or_color_case_insensitive():
             "already has a skill named 'AlignBrick'",
         ),
         (lambda: make("save_last_n_tasks", "class", 3), "a skill name"),
+        (lambda: make("show_last_n_tasks", 3, everyone=1), "everyone must be True or False, got 1"),
+        (lambda: make("save_last_n_tasks", "Mine", 3, "yes"), "everyone must be True or False, got 'yes'"),
     ],
 )
 def test_bad_arguments_say_what_is_allowed(call, message):
@@ -125,6 +127,14 @@ def test_zero_vectors_are_left_out_of_signatures_as_the_defaults_they_are():
     assert make("drop_brick", [0, 0, 90], 2).signature == "drop_brick(orientation=[0, 0, 90], offset=2)"
     assert make("move_hand", translation=[0, 0, 5]).signature == "move_hand(translation=[0, 0, 5])"
     assert make("move_hand").signature == "move_hand()"
+
+
+def test_the_everyone_option_is_a_flag_shown_only_when_set():
+    assert make("show_last_n_tasks", 5).signature == "show_last_n_tasks(5)"
+    shown = make("show_last_n_tasks", 5, everyone=True)
+    assert shown.signature == "show_last_n_tasks(5, everyone=True)" and shown.params == {"n": 5, "everyone": True}
+    assert make("save_last_n_tasks", "Mine", 2, everyone=False).signature == "save_last_n_tasks('Mine', 2)"
+    assert command("show_last_n_tasks").body_schema()["properties"]["everyone"]["type"] == "boolean"
 
 
 # --- a command is declared once ------------------------------------------------------------------

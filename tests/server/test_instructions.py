@@ -120,3 +120,16 @@ def test_undo_and_show_last_n_tasks(api: httpx.Client):
     assert undone["status"] == "succeeded" and undone["reason"].startswith("restored the scene to before task")
     table = api.post("/api/commands/show_last_n_tasks", json={"n": 2}).json()
     assert table["columns"][:3] == ["seq", "time", "signature"] and len(table["rows"]) == 2
+
+
+def test_the_session_header_says_whose_task_it_is(api: httpx.Client):
+    alice, bob = {"X-Instructo-Session": "alice-1"}, {"X-Instructo-Session": "bob-2"}
+    mine = api.post("/api/commands/move_hand", params={"wait": 10}, json={"translation": [0, 0, 2]}, headers=alice)
+    assert mine.json()["session"] == "alice-1" and mine.json()["undone_by"] is None
+    api.post("/api/commands/move_hand", params={"wait": 10}, json={"translation": [0, 0, -2]}, headers=bob)
+    table = api.post("/api/commands/show_last_n_tasks", json={"n": 5}, headers=alice).json()
+    assert [r["seq"] for r in table["rows"]] == [mine.json()["seq"]]
+    before = len(api.get("/api/tasks", params={"n": 1000}).json())
+    bad = api.post("/api/commands/move_hand", json={}, headers={"X-Instructo-Session": "no spaces please"})
+    assert bad.status_code == 422 and "X-Instructo-Session" in bad.text
+    assert len(api.get("/api/tasks", params={"n": 1000}).json()) == before
