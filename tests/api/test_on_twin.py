@@ -178,3 +178,121 @@ def test_a_skill_named_like_a_color_is_refused_and_forget_skill_removes_a_saved_
     history = [t["signature"] for t in session.show_last_n_tasks(3)]
     assert history == ["save_last_n_tasks('Up2', 1)", "do_skill_from_library('Up2', {})", "forget_skill('Up2')"]
     assert session.local.store.task_context(ran.element_id).skill.name == "Up2"
+
+
+class RecordingClient:
+    """An action client that notes every goal before passing it on."""
+
+    def __init__(self, client, goals: list) -> None:
+        self.client, self.goals = client, goals
+
+    def send_goal(self, goal):
+        self.goals.append(goal)
+        return self.client.send_goal(goal)
+
+
+class RecordingRobot:
+    """The twin, with every goal sent to its three servers noted in ``goals``."""
+
+    def __init__(self, robot) -> None:
+        self.robot, self.goals = robot, []
+        self.cartesian = RecordingClient(robot.cartesian, self.goals)
+        self.gripper = RecordingClient(robot.gripper, self.goals)
+        self.perception = RecordingClient(robot.perception, self.goals)
+
+    def __getattr__(self, name: str):
+        return getattr(self.robot, name)
+
+
+def test_a_second_pickup_while_holding_is_refused_naming_what_is_held_and_nothing_moves(tmp_path, twin):
+    recorder = RecordingRobot(twin)
+    with Session(data_dir=tmp_path, robot=recorder) as s:
+        assert s.pickup_brick("red", offset=3).ok
+        before, sent = twin.observe(), len(recorder.goals)
+        again = s.pickup_brick("blue", offset=3)
+    assert again.status == "failed"
+    assert "step 1/6 'Locate' failed: pre-condition not met: the gripper already holds red" in again.reason
+    assert len(recorder.goals) == sent  # not one goal was sent: nothing moved
+    after = twin.observe()
+    assert after.held_object == "red" and after.tip.distance_to(before.tip) < 1e-3  # (settling only)
+    assert after.object("blue").pose.distance_to(before.object("blue").pose) < 1e-6
+
+
+def test_a_saved_skill_replays_the_goals_it_was_taught_with(tmp_path, twin):
+    from instructo.robot.interface import CartesianGoal, PerceptionGoal
+
+    recorder = RecordingRobot(twin)
+    start = twin.snapshot()
+    with Session(data_dir=tmp_path, robot=recorder) as s:
+        assert s.pickup_brick("yellow", offset=3).ok
+        assert s.move_by_object("red", translation=[0, -10, 8]).ok
+        assert s.drop_brick(offset=3).ok
+        taught = list(recorder.goals)
+        assert s.save_last_n_tasks("AlignBrick", 3).ok
+        twin.restore(start)
+        recorder.goals.clear()
+        assert s.do_skill_from_library("AlignBrick", {}).ok  # the same objects, from the same start
+        replayed = list(recorder.goals)
+        twin.restore(start)
+        recorder.goals.clear()
+        assert s.do_skill_from_library("AlignBrick", {"yellow": "orange", "red": "green"}).ok
+        mapped = list(recorder.goals)
+    assert [type(g) for g in replayed] == [type(g) for g in taught] == [type(g) for g in mapped]
+    speeds = [g.speed for g in taught if isinstance(g, CartesianGoal)]
+    assert 0.06 in speeds and 0.03 in speeds  # drop_brick's and the descent's own speeds were sent
+    for was, now, other in zip(taught, replayed, mapped, strict=True):
+        if isinstance(was, CartesianGoal):
+            assert (now.speed, now.angular_speed) == (was.speed, was.angular_speed)
+            assert now.stop_on_grasp == was.stop_on_grasp
+            assert (other.speed, other.stop_on_grasp) == (was.speed, was.stop_on_grasp)
+            # the same targets: positions to the physics' round-off; orientations, which a move keeps from
+            # the tip as it is, to the tip's tracking (under 0.06 degrees)
+            assert now.target.distance_to(was.target) < 1e-4 and now.target.angle_to(was.target) < 1e-3
+        elif isinstance(was, PerceptionGoal):
+            assert now == was
+            assert other.object_name == {"yellow": "orange", "red": "green"}[was.object_name]
+        else:
+            assert now == was == other  # suction, waiting for the grasp, timeouts
+
+
+def test_an_undone_task_is_marked_in_the_history_and_left_out_of_a_saved_skill(session: Session):
+    assert session.pickup_brick("yellow", offset=3).ok
+    wrong = session.move_by_object("red", translation=[0, 10, 8])
+    undone = session.undo()
+    assert undone.ok and f"before task #{wrong.seq}" in undone.reason
+    assert session.move_by_object("red", translation=[0, -10, 8]).ok
+    assert session.drop_brick(offset=3).ok
+    history = session.show_last_n_tasks(10)
+    row = next(r for r in history if r["seq"] == wrong.seq)
+    assert row["undone_by"] == undone.seq and row["undone"] == f"by #{undone.seq}"
+    assert f"by #{undone.seq}" in str(history)
+    saved = session.save_last_n_tasks("AlignBrick", 3)
+    assert saved.ok and f"#{wrong.seq}" not in saved.reason, saved.reason
+    skill = session.local.store.skill("AlignBrick")
+    assert [c.name for c in skill.children] == [
+        "pickup_brick('yellow', offset=3)",
+        "move_by_object('red', translation=[0, -10, 8])",
+        "drop_brick(offset=3)",
+    ]
+
+
+def test_undo_works_after_the_session_restarts(tmp_path, session_twin):
+    twin, start = session_twin
+    twin.restore(start)
+    home = twin.observe().tip
+    with Session(data_dir=tmp_path, robot=twin) as first:
+        assert first.move_hand(translation=[0, 0, 5]).ok
+        assert twin.wait_until_idle(30)
+        before = twin.observe()  # the state before the pickup: the arm 5 cm up
+        picked = first.pickup_brick("green", offset=3)
+        assert picked.ok
+    twin.restore(start)  # a new process's twin starts from the scene; the new controller remembers nothing
+    with Session(data_dir=tmp_path, robot=twin) as second:
+        undone = second.undo()  # from the snapshot kept in the data folder
+        assert undone.ok and f"before task #{picked.seq} pickup_brick('green', offset=3)" in undone.reason
+        after = twin.observe()
+        assert after.held_object is None and after.objects == before.objects  # bitwise
+        assert after.tip.distance_to(before.tip) < 1e-9 and after.tip.distance_to(home) > 0.04
+        assert second.local.store.task(picked.element_id).undone_by == undone.seq
+        assert "before task #1 move_hand" in second.undo().reason  # and the one before it
+    assert list((tmp_path / "undo" / twin.agent.name).iterdir()) == []

@@ -11,6 +11,7 @@ from __future__ import annotations
 import logging
 import os
 import time
+import uuid
 from collections.abc import Callable, Mapping
 from datetime import datetime
 from pathlib import Path
@@ -40,7 +41,7 @@ from instructo.storage.frames import FrameBound
 log = logging.getLogger("instructo")
 
 POLL_S = 0.02
-HISTORY_COLUMNS = ["seq", "time", "signature", "status", "duration", "reason"]
+HISTORY_COLUMNS = ["seq", "time", "signature", "status", "undone", "duration", "reason"]
 
 
 class LocalBackend:
@@ -51,6 +52,9 @@ class LocalBackend:
     here), a ``Robot`` object (its owner closes it), or None (a controller elsewhere serves the graph).
     ``frame_bound``: how many camera frames the data folder keeps, and their total size (default
     ``FrameBound.from_env()``: ``$INSTRUCTO_MAX_FRAMES``, ``$INSTRUCTO_MAX_FRAME_MB``, else 500 and 200 MB).
+    ``session_id``: who this backend's tasks are from, written on each Tasked event (default: a new
+    uuid); ``submit`` takes another for a service's client. The history commands read the caller's
+    own tasks unless asked for everyone's.
     """
 
     def __init__(
@@ -66,7 +70,9 @@ class LocalBackend:
         source: str = "python",
         translator: Translator | None = None,
         frame_bound: FrameBound | None = None,
+        session_id: str | None = None,
     ) -> None:
+        self.session_id = session_id or uuid.uuid4().hex
         self.data_dir = Path(data_dir) if data_dir is not None else default_data_dir()
         self.frames_dir = self.data_dir / "frames"
         self.source = source
@@ -93,7 +99,12 @@ class LocalBackend:
                 from instructo.controller.loop import TaskController
 
                 self.controller = TaskController(
-                    self.store, self.robot, agent=self._agent, frames_dir=self.frames_dir, frame_bound=frame_bound
+                    self.store,
+                    self.robot,
+                    agent=self._agent,
+                    frames_dir=self.frames_dir,
+                    undo_dir=self.data_dir / "undo" / self._agent,
+                    frame_bound=frame_bound,
                 ).start()
         except BaseException:
             self.close()
@@ -124,7 +135,11 @@ class LocalBackend:
         url = getattr(self.robot, "meshcat_url", None)
         return str(url) if url else None
 
-    def submit(self, spec: CommandSpec, arguments: Mapping[str, Any], request_id: str | None) -> Any:
+    def submit(
+        self, spec: CommandSpec, arguments: Mapping[str, Any], request_id: str | None, session: str | None = None
+    ) -> Any:
+        """``session``: the session the command is from (a service's client), else this backend's own."""
+        caller = session or self.session_id
         existing = self.store.task_by_request(request_id) if request_id is not None and spec.tasked else None
         if existing is not None and spec.returns == "task" and existing.signature == spec.signature(arguments):
             return self.result(existing)  # a retry: the task its first attempt wrote, nothing new
@@ -141,8 +156,8 @@ class LocalBackend:
         if spec.kind is CommandKind.QUERY:
             return self._answers()[spec.name](instruction)
         if spec.kind is CommandKind.META:
-            return self._answers()[spec.name](instruction, request_id, existing is None)
-        return self.result(self._insert(instruction, request_id))
+            return self._answers()[spec.name](instruction, request_id, caller, existing is None)
+        return self.result(self._insert(instruction, request_id, caller))
 
     def check(self, spec: CommandSpec, arguments: Mapping[str, Any]) -> Instruction:
         """The Instruction ``arguments`` make against the graph as it is now; writes nothing."""
@@ -249,29 +264,37 @@ class LocalBackend:
     def _answers(self) -> dict[str, Callable[..., Any]]:
         return {
             "save_last_n_tasks": self._save_last_n_tasks,
-            "show_last_n_tasks": self._show_last_n_tasks,
             "forget_skill": self._forget_skill,
+            "show_last_n_tasks": self._show_last_n_tasks,
             "skills": lambda _instruction: self.skills(),
             "state": lambda _instruction: self.state(),
         }
 
-    def _save_last_n_tasks(self, instruction: Instruction, request_id: str | None, write: bool) -> TaskResult:
-        """Save the skill (``write`` is always true: a retried save has returned its first record)."""
+    def _save_last_n_tasks(
+        self, instruction: Instruction, request_id: str | None, caller: str, write: bool
+    ) -> TaskResult:
+        """Save the skill from ``caller``'s tasks (``write`` is always true: a retried save returned its record)."""
         name, n = instruction.params["name"], instruction.params["n"]
-        tasks = self.store.last_tasks(n, include_meta=False)
+        everyone = instruction.params.get("everyone", False)
+        session = None if everyone else caller
+        tasks = self.store.last_tasks(n, include_meta=False, session=session, include_undone=False)
         if len(tasks) < n:
-            raise ValidationError(f"the history holds only {len(tasks)} robot tasks; cannot save {n}")
+            whose = "" if everyone else "this session's "
+            raise ValidationError(
+                f"{whose}history holds only {len(tasks)} robot tasks that were not undone; cannot save {n}"
+                + ("" if everyone else " (everyone=True saves from every session's tasks)")
+            )
         colors = {o.name: o.color for o in self.catalog.objects.values()}
         skill = skill_from_tasks(name, tasks, self.library, colors=colors)
         stored = self.store.add_skill(skill)
         self._library = {**self._library, stored.name: stored}  # a new dict: other threads may be reading
         roles = ", ".join(stored.roles)
         reason = f"saved {name} from tasks {', '.join(f'#{t.seq}' for t in tasks)}; roles {roles}"
-        record = self.result(self._insert(instruction, request_id, TaskStatus.SUCCEEDED, reason))
+        record = self.result(self._insert(instruction, request_id, caller, TaskStatus.SUCCEEDED, reason))
         log.info("saved skill %s (%d tasks, roles %s)", name, len(stored.children), roles)
         return record
 
-    def _forget_skill(self, instruction: Instruction, request_id: str | None, write: bool) -> TaskResult:
+    def _forget_skill(self, instruction: Instruction, request_id: str | None, caller: str, write: bool) -> TaskResult:
         """Take a saved skill out of the library; the tasks that used it keep it (see GraphStore.forget_skill)."""
         skill: SkillRecord = instruction.params["name"]
         self.store.forget_skill(skill.name)
@@ -280,35 +303,42 @@ class LocalBackend:
         record = self._insert(
             Instruction(instruction.skill, instruction.signature, {"name": skill.name}),
             request_id,
+            caller,
             TaskStatus.SUCCEEDED,
             reason,
         )
         log.info("forgot skill %s", skill.name)
         return self.result(record)
 
-    def _show_last_n_tasks(self, instruction: Instruction, request_id: str | None, write: bool) -> Table:
+    def _show_last_n_tasks(self, instruction: Instruction, request_id: str | None, caller: str, write: bool) -> Table:
         """The history as a table; recorded unless ``write`` is false (a retry of a recorded one)."""
-        tasks = self.store.last_tasks(instruction.params["n"])
+        everyone = instruction.params.get("everyone", False)
+        tasks = self.store.last_tasks(instruction.params["n"], session=None if everyone else caller)
         rows = [
             {
                 "seq": t.seq,
                 "time": datetime.fromtimestamp(t.timestamp).strftime("%H:%M:%S"),
                 "signature": t.signature,
                 "status": t.status.value,
+                "undone": f"by #{t.undone_by}" if t.undone else None,
                 "duration": t.duration,
                 "reason": t.reason,
                 "timestamp": t.timestamp,
+                "undone_by": t.undone_by,
+                "session": t.session,
             }
             for t in tasks
         ]
         if write:
-            self._insert(instruction, request_id, TaskStatus.SUCCEEDED, f"showed {len(rows)} tasks")
-        return Table(rows, HISTORY_COLUMNS)
+            self._insert(instruction, request_id, caller, TaskStatus.SUCCEEDED, f"showed {len(rows)} tasks")
+        columns = [*HISTORY_COLUMNS[:2], "session", *HISTORY_COLUMNS[2:]] if everyone else HISTORY_COLUMNS
+        return Table(rows, columns)
 
     def _insert(
         self,
         instruction: Instruction,
         request_id: str | None,
+        session: str,
         status: TaskStatus = TaskStatus.QUEUED,
         reason: str = "",
     ) -> TaskRecord:
@@ -321,6 +351,7 @@ class LocalBackend:
             source=self.source,
             status=status,
             reason=reason,
+            session=session,
         )
         return self.store.insert_task(request, request_id=request_id)
 
