@@ -76,6 +76,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--meshcat", action="store_true", help="start the 3-D Meshcat view (on localhost) and link it from the page"
     )
     serve.add_argument("--scene", help="a scene YAML file for the twin (default: the paper's scene)")
+    serve.add_argument(
+        "--allow-host",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="also answer requests for this Host name (robot.lan, or robot.lan:8443 behind a proxy); repeatable. "
+        "Bound to loopback, only localhost, 127.0.0.1 and [::1] are answered otherwise (DNS rebinding)",
+    )
     _graph_location_arguments(serve)
     serve.set_defaults(run=_run_serve)
     return parser
@@ -143,6 +151,7 @@ def _run_serve(args: argparse.Namespace) -> int:
         realtime=args.realtime,
         meshcat=args.meshcat,
         scene=args.scene,
+        allow_hosts=args.allow_host,
     )
     return 0
 

@@ -19,6 +19,8 @@ from instructo.api.session import Session
 from instructo.server import errors, instructions, language, stream, views
 from instructo.server.auth import TokenMiddleware
 from instructo.server.limits import BodyLimitMiddleware
+from instructo.server.logs import RefusalLimiter
+from instructo.server.security import HostRule, SecurityMiddleware
 from instructo.server.state import ServiceState
 
 STATIC = Path(__file__).parent / "static"
@@ -35,9 +37,12 @@ streams task changes and observations.
 """
 
 
-def create_app(session: Session, *, token: str, poll_interval: float = 0.1) -> FastAPI:
-    """The service for ``session``: its API, stream and page, behind ``token``."""
+def create_app(session: Session, *, token: str, poll_interval: float = 0.1, hosts: HostRule | None = None) -> FastAPI:
+    """The service for ``session``: its API, stream and page, behind ``token``.
+
+    ``hosts``: the Host names it answers (default: those of a service bound to loopback)."""
     state = ServiceState(session, poll_interval)
+    limiter = RefusalLimiter()
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
@@ -67,6 +72,8 @@ def create_app(session: Session, *, token: str, poll_interval: float = 0.1) -> F
         return FileResponse(STATIC / "index.html", headers={"Cache-Control": "no-cache"})
 
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
+    # The last added runs first: Host and headers, then the token, then the body's size.
     app.add_middleware(BodyLimitMiddleware)
-    app.add_middleware(TokenMiddleware, token=token)  # added last: it runs first
+    app.add_middleware(TokenMiddleware, token=token, limiter=limiter)
+    app.add_middleware(SecurityMiddleware, rule=hosts or HostRule.for_binding("127.0.0.1"), limiter=limiter)
     return app

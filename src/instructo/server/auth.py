@@ -24,25 +24,21 @@ import logging
 import os
 import secrets
 import stat
-from collections.abc import Awaitable, Callable, MutableMapping
 from http.cookies import CookieError, SimpleCookie
 from pathlib import Path
 from typing import Any
 from urllib.parse import parse_qs, urlencode
 
 from instructo.errors import ValidationError
+from instructo.server.asgi import ASGIApp, Receive, Scope, Send
+from instructo.server.logs import RefusalLimiter, client_address, printable
+from instructo.server.security import style_policy
 
 log = logging.getLogger("instructo.server")
 
 TOKEN_FILE = "service-token"
 MIN_TOKEN_LENGTH = 16
 _SAFE_METHODS = ("GET", "HEAD", "OPTIONS")
-
-Scope = MutableMapping[str, Any]
-Message = MutableMapping[str, Any]
-Receive = Callable[[], Awaitable[Message]]
-Send = Callable[[Message], Awaitable[None]]
-ASGIApp = Callable[[Scope, Receive, Send], Awaitable[None]]
 
 
 def load_or_create_token(data_dir: str | os.PathLike[str], given: str | None = None) -> tuple[str, bool]:
@@ -100,9 +96,10 @@ def cookie_name(scope: Scope) -> str:
 class TokenMiddleware:
     """Refuses every HTTP and WebSocket request that does not carry the token."""
 
-    def __init__(self, app: ASGIApp, token: str) -> None:
+    def __init__(self, app: ASGIApp, token: str, limiter: RefusalLimiter | None = None) -> None:
         self.app = app
         self._token = check_token(token).encode()
+        self.limiter = limiter or RefusalLimiter()
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] not in ("http", "websocket"):
@@ -114,12 +111,20 @@ class TokenMiddleware:
         path = scope.get("path", "")
         how, why = self._authenticate(scope, headers, query)
         if how is None:
-            log.warning("refused %s %s from %s: %s", method, path, _client(scope), why)
+            address = client_address(scope)
+            if not self.limiter.allow(address):
+                await _too_many(scope, receive, send, self.limiter.retry_after(address))
+                return
+            note = self.limiter.suppressed_note(address)
+            log.warning("refused %s %s from %s: %s%s", method, printable(path), _client(scope), why, note)
             await self._refuse(scope, receive, send, headers, why)
             return
         if how == "cookie" and method not in _SAFE_METHODS and not _same_origin(headers):
             log.warning(
-                "refused %s %s from %s: cross-origin request with the page's cookie", method, path, _client(scope)
+                "refused %s %s from %s: cross-origin request with the page's cookie",
+                method,
+                printable(path),
+                _client(scope),
             )
             await _respond(scope, receive, send, 403, "cross-origin requests may not use the page's cookie")
             return
@@ -183,17 +188,27 @@ class TokenMiddleware:
 
 
 async def _respond(
-    scope: Scope, receive: Receive, send: Send, status: int, message: str, page: str | None = None
+    scope: Scope,
+    receive: Receive,
+    send: Send,
+    status: int,
+    message: str,
+    page: str | None = None,
+    retry_after: int | None = None,
 ) -> None:
     """A JSON (or HTML) error; for a WebSocket, an HTTP denial where the server supports it."""
     if page is not None:
         body, content_type = page.encode(), b"text/html; charset=utf-8"
     else:
-        error = "Unauthorized" if status == 401 else "Forbidden"
+        error = {401: "Unauthorized", 429: "TooManyRequests"}.get(status, "Forbidden")
         body, content_type = json.dumps({"error": error, "message": message}).encode(), b"application/json"
     headers = [(b"content-type", content_type), (b"content-length", str(len(body)).encode())]
     if status == 401:
         headers.append((b"www-authenticate", b'Bearer realm="instructo"'))
+    if retry_after is not None:
+        headers.append((b"retry-after", str(retry_after).encode()))
+    if page is not None:  # the token form: its one inline style, nothing else
+        headers.append((b"content-security-policy", _LOGIN_POLICY.encode()))
     if scope["type"] == "websocket":
         await receive()  # websocket.connect
         if "websocket.http.response" in scope.get("extensions", {}):
@@ -204,6 +219,12 @@ async def _respond(
         return
     await send({"type": "http.response.start", "status": status, "headers": headers})
     await send({"type": "http.response.body", "body": body})
+
+
+async def _too_many(scope: Scope, receive: Receive, send: Send, retry_after: int) -> None:
+    """429 for a client that keeps sending requests without the token (not logged one by one)."""
+    message = f"too many requests without the token from this address; try again in {retry_after} s"
+    await _respond(scope, receive, send, 429, message, retry_after=retry_after)
 
 
 def _headers(scope: Scope) -> dict[str, str]:
@@ -227,16 +248,7 @@ def _login_page(why: str) -> str:
     return f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>instructo: token needed</title>
 <meta name="viewport" content="width=device-width, initial-scale=1">
-<style>
-body {{ font: 16px/1.5 system-ui, sans-serif; background: #10151c; color: #e6edf3; display: grid;
-       place-items: center; min-height: 100vh; margin: 0; }}
-form {{ background: #18202a; padding: 2rem 2.5rem; border-radius: 12px; max-width: 30rem; }}
-input {{ width: 100%; box-sizing: border-box; padding: .6rem; border-radius: 6px; border: 1px solid #3a4757;
-        background: #0d1117; color: inherit; font: 14px ui-monospace, monospace; }}
-button {{ margin-top: 1rem; padding: .5rem 1.2rem; border: 0; border-radius: 6px; background: #2f81f7;
-         color: white; font-weight: 600; cursor: pointer; }}
-.why {{ color: #f0883e; }}
-</style></head>
+<style>{_LOGIN_STYLE}</style></head>
 <body><form method="get" action="/">
 <h1>instructo</h1>
 <p>This robot service needs its token <span class="why">({html.escape(why)})</span>. It is in the URL
@@ -246,3 +258,16 @@ button {{ margin-top: 1rem; padding: .5rem 1.2rem; border: 0; border-radius: 6px
 <button type="submit">Open</button>
 </form></body></html>
 """
+
+
+_LOGIN_STYLE = """
+body { font: 16px/1.5 system-ui, sans-serif; background: #10151c; color: #e6edf3; display: grid;
+       place-items: center; min-height: 100vh; margin: 0; }
+form { background: #18202a; padding: 2rem 2.5rem; border-radius: 12px; max-width: 30rem; }
+input { width: 100%; box-sizing: border-box; padding: .6rem; border-radius: 6px; border: 1px solid #3a4757;
+        background: #0d1117; color: inherit; font: 14px ui-monospace, monospace; }
+button { margin-top: 1rem; padding: .5rem 1.2rem; border: 0; border-radius: 6px; background: #2f81f7;
+         color: white; font-weight: 600; cursor: pointer; }
+.why { color: #f0883e; }
+"""
+_LOGIN_POLICY = style_policy(_LOGIN_STYLE)

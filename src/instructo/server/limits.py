@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from instructo.server.auth import ASGIApp, Receive, Scope, Send
+from instructo.server.asgi import ASGIApp, Receive, Scope, Send
 
 MAX_BODY = 64 * 1024  # bytes
 

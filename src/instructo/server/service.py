@@ -6,6 +6,7 @@ import ipaddress
 import logging
 import socket
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -13,6 +14,7 @@ from instructo.api.session import Session
 from instructo.errors import ValidationError
 from instructo.kg.connect import default_data_dir
 from instructo.server.auth import TOKEN_FILE, load_or_create_token
+from instructo.server.security import HostRule
 
 log = logging.getLogger("instructo.server")
 
@@ -31,12 +33,14 @@ def serve(
     realtime: float | None = None,
     meshcat: bool = False,
     scene: str | Path | None = None,
+    allow_hosts: Sequence[str] = (),
     out: TextIO | None = None,
 ) -> None:
     """Run the service until interrupted (Ctrl-C or SIGTERM), then close the session.
 
     Binds ``host`` (loopback by default: ``0.0.0.0`` opens it to the network, deliberately).
-    ``port`` 0 picks a free one; the address is printed either way."""
+    ``port`` 0 picks a free one; the address is printed either way. ``allow_hosts``: Host names
+    answered besides localhost and the addresses (``instructo.server.security``)."""
     out = out or sys.stdout
     import uvicorn
 
@@ -45,6 +49,7 @@ def serve(
     data = Path(data_dir) if data_dir is not None else default_data_dir()
     given = token is not None
     token, created = load_or_create_token(data, token)
+    rule = HostRule.for_binding(host, allow_hosts)  # checked before anything starts
     listener = bind_listener(host, port)
     try:
         session = Session(
@@ -54,7 +59,7 @@ def serve(
         listener.close()
         raise
     try:
-        app = create_app(session, token=token)
+        app = create_app(session, token=token, hosts=rule)
         bound_port = listener.getsockname()[1]
         origin = (
             "given with --token" if given else f"{'new, ' if created else ''}kept in {data / TOKEN_FILE} (mode 0600)"
