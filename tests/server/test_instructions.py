@@ -90,13 +90,20 @@ def test_text_is_never_executed_and_refusals_say_what_is_allowed(api: httpx.Clie
     assert api.get("/api/tasks", params={"n": 1}).json() == before
 
 
-def test_a_refusal_after_queued_instructions_names_them(api: httpx.Client):
-    response = api.post("/api/execute", json={"text": "move_hand(); pickup_brick('pink')"})
-    assert response.status_code == 400
-    error = response.json()
-    assert error["message"].startswith("instruction 2 of 2, pickup_brick('pink'), was refused: unknown object 'pink'")
-    assert [t["signature"] for t in error["queued"]] == ["move_hand()"]
-    api.get(f"/api/tasks/{error['queued'][0]['seq']}", params={"wait": 10})
+def test_text_instructions_are_all_or_nothing(api: httpx.Client):
+    before = api.get("/api/tasks", params={"n": 1}).json()
+    for text, refused in [
+        ("move_hand(translation=[0, 0, 1]); pickup_brick('pink')", "instruction 2 of 2, pickup_brick('pink')"),
+        ("move_hand(); drop_brick(offset=99); stop()", "instruction 2 of 3, drop_brick(offset=99)"),
+        ("show_last_n_tasks(1); do_skill_from_library('NoSuchSkill')", "instruction 2 of 2"),
+        ("move_by_object('red'); move_hand(translation=[0, 0, 500])", "each translation value must be from -100"),
+    ]:
+        response = api.post("/api/execute", json={"text": text})
+        assert response.status_code == 400, response.text
+        error = response.json()
+        assert refused in error["message"] and error["message"].endswith("(nothing was queued)")
+        assert error.get("queued", []) == []
+    assert api.get("/api/tasks", params={"n": 1}).json() == before  # not even the first call was written
 
 
 def test_a_sequence_becomes_a_skill_and_runs_on_other_objects(api: httpx.Client):

@@ -245,6 +245,32 @@ class Session:
         finally:
             _request_id.reset(token)
 
+    def check(self, name: str, arguments: Mapping[str, Any] | None = None) -> None:
+        """Validate one command as ``submit`` would, writing nothing: raises ValidationError with the
+        reason, or returns. (What the service uses to refuse a text before queueing any of it.)
+
+        save_last_n_tasks checks its name here; whether the history holds n tasks, when it runs."""
+        bound = bind_arguments(type(self), name, arguments)
+        if name in ("do_skill_from_library", "save_last_n_tasks"):
+            self._refresh_library(bound.get("name") if name == "do_skill_from_library" else None)
+        builders: dict[str, Any] = {
+            "pickup_brick": lambda: commands.pickup_brick(self.catalog, **bound),
+            "drop_brick": lambda: commands.drop_brick(**bound),
+            "move_hand": lambda: commands.move_hand(**bound),
+            "move_by_object": lambda: commands.move_by_object(self.catalog, **bound),
+            "do_skill_from_library": lambda: commands.do_skill_from_library(self.catalog, self.library, **bound),
+            "save_last_n_tasks": lambda: commands.save_last_n_tasks(self.library, **bound),
+            "show_last_n_tasks": lambda: commands.show_last_n_tasks(**bound),
+        }
+        build = builders.get(name)
+        if build is None:  # stop, undo, skills, state: nothing to check beyond their (no) arguments
+            return
+        try:
+            build()
+        except ValidationError:
+            self.catalog = ObjectCatalog(self.store.objects())  # a newly added object, perhaps
+            build()
+
     # --- natural language --------------------------------------------------------------------
 
     def translate(self, text: str) -> list[str]:

@@ -19,7 +19,7 @@ from starlette.concurrency import run_in_threadpool
 
 from instructo.api.results import Table, TaskResult
 from instructo.api.session import Session
-from instructo.api.text import format_calls, parse
+from instructo.api.text import Call, format_calls, parse
 from instructo.errors import ValidationError
 from instructo.kg.records import TaskStatus
 from instructo.server import schemas
@@ -143,12 +143,28 @@ async def show_last_n_tasks(body: schemas.ShowLastNTasks, state: Service, key: K
     return table_out(await submit(state, "show_last_n_tasks", body.model_dump(), key))
 
 
+def check_all(session: Session, calls: list[Call]) -> None:
+    """Every call checked before any is queued; a refusal names the call and says nothing was queued."""
+    for index, call in enumerate(calls):
+        try:
+            session.check(call.name, call.bound())
+        except ValidationError as exc:
+            if len(calls) == 1:
+                raise
+            raise ValidationError(
+                f"instruction {index + 1} of {len(calls)}, {format_calls([call])[0]}, was refused: {exc} "
+                "(nothing was queued)"
+            ) from None
+
+
 @router.post("/execute", response_model=schemas.ExecuteOut, responses=ERRORS)
 async def execute(body: schemas.Instructions, state: Service, wait: Wait = 0, key: Key = None) -> schemas.ExecuteOut:
     """Text instructions, parsed and never executed as Python: calls of the commands with literal
-    arguments, one per line or separated by ``;``. All are checked for form before the first is
-    queued; they are queued in order (``wait`` applies to the last)."""
+    arguments, one per line or separated by ``;``. All are checked (form, objects, ranges) before
+    the first is queued, and none is queued if one is refused; they are queued in order (``wait``
+    applies to the last)."""
     calls = parse(body.text)
+    await run_in_threadpool(check_all, state.session, calls)  # all or nothing: none is queued if one is refused
     results: list[Any] = []
     for index, call in enumerate(calls):
         try:
