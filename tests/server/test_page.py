@@ -3,8 +3,12 @@ type an instruction, see it run, see the frame change and the history grow, stop
 
 from __future__ import annotations
 
+import http.server
 import shutil
+import threading
+import time
 from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import httpx
@@ -52,12 +56,24 @@ def page(browser, twin_service: ProcessService):
     page = browser.new_page()
     errors: list[str] = []
     page.on("pageerror", lambda error: errors.append(str(error)))
+    # The page lives within its own Content-Security-Policy: the browser refuses nothing of it.
+    page.on("console", lambda m: errors.append(m.text) if "Content Security Policy" in m.text else None)
     page.goto(f"{twin_service.url}/?token={twin_service.token}")
     page.wait_for_selector("#skills li[data-name='pickup_brick']")
     page.wait_for_selector("#conn[data-state='live']")
     yield page
     page.close()
     assert errors == [], errors
+
+
+def until(page, expression: str, timeout: float = 30.0) -> None:
+    """Wait until a JavaScript expression is true in the page. (Not ``wait_for_function``: it compiles
+    its predicate with eval inside the page, which the page's Content-Security-Policy refuses.)"""
+    deadline = time.monotonic() + timeout
+    while not page.evaluate(expression):
+        if time.monotonic() > deadline:
+            raise AssertionError(f"not true within {timeout} s: {expression}")
+        page.wait_for_timeout(50)
 
 
 def last_seq(client: httpx.Client) -> int:
@@ -78,14 +94,12 @@ def test_type_an_instruction_see_it_run_the_frame_change_and_the_history_grow(
     first = last_seq(twin_api) + 1
     run(page, "move_hand(translation=[0, 0, 5])")
     page.wait_for_selector(STATUS.format(seq=first, status="succeeded"), timeout=60_000)
-    page.wait_for_function(f"document.querySelector('#frame').dataset.seq === '{first}'")
+    until(page, f"document.querySelector('#frame').dataset.seq === '{first}'")
     first_src = page.get_attribute("#frame", "src")
     run(page, "move_hand(translation=[0, 0, -5])")
     page.wait_for_selector(STATUS.format(seq=first + 1, status="succeeded"), timeout=60_000)
-    page.wait_for_function(f"document.querySelector('#frame').dataset.seq === '{first + 1}'")
-    page.wait_for_function(
-        "document.querySelector('#frame').complete && document.querySelector('#frame').naturalWidth > 0"
-    )
+    until(page, f"document.querySelector('#frame').dataset.seq === '{first + 1}'")
+    until(page, "document.querySelector('#frame').complete && document.querySelector('#frame').naturalWidth > 0")
     second_src = page.get_attribute("#frame", "src")
     assert first_src != second_src
     assert twin_api.get(first_src).content != twin_api.get(second_src).content  # the picture itself changed
@@ -116,7 +130,7 @@ def test_errors_show_in_words_and_the_console_remembers(page):
     page.wait_for_selector("#error:not([hidden])")
     assert "import statements are not instructions; allowed: pickup_brick(obj, offset)" in page.inner_text("#error")
     run(page, "pickup_brick('pink')")
-    page.wait_for_function("document.querySelector('#error-text').textContent.includes(\"unknown object 'pink'\")")
+    until(page, "document.querySelector('#error-text').textContent.includes(\"unknown object 'pink'\")")
     page.press("#input", "ArrowUp")
     assert page.input_value("#input") == "pickup_brick('pink')"
     page.press("#input", "ArrowUp")
@@ -136,5 +150,52 @@ def test_plain_english_in_the_console_shows_the_calls_then_runs_them(page, twin_
     assert "means: move_hand(translation=[0, 0, 3])" in log
     assert twin_api.get(f"/api/tasks/{seq}").json()["signature"] == "move_hand(translation=[0, 0, 3])"
     run(page, "pick up the pink brick")  # nothing such: no call, words in the page, nothing queued
-    page.wait_for_function("document.querySelector('#log').innerText.includes('not understood')")
+    until(page, "document.querySelector('#log').innerText.includes('not understood')")
     assert last_seq(twin_api) == seq
+
+
+@contextmanager
+def another_site(html: str) -> Iterator[str]:
+    """A page served from another port of 127.0.0.1, as any local program or dev server could."""
+
+    class Handler(http.server.BaseHTTPRequestHandler):
+        def do_GET(self) -> None:
+            body = html.encode()
+            self.send_response(200)
+            self.send_header("Content-Type", "text/html")
+            self.send_header("Content-Length", str(len(body)))
+            self.end_headers()
+            self.wfile.write(body)
+
+        def log_message(self, *args: object) -> None:
+            pass
+
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    try:
+        yield f"http://127.0.0.1:{server.server_address[1]}/"
+    finally:
+        server.shutdown()
+        server.server_close()
+        thread.join(5)
+
+
+def test_another_page_on_this_machine_cannot_frame_the_logged_in_app(page, browser, twin_service: ProcessService):
+    assert page.locator("#console").count() == 1  # logged in: the browser holds the page's cookie
+    html = f'<!doctype html><title>elsewhere</title><iframe id="app" src="{twin_service.url}/"></iframe>'
+    with another_site(html) as url:
+        evil = browser.new_page()
+        messages: list[str] = []
+        evil.on("console", lambda m: messages.append(m.text))
+        try:
+            evil.goto(url)
+            until(evil, "document.querySelector('#app') !== null")
+            deadline = time.monotonic() + 10
+            while time.monotonic() < deadline and not any("frame-ancestors" in m for m in messages):
+                evil.wait_for_timeout(100)
+            assert any("frame-ancestors 'none'" in m for m in messages), messages
+            framed = [f for f in evil.frames if f is not evil.main_frame]
+            assert framed and all(f.query_selector("#console") is None for f in framed)  # nothing of the app
+        finally:
+            evil.close()
