@@ -35,6 +35,7 @@ INDEXES = (
     ("Tasked", "request_id"),
     ("Tasked", "updated"),
     ("Observed", "element_id"),
+    ("RequestKey", "key"),
 )
 
 # 'element' numbers every node; 'task' numbers Tasked events densely (1, 2, 3, ...) so that the
@@ -149,6 +150,13 @@ CREATE (t)-[:ASSIGNED_TO]->(a)
 CREATE (t)-[:USES]->(s)
 FOREACH (o IN objs | CREATE (t)-[:ACTS_ON {role: $roles[o.name]}]->(o))
 RETURN t.element_id, t.seq, t.kind
+"""
+
+# An idempotency key bound to the first request it came with (the service's, scoped per client).
+CLAIM_REQUEST_KEY = """
+MERGE (r:RequestKey {key: $key})
+ON CREATE SET r.fingerprint = $fingerprint, r.request = $request, r.created = $now
+RETURN r.fingerprint, r.request
 """
 
 GET_TASK = "MATCH (t:Tasked {element_id: $id}) RETURN properties(t)"

@@ -260,6 +260,18 @@ class GraphStore:
         rows = self._backend.query(cypher.FIND_TASK_BY_REQUEST, {"request_id": _name(request_id, "request id")}).rows
         return _task(rows[0][0]) if rows else None
 
+    def claim_request_key(self, key: str, fingerprint: str, request: str) -> tuple[str, str]:
+        """Bind ``key`` to ``fingerprint`` (and a description, ``request``) unless it is bound already;
+        the (fingerprint, request) it is bound to, atomically (one write: two claims cannot both win)."""
+        params = {
+            "key": _name(key, "request key"),
+            "fingerprint": _name(fingerprint, "fingerprint"),
+            "request": _text(request, "request"),
+            "now": time.time(),
+        }
+        (bound, described), *_ = self._backend.query(cypher.CLAIM_REQUEST_KEY, params).rows
+        return str(bound), str(described)
+
     def task_by_seq(self, seq: int) -> TaskRecord:
         rows = self._backend.query(cypher.GET_TASK_BY_SEQ, {"seq": _int(seq, "task number")}).rows
         if not rows:

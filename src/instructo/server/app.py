@@ -18,6 +18,7 @@ import instructo
 from instructo.api.session import Session
 from instructo.server import errors, instructions, language, stream, views
 from instructo.server.auth import TokenMiddleware
+from instructo.server.idempotency import IdempotencyMiddleware
 from instructo.server.limits import BodyLimitMiddleware
 from instructo.server.logs import RefusalLimiter
 from instructo.server.security import HostRule, SecurityMiddleware
@@ -72,7 +73,8 @@ def create_app(session: Session, *, token: str, poll_interval: float = 0.1, host
         return FileResponse(STATIC / "index.html", headers={"Cache-Control": "no-cache"})
 
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
-    # The last added runs first: Host and headers, then the token, then the body's size.
+    # The last added runs first: Host and headers, the token, the body's size, the idempotency key.
+    app.add_middleware(IdempotencyMiddleware, token=token, store=lambda: session.store)
     app.add_middleware(BodyLimitMiddleware)
     app.add_middleware(TokenMiddleware, token=token, limiter=limiter)
     app.add_middleware(SecurityMiddleware, rule=hosts or HostRule.for_binding("127.0.0.1"), limiter=limiter)
