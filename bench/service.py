@@ -4,14 +4,18 @@ Starts ``instructo serve`` (the real twin) in a temporary folder; 20 clients (th
 connection each) send 10 instructions each without waiting, while another client reads the task
 history every 50 ms. Then it waits for the queue to drain and checks the graph: every
 acknowledged task is there once, each client's tasks have increasing numbers and ran in that
-order. Prints one JSON object: counts, acknowledgement latency and history latency (p50/p95/max
+order. Prints one JSON object: counts, acknowledgement latency and history latency (p50/p95/p99/max
 in ms), and how long the queue took to run.
+
+Then the stream under load: with the history made up to 950 tasks, 100 WebSocket clients connect
+with ``?since=0`` at once and replay it, while another client sends ``stop`` every 50 ms:
+``stop_ms`` is its latency meanwhile (target p99 < 100 ms), ``stop_idle_ms`` without the clients.
 
 The instructions are moves of a fraction of a millimetre (distinct, so each is recognisable):
 within the controller's tolerance, each succeeds at its first tick, so the figures are the
 service's and the graph's, not the arm's travel time.
 
-    python bench/service.py [--clients 20] [--each 10] [--url URL --token T]
+    python bench/service.py [--clients 20] [--each 10] [--replay-clients 100] [--history 950] [--url URL --token T]
 """
 
 from __future__ import annotations
@@ -53,8 +57,90 @@ def milliseconds(samples: list[float]) -> dict[str, float]:
     return {
         "p50": round(statistics.median(ms), 2),
         "p95": round(ms[int(0.95 * (len(ms) - 1))], 2),
+        "p99": round(ms[int(0.99 * (len(ms) - 1))], 2),
         "max": round(ms[-1], 2),
         "n": len(samples),
+    }
+
+
+def fill_history(url: str, token: str, tasks: int) -> int:
+    """At least ``tasks`` tasks in the history (quick meta instructions make up the rest); how many."""
+    with httpx.Client(base_url=url, headers={"Authorization": f"Bearer {token}"}, timeout=60) as http:
+        while True:
+            last = http.get("/api/tasks", params={"n": 1}).json()
+            have = last[-1]["seq"] if last else 0
+            if have >= tasks:
+                return have
+            batch = min(50, tasks - have)
+            response = http.post("/api/execute", json={"text": "; ".join(["show_last_n_tasks(1)"] * batch)})
+            response.raise_for_status()
+
+
+def stop_while_replaying(url: str, token: str, clients: int = 100, history: int = 950) -> dict[str, Any]:
+    """``POST /api/commands/stop`` latency while ``clients`` WebSocket clients replay the whole history.
+
+    Each client connects with ``?since=0`` (all at once, from one event loop in a thread of its own)
+    and reads until the replay ends; meanwhile this thread sends a stop every 50 ms."""
+    import asyncio
+
+    from websockets.asyncio.client import connect
+
+    tasks = fill_history(url, token, history)
+    headers = {"Authorization": f"Bearer {token}"}
+    ws_url = url.replace("http://", "ws://") + "/api/stream?since=0"
+    received: list[int] = []
+    replay_times: list[float] = []
+    failures: list[str] = []
+
+    async def client() -> None:
+        began = time.perf_counter()
+        count = 0
+        try:
+            async with connect(ws_url, additional_headers=headers, max_size=None, open_timeout=60) as ws:
+                async for message in ws:
+                    event = json.loads(message)
+                    if event["type"] == "tasks":
+                        count += len(event["tasks"])
+                    elif event["type"] == "replayed":
+                        break
+        except Exception as exc:  # a failed client is a figure, not a crash of the benchmark
+            failures.append(f"{type(exc).__name__}: {exc}")
+        received.append(count)
+        replay_times.append(time.perf_counter() - began)
+
+    async def all_clients() -> None:
+        await asyncio.gather(*(client() for _ in range(clients)))
+
+    def stops(samples: list[float], until: threading.Event | None, count: int = 0) -> None:
+        with httpx.Client(base_url=url, headers=headers, timeout=60) as http:
+            while (until is not None and not until.is_set()) or len(samples) < count:
+                began = time.perf_counter()
+                response = http.post("/api/commands/stop")
+                samples.append(time.perf_counter() - began)
+                if response.status_code != 200:
+                    failures.append(f"stop: {response.status_code} {response.text[:200]}")
+                time.sleep(0.05)
+
+    idle: list[float] = []
+    stops(idle, None, 20)
+    loaded: list[float] = []
+    finished = threading.Event()
+    stopper = threading.Thread(target=stops, args=(loaded, finished), daemon=True)
+    began = time.perf_counter()
+    stopper.start()
+    asyncio.run(all_clients())
+    replay_s = time.perf_counter() - began
+    finished.set()
+    stopper.join()
+    return {
+        "history_tasks": tasks,
+        "replay_clients": clients,
+        "replayed_per_client_min": min(received, default=0),
+        "replay_s": round(replay_s, 2),
+        "replay_client_s": milliseconds(replay_times),
+        "stop_idle_ms": milliseconds(idle),
+        "stop_ms": milliseconds(loaded),
+        "replay_errors": failures[:5],
     }
 
 
@@ -179,14 +265,14 @@ def main() -> None:
     parser.add_argument("--each", type=int, default=10)
     parser.add_argument("--url", help="an instructo service already running (default: start one on the twin)")
     parser.add_argument("--token")
+    parser.add_argument("--replay-clients", type=int, default=100, help="stream clients replaying the history")
+    parser.add_argument("--history", type=int, default=950, help="tasks in the history they replay")
     args = parser.parse_args()
     if args.url:
-        print(
-            json.dumps(
-                run_clients(args.url, args.token or os.environ.get("INSTRUCTO_TOKEN", ""), args.clients, args.each),
-                indent=2,
-            )
-        )
+        token = args.token or os.environ.get("INSTRUCTO_TOKEN", "")
+        report = run_clients(args.url, token, args.clients, args.each)
+        report |= stop_while_replaying(args.url, token, args.replay_clients, args.history)
+        print(json.dumps(report, indent=2))
         return
     with tempfile.TemporaryDirectory(prefix="instructo-bench-") as data_dir:
         print("starting instructo serve on the twin ...", file=sys.stderr)
@@ -202,6 +288,7 @@ def main() -> None:
                         time.sleep(0.05)
             report = {"service_start_s": round(time.perf_counter() - began, 2)}
             report |= run_clients(url, token, args.clients, args.each)
+            report |= stop_while_replaying(url, token, args.replay_clients, args.history)
         finally:
             process.terminate()
             process.wait(60)

@@ -17,6 +17,7 @@ from instructo.kg.embedded import socket_path_for
 from instructo.kg.falkordb_backend import FalkorDBBackend
 
 WRITER = Path(__file__).with_name("writer_process.py")
+USER = Path(__file__).with_name("user_process.py")
 
 
 def start_writer(
@@ -144,3 +145,89 @@ def test_server_that_cannot_start_reports_its_log(tmp_path: Path):
     blocker.write_text("")
     with pytest.raises((GraphUnavailableError, OSError)):
         EmbeddedServer(blocker).start()
+
+
+class User:
+    """A process that uses the embedded server of ``data_dir`` (tests/kg/user_process.py)."""
+
+    def __init__(self, data_dir: Path) -> None:
+        self.process = subprocess.Popen(
+            [sys.executable, str(USER), str(data_dir)],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        assert self.process.stdout is not None
+        line = self.process.stdout.readline().split()
+        assert line[:1] == ["ready"], f"{line} {self.process.stderr.read() if self.process.stderr else ''}"
+        self.owned = line[1] == "owned"
+
+    def stop(self) -> None:
+        assert self.process.stdin is not None and self.process.stdout is not None
+        self.process.stdin.write("stop\n")
+        self.process.stdin.flush()
+        assert self.process.stdout.readline().strip() == "stopped"
+        self.process.wait(30)
+
+    def kill(self) -> None:
+        self.process.send_signal(signal.SIGKILL)
+        self.process.wait(30)
+
+    def close(self) -> None:
+        if self.process.poll() is None:
+            self.kill()
+        for stream in (self.process.stdin, self.process.stdout, self.process.stderr):
+            if stream is not None:
+                stream.close()
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"  # a zombie has exited
+
+
+def test_after_a_sigkill_the_next_user_reuses_the_server_and_stops_it_when_done(tmp_path: Path):
+    first = User(tmp_path)
+    second = None
+    try:
+        assert first.owned
+        server_pid = EmbeddedServer(tmp_path).pid()
+        assert server_pid is not None
+        first.kill()  # no clean-up of any kind: the server must outlive it, for the next start
+        assert _alive(server_pid) and EmbeddedServer(tmp_path)._answers()
+        assert not EmbeddedServer(tmp_path).in_use()
+        second = User(tmp_path)
+        assert not second.owned and EmbeddedServer(tmp_path).pid() == server_pid  # reused
+        assert EmbeddedServer(tmp_path).in_use()
+        second.stop()  # the last user stops it, though it did not start it
+        _wait_until_gone(server_pid)
+        assert not socket_path_for(tmp_path).exists()
+    finally:
+        first.close()
+        if second is not None:
+            second.close()
+        EmbeddedServer(tmp_path).start().stop()  # whatever happened, leave no server behind
+
+
+def test_a_server_in_use_outlives_the_process_that_started_it(tmp_path: Path):
+    starter = User(tmp_path)
+    other = User(tmp_path)
+    try:
+        assert starter.owned and not other.owned
+        server_pid = EmbeddedServer(tmp_path).pid()
+        assert server_pid is not None
+        starter.stop()  # another process still uses it: it keeps running
+        store = GraphStore(FalkorDBBackend("still-there", unix_socket=str(socket_path_for(tmp_path))))
+        assert store.count_tasks() == 0
+        store.close()
+        assert _alive(server_pid)
+        other.stop()
+        _wait_until_gone(server_pid)
+    finally:
+        starter.close()
+        other.close()
+        EmbeddedServer(tmp_path).start().stop()

@@ -32,8 +32,13 @@ def events_until(ws: Any, done, timeout: float = 10.0) -> list[dict]:
     raise AssertionError(f"the stream did not deliver in {timeout} s: {events}")
 
 
+def tasks_in(events: list[dict]) -> list[dict]:
+    """The tasks of live ``task`` messages and of the replay's ``tasks`` pages, in order."""
+    return [t for e in events for t in ([e["task"]] if e["type"] == "task" else e.get("tasks", []))]
+
+
 def statuses(events: list[dict], seq: int) -> list[str]:
-    return [e["task"]["status"] for e in events if e["type"] == "task" and e["task"]["seq"] == seq]
+    return [t["status"] for t in tasks_in(events) if t["seq"] == seq]
 
 
 def test_every_client_sees_every_status_change_in_order(fake_service: ThreadService, api: httpx.Client):
@@ -89,3 +94,45 @@ def test_observations_are_streamed_when_they_change(fake_service: ThreadService)
         events = events_until(ws, lambda ev: any(e["type"] == "observation" for e in ev))
         observation = next(e["observation"] for e in events if e["type"] == "observation")
         assert observation["entity"] == "red" and observation["translation"] == [0.5, 0.1, 0.025]
+
+
+def test_a_cursor_that_is_not_a_number_is_refused_with_the_reason(fake_service: ThreadService):
+    from websockets.exceptions import InvalidStatus
+
+    for bad in ["abc", "nan", "inf", ""]:
+        url = fake_service.url.replace("http", "ws") + f"/api/stream?since={bad}"
+        try:
+            websockets.sync.client.connect(url, additional_headers={"Authorization": f"Bearer {fake_service.token}"})
+        except InvalidStatus as refused:
+            assert refused.response.status_code == 400
+            assert "since must be a stream cursor: a number of epoch seconds" in refused.response.body.decode()
+        else:
+            raise AssertionError(f"since={bad!r} was accepted")
+
+
+def test_many_clients_replaying_a_long_history_get_it_all_once_in_pages_read_once(
+    fake_service: ThreadService, api: httpx.Client
+):
+    from concurrent.futures import ThreadPoolExecutor
+
+    while api.get("/api/tasks", params={"n": 1}).json()[-1]["seq"] < 450:  # more than two pages
+        api.post("/api/execute", json={"text": "; ".join(["show_last_n_tasks(1)"] * 50)}).raise_for_status()
+    total = fake_service.session.store.count_tasks()
+    replayer = fake_service.app.state.service.replayer
+    reads = replayer.reads
+
+    def replay(_: int) -> list[dict]:
+        with connect(fake_service, since=0) as ws:
+            return events_until(ws, lambda ev: ev[-1]["type"] == "replayed", timeout=60)
+
+    with ThreadPoolExecutor(12) as pool:
+        replays = list(pool.map(replay, range(12)))
+    for events in replays:
+        pages = [e for e in events if e["type"] == "tasks"]
+        assert len(pages) >= 3 and all(len(p["tasks"]) <= 200 for p in pages)
+        seqs = [t["seq"] for p in pages for t in p["tasks"]]
+        assert len(seqs) == len(set(seqs)) >= total  # every task, none twice
+        updated = [t["updated"] for p in pages for t in p["tasks"]]
+        assert updated == sorted(updated)  # oldest first
+        assert events[-1]["complete"] is True and events[-1]["tasks"] == len(seqs)
+    assert replayer.reads - reads < 12 * 3  # clients asking at once share the reads

@@ -210,6 +210,17 @@ ORDER BY t.updated, t.element_id
 LIMIT $limit
 """
 
+# The same, as (element id, updated, status) only: cheap to read for a replay that has the rest cached.
+TASK_VERSIONS_CHANGED = """
+MATCH (t:Tasked)
+WHERE t.updated >= $since
+RETURN t.element_id, t.updated, t.status
+ORDER BY t.updated, t.element_id
+LIMIT $limit
+"""
+
+GET_TASKS = "MATCH (t:Tasked) WHERE t.element_id IN $ids RETURN properties(t)"
+
 COUNT_TASKS = "MATCH (t:Tasked) RETURN count(t)"
 
 # --- observations ------------------------------------------------------------------------------

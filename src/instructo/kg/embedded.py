@@ -3,8 +3,16 @@
 It listens on a unix socket in the data folder (no TCP port), keeps an
 append-only file there (``appendonly yes``), and is shared: a second process
 pointing at the same data folder reuses the running server instead of
-starting another. The process that started it stops it on ``stop()``; if that
-process is killed the server keeps running and the next start reuses it.
+starting another.
+
+Who owns it: every user holds a lease on it, and the last user to let go stops it. A lease is
+a shared ``flock`` on ``falkordb.users`` in the data folder, taken by ``start()`` and let go by
+``stop()``; the kernel lets go of it too when its process dies, even by SIGKILL. ``stop()``
+then tries for the lock exclusively: if it gets it, no other user is left, and it shuts the
+server down (``SHUTDOWN``: the append-only file is fsynced), whether or not this process started
+it. So a service killed with ``kill -9`` leaves the server running for the next start to reuse,
+and that one, or whichever user closes last, stops it. ``falkordb.lock`` serialises starting
+and stopping, so a process starting meanwhile either reuses the server or starts a new one.
 
 Durability: with ``fsync="everysec"`` (default) every acknowledged write
 survives a crash or SIGKILL of the client and of the server (redis writes the
@@ -19,12 +27,14 @@ import contextlib
 import fcntl
 import hashlib
 import os
+import signal
 import socket
 import subprocess
 import tempfile
 import threading
 import time
 from pathlib import Path
+from typing import TextIO
 
 import redis
 import redis.exceptions
@@ -53,8 +63,9 @@ class EmbeddedServer:
         self.data_dir = Path(data_dir).resolve()
         self.socket_path = socket_path_for(self.data_dir)
         self.fsync = fsync
-        self.owned = False
+        self.owned = False  # this object started the server process
         self._process: subprocess.Popen[bytes] | None = None
+        self._lease: TextIO | None = None
 
     @property
     def log_path(self) -> Path:
@@ -64,35 +75,58 @@ class EmbeddedServer:
         """Reuse the server already serving this data folder, or start one and wait until ready."""
         self.data_dir.mkdir(parents=True, exist_ok=True)
         with _locked(self.data_dir / "falkordb.lock"):
-            if self._answers():
+            if self._lease is None:
+                self._lease = open(self.users_path, "a")  # noqa: SIM115 (held until stop())
+                fcntl.flock(self._lease, fcntl.LOCK_SH)
+            try:
+                if self._answers():
+                    self._wait_until_ready(timeout)
+                    return self
+                with contextlib.suppress(FileNotFoundError):
+                    self.socket_path.unlink()  # stale: left by a server that died
+                self._process = self._spawn()
+                self.owned = True
                 self._wait_until_ready(timeout)
-                return self
-            with contextlib.suppress(FileNotFoundError):
-                self.socket_path.unlink()  # stale: left by a server that died
-            self._process = self._spawn()
-            self.owned = True
-            self._wait_until_ready(timeout)
+            except BaseException:
+                self._release()
+                raise
         return self
 
-    def stop(self, timeout: float = 10.0) -> None:
-        """Shut the server down cleanly (AOF fsynced) if this object started it.
+    @property
+    def users_path(self) -> Path:
+        """The lease file: every user of the server holds a shared lock on it."""
+        return self.data_dir / "falkordb.users"
 
-        Returns once the server stopped serving (its socket is gone); the process itself
-        takes a few more seconds to exit and is reaped in the background.
+    def stop(self, timeout: float = 10.0) -> None:
+        """Let go of this user's lease; if it was the last one, shut the server down cleanly (AOF fsynced).
+
+        Returns once the server stopped serving (its socket is gone); the process itself may
+        take a moment more to exit (a child of this process is reaped in the background).
         """
-        if not self.owned:
+        if self._lease is None:
             return
-        self.owned = False
+        with _locked(self.data_dir / "falkordb.lock"):
+            last = self._last_user()
+            if last:
+                self._shut_down(timeout)
+            self._release()
         process, self._process = self._process, None
-        if process is None:
-            return
-        process.terminate()  # SIGTERM: redis fsyncs the AOF, removes its socket, exits
-        deadline = time.monotonic() + timeout
-        while self.socket_path.exists() and process.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.01)
-        if self.socket_path.exists() and process.poll() is None:
-            process.kill()
-        threading.Thread(target=process.wait, name="falkordb-reaper", daemon=True).start()
+        self.owned = False
+        if process is not None:  # reap it whenever it exits, now or when the last user stops it
+            threading.Thread(target=process.wait, name="falkordb-reaper", daemon=True).start()
+
+    def in_use(self) -> bool:
+        """Whether any process (this one included) holds a lease on the server."""
+        try:
+            probe = open(self.users_path)  # noqa: SIM115 (closed below)
+        except FileNotFoundError:
+            return False
+        with probe:
+            try:
+                fcntl.flock(probe, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                return True
+            return False
 
     def pid(self) -> int | None:
         """The running server's process id, from its pid file."""
@@ -102,6 +136,42 @@ class EmbeddedServer:
             return None
 
     # --- internals -------------------------------------------------------------------------
+
+    def _last_user(self) -> bool:
+        """Whether no one but this object holds a lease (its own becomes exclusive, or is lost: it is leaving)."""
+        assert self._lease is not None
+        try:
+            fcntl.flock(self._lease, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return False
+        return True
+
+    def _release(self) -> None:
+        if self._lease is not None:
+            self._lease.close()  # closing the file lets go of its lock
+            self._lease = None
+
+    def _shut_down(self, timeout: float) -> None:
+        """Stop the server, whoever started it: SHUTDOWN over its socket, SIGTERM by its pid file if need be."""
+        if not self.socket_path.is_socket():
+            return
+        client = redis.Redis(unix_socket_path=str(self.socket_path), socket_timeout=timeout, retry=None)
+        try:
+            client.shutdown()  # fsyncs the append-only file (no RDB: save "")
+        except redis.exceptions.ConnectionError:
+            pass  # it went away while answering: the usual end of SHUTDOWN
+        except redis.exceptions.RedisError:
+            pid = self.pid()
+            if pid is not None:
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(pid, signal.SIGTERM)
+        finally:
+            client.close()
+        deadline = time.monotonic() + timeout
+        while self.socket_path.exists() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        if self.socket_path.exists() and self._process is not None and self._process.poll() is None:
+            self._process.kill()
 
     def _answers(self) -> bool:
         """Whether a live server listens on the socket (ready, or still loading its AOF)."""

@@ -305,6 +305,18 @@ class GraphStore:
         params = {"since": float(since), "limit": _int(limit, "limit")}
         return [_task(row[0]) for row in self._backend.query(cypher.TASKS_CHANGED, params).rows]
 
+    def task_versions_changed(self, since: float, *, limit: int = 1000) -> list[tuple[int, float | None, str]]:
+        """``tasks_changed`` as (element id, updated, status) only: which tasks, not the tasks."""
+        if isinstance(since, bool) or not isinstance(since, int | float) or not math.isfinite(since):
+            raise ValidationError(f"since must be a finite number of epoch seconds, got {since!r}")
+        params = {"since": float(since), "limit": _int(limit, "limit")}
+        return [(row[0], row[1], row[2]) for row in self._backend.query(cypher.TASK_VERSIONS_CHANGED, params).rows]
+
+    def tasks_by_id(self, element_ids: Sequence[int]) -> list[TaskRecord]:
+        """The tasks with these element ids (those that exist), in no particular order."""
+        ids = [_int(i, "task id") for i in element_ids]
+        return [_task(row[0]) for row in self._backend.query(cypher.GET_TASKS, {"ids": ids}).rows] if ids else []
+
     def update_task(
         self,
         element_id: int,

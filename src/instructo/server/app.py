@@ -52,6 +52,7 @@ def create_app(session: Session, *, token: str, poll_interval: float = 0.1, host
             yield
         finally:
             state.watcher.close()
+            state.replayer.close()
 
     app = FastAPI(
         title="instructo",

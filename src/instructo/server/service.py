@@ -65,7 +65,16 @@ def serve(
             "given with --token" if given else f"{'new, ' if created else ''}kept in {data / TOKEN_FILE} (mode 0600)"
         )
         _banner(out, session, host, bound_port, token, origin)
-        config = uvicorn.Config(app, log_level="warning", access_log=False, lifespan="on", ws_ping_interval=20)
+        # No per-message deflate: compressing every stream message would cost the event loop more
+        # than it saves on loopback or a LAN (and camera frames are JPEG already).
+        config = uvicorn.Config(
+            app,
+            log_level="warning",
+            access_log=False,
+            lifespan="on",
+            ws_ping_interval=20,
+            ws_per_message_deflate=False,
+        )
         uvicorn.Server(config).run(sockets=[listener])
     finally:
         listener.close()

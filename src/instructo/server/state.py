@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -11,6 +12,7 @@ from instructo.api.results import TaskResult
 from instructo.api.session import Session
 from instructo.kg.records import ObservationRecord, TaskRecord
 from instructo.server import schemas
+from instructo.server.replay import Replayer
 from instructo.server.watcher import GraphWatcher
 
 
@@ -19,6 +21,7 @@ class ServiceState:
     session: Session
     poll_interval: float = 0.1
     watcher: GraphWatcher = field(init=False)
+    replayer: Replayer = field(init=False)
 
     def __post_init__(self) -> None:
         self.watcher = GraphWatcher(
@@ -27,6 +30,7 @@ class ServiceState:
             observation_event=self.observation_event,
             interval=self.poll_interval,
         )
+        self.replayer = Replayer(self.session.store, lambda task: message_text(self.task_json(task)))
 
     def task_json(self, task: TaskRecord) -> dict[str, Any]:
         return schemas.task_out(task, self.session.frames_dir).model_dump(mode="json")
@@ -41,6 +45,11 @@ class ServiceState:
         """A task as JSON; a TaskResult is read again from the graph, for the whole record."""
         record = self.session.store.task(task.element_id) if isinstance(task, TaskResult) else task
         return schemas.task_out(record, self.session.frames_dir)
+
+
+def message_text(message: dict[str, Any]) -> str:
+    """JSON as the stream sends it (as ``send_json`` would)."""
+    return json.dumps(message, separators=(",", ":"), ensure_ascii=False)
 
 
 def service(request: HTTPConnection) -> ServiceState:

@@ -65,6 +65,8 @@ function connectStream() {
       if (state.cursor === null) state.cursor = event.cursor;
     } else if (event.type === "task") {
       upsertTask(event.task);
+    } else if (event.type === "tasks") {
+      for (const task of event.tasks) upsertTask(task); // the replay after a reconnect, a page at a time
     } else if (event.type === "observation") {
       updateObservation(event.observation);
     } else if (event.type === "service") {
