@@ -264,12 +264,24 @@ def refuses_bad_bodies(client: httpx.Client, path: str, properties: list[str]):
 @pytest.mark.parametrize(
     "content, content_type, status",
     [
-        (b"\xff\xfe\x00 not utf-8", "application/json", 400),
+        (
+            b"\xff\xfe\x00 not utf-8",
+            "application/json",
+            422,
+        ),  # not JSON that can be read: 422, like any body that is not a JSON object
         (b"text", "text/plain", 422),
         (b"", "application/json", 422),
         (b'{"text": "stop()"' + b" " * 70_000 + b"}", "application/json", 413),
-        (b"[" * 5000 + b"]" * 5000, "application/json", 400),
-        (b'{"text": ' + b"[" * 20_000 + b"]" * 20_000 + b"}", "application/json", 400),
+        (
+            b"[" * 5000 + b"]" * 5000,
+            "application/json",
+            422,
+        ),  # not JSON that can be read: 422, like any body that is not a JSON object
+        (
+            b'{"text": ' + b"[" * 20_000 + b"]" * 20_000 + b"}",
+            "application/json",
+            422,
+        ),  # not JSON that can be read: 422, like any body that is not a JSON object
         (b'{"text": NaN}', "application/json", 400),
     ],
 )

@@ -127,3 +127,22 @@ def test_undo_and_show_last_n_tasks(api: httpx.Client):
     assert undone["status"] == "succeeded" and undone["reason"].startswith("restored the scene to before task")
     table = api.post("/api/commands/show_last_n_tasks", json={"n": 2}).json()
     assert table["columns"][:3] == ["seq", "time", "signature"] and len(table["rows"]) == 2
+
+
+def test_a_body_that_is_not_a_json_object_gets_422_in_words(api: httpx.Client):
+    before = len(api.get("/api/tasks", params={"n": 1000}).json())
+    for content, content_type in [
+        (b"{not json", "application/json"),
+        (b"[1, 2]", "application/json"),
+        (b'"move"', "application/json"),
+        (b"\xff\xfe", "application/json"),
+        (b"obj=red", "application/x-www-form-urlencoded"),
+        (b'{"obj": "red"}', "text/plain"),
+        (b"", "application/json"),
+        (b"[" * 5000 + b"]" * 5000, "application/json"),
+    ]:
+        for path in ("/api/commands/pickup_brick", "/api/execute", "/api/translate"):
+            response = api.post(path, content=content, headers={"content-type": content_type})
+            assert response.status_code == 422, (path, content[:20], content_type, response.status_code, response.text)
+            assert response.json()["error"] == "ValidationError" and response.json()["message"]
+    assert len(api.get("/api/tasks", params={"n": 1000}).json()) == before

@@ -12,6 +12,7 @@ import httpx
 import pytest
 
 import instructo
+from instructo.kg.embedded import EmbeddedServer, socket_path_for
 from instructo.server.auth import TOKEN_FILE
 
 from .conftest import need_twin, twin_env
@@ -93,6 +94,15 @@ def test_a_killed_service_keeps_every_acknowledged_task_and_fails_the_interrupte
             assert history == [running["seq"], *(t["seq"] for t in queued)]
         with instructo.connect(service.url, service.token, cache_dir=tmp_path / "frames") as robot:
             assert robot.move_hand(translation=[0, 0, 1]).ok  # and it goes on serving
+        graph_server = EmbeddedServer(tmp_path)
+        server_pid = graph_server.pid()
+        assert server_pid is not None and graph_server._answers()  # the one the killed service started
+        service.stop()  # a clean shutdown of the service that reused it: the last user stops it
+        assert not graph_server._answers() and not socket_path_for(tmp_path).exists()
+        deadline = time.monotonic() + 10
+        while Path(f"/proc/{server_pid}").exists() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not Path(f"/proc/{server_pid}").exists(), "the embedded graph server outlived the service"
     finally:
         service.stop()
         stop_graph_server(tmp_path)
@@ -101,3 +111,18 @@ def test_a_killed_service_keeps_every_acknowledged_task_and_fails_the_interrupte
 @pytest.mark.parametrize("host", ["127.0.0.1"])
 def test_the_service_binds_loopback_by_default(twin_service: ProcessService, host: str):
     assert twin_service.url.startswith(f"http://{host}:")
+
+
+def test_stop_answers_fast_while_a_hundred_clients_replay_the_history(twin_service: ProcessService):
+    figures = load_bench().stop_while_replaying(twin_service.url, twin_service.token, clients=100, history=950)
+    assert figures["replay_errors"] == []
+    assert figures["replayed_per_client_min"] >= 950  # every client got the whole history
+    assert figures["stop_ms"]["n"] >= 3
+    assert figures["stop_ms"]["max"] < 1000, figures  # generous: the benchmark's target is p99 < 100 ms
+
+
+def test_info_shows_no_file_system_paths(twin_service: ProcessService, twin_api: httpx.Client):
+    info = twin_api.get("/api/info")
+    assert info.status_code == 200
+    assert str(twin_service.data_dir) not in info.text and "/tmp" not in info.text and ".sock" not in info.text
+    assert info.json()["graph"] == "falkordb+unix (a socket on the robot's machine), graph instructo"

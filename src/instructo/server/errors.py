@@ -77,12 +77,12 @@ def install(app: FastAPI) -> None:
     async def http_error(request: Request, exc: Exception) -> JSONResponse:
         assert isinstance(exc, HTTPException)
         message = exc.detail if isinstance(exc.detail, str) else str(exc.detail)
+        status = exc.status_code
         if message == "There was an error parsing the body":  # FastAPI's words for undecodable JSON
             message = "the request body is not JSON that can be read (not UTF-8, or nested too deeply)"
+            status = 422  # a body that is not a JSON object, like any other
         return JSONResponse(
-            {"error": _http_error_name(exc.status_code), "message": message},
-            status_code=exc.status_code,
-            headers=exc.headers,
+            {"error": _http_error_name(status), "message": message}, status_code=status, headers=exc.headers
         )
 
     async def internal_error(request: Request, exc: Exception) -> JSONResponse:

@@ -11,6 +11,7 @@ import re
 import time
 from pathlib import Path
 from typing import Annotated, Any
+from urllib.parse import parse_qs, urlparse
 
 from fastapi import APIRouter, Depends, HTTPException, Query
 from fastapi import Path as PathParam
@@ -43,7 +44,7 @@ async def info(state: Service) -> schemas.InfoOut:
     return schemas.InfoOut(
         version=instructo.__version__,
         agent=session.agent,
-        graph=session.store.location,
+        graph=public_location(session.store.location),
         robot=type(session.robot).__name__ if session.robot is not None else None,
         controller=session.controller is not None,
         meshcat_url=session.meshcat_url,
@@ -141,6 +142,15 @@ async def tree(state: Service) -> schemas.TreeOut:
         ticks=status.ticks,
         alive=status.alive,
     )
+
+
+def public_location(location: str) -> str:
+    """The graph's location without file-system paths: a unix socket's path says where the data lives."""
+    parsed = urlparse(location)
+    if parsed.scheme == "falkordb+unix":
+        graph = parse_qs(parsed.query).get("graph", ["instructo"])[0]
+        return f"falkordb+unix (a socket on the robot's machine), graph {graph}"
+    return location
 
 
 async def _task(state: ServiceState, seq: int) -> TaskRecord:
