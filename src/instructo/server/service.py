@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import contextlib
 import ipaddress
 import logging
+import signal
 import socket
 import sys
-from collections.abc import Sequence
+import threading
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -75,10 +78,36 @@ def serve(
             ws_ping_interval=20,
             ws_per_message_deflate=False,
         )
-        uvicorn.Server(config).run(sockets=[listener])
+        with _terminate_cleanly():
+            uvicorn.Server(config).run(sockets=[listener])
     finally:
         listener.close()
-        session.close()
+        session.close()  # the controller, the twin, and the graph server if this is its last user
+
+
+class _TerminatedError(Exception):
+    """SIGTERM arrived (and uvicorn has shut down): close the session, then exit."""
+
+
+@contextlib.contextmanager
+def _terminate_cleanly() -> Iterator[None]:
+    """uvicorn shuts down on SIGTERM, then raises the signal again with the handler it found; by
+    default that ends the process at once, before ``serve`` closes its session (which would leave
+    the embedded graph server running, orphaned). Here that handler raises ``_TerminatedError`` instead."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def terminated(signum: int, frame: object) -> None:
+        raise _TerminatedError
+
+    previous = signal.signal(signal.SIGTERM, terminated)
+    try:
+        yield
+    except _TerminatedError:
+        log.info("stopped by SIGTERM")
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def bind_listener(host: str, port: int) -> socket.socket:
