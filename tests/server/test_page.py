@@ -118,6 +118,7 @@ def test_the_stop_button_stops_a_running_move(page, twin_api: httpx.Client):
     page.click("#stop")
     page.wait_for_selector(STATUS.format(seq=seq, status="stopped"), timeout=10_000)
     stop = page.locator("#history tbody tr").filter(has_text="stop()").first
+    stop.locator(".pill.succeeded").wait_for(timeout=10_000)  # the stop's own task ends a moment later
     assert f"stopped task #{seq}" in stop.inner_text()
     task = twin_api.get(f"/api/tasks/{seq}").json()
     assert task["status"] == "stopped" and task["reason"].startswith("stopped by stop()")
@@ -199,3 +200,38 @@ def test_another_page_on_this_machine_cannot_frame_the_logged_in_app(page, brows
             assert framed and all(f.query_selector("#console") is None for f in framed)  # nothing of the app
         finally:
             evil.close()
+
+
+LIVE = """(() => {
+  const live = document.querySelector('#live');
+  if (live.hidden || !live.complete || !live.naturalWidth) return null;
+  const canvas = document.createElement('canvas');
+  canvas.width = 80;
+  canvas.height = 60;
+  const context = canvas.getContext('2d');
+  context.drawImage(live, 0, 0, 80, 60);
+  let sum = 0;
+  for (const value of context.getImageData(0, 0, 80, 60).data) sum = (sum * 31 + value) >>> 0;
+  return [live.dataset.seq, live.dataset.moving, sum, document.querySelector('#frame-caption').textContent];
+})()"""
+
+
+def test_the_camera_pane_shows_the_robot_moving_while_a_task_runs(page, twin_api: httpx.Client):
+    first = last_seq(twin_api) + 1
+    run(page, "; ".join(["move_hand(translation=[0, 0, 15])", "move_hand(translation=[0, 0, -15])"] * 2))
+    samples: list[tuple[float, list]] = []
+    deadline = time.monotonic() + 90
+    while time.monotonic() < deadline and page.locator(STATUS.format(seq=first + 3, status="succeeded")).count() == 0:
+        sample = page.evaluate(LIVE)
+        if sample is not None and sample[1] == "true":
+            samples.append((time.monotonic(), sample))
+        page.wait_for_timeout(50)
+    assert page.locator(STATUS.format(seq=first + 3, status="succeeded")).count() == 1
+    frames = {sample[0]: (at, sample) for at, sample in samples}  # the first time each frame was seen
+    assert len(frames) >= 4, samples
+    times = sorted(at for at, _ in frames.values())
+    assert (len(times) - 1) / (times[-1] - times[0]) >= 2.0  # the page shows >= 2 frames a second
+    assert len({sample[2] for _, sample in frames.values()}) >= 3  # and the pictures differ: it moves
+    assert all("live" in sample[3] and "move_hand" in sample[3] for _, sample in frames.values())
+    until(page, f"document.querySelector('#frame').dataset.seq === '{first + 3}'")
+    assert page.is_visible("#frame") and not page.is_visible("#live")  # at rest: the picture after the task

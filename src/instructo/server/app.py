@@ -16,7 +16,7 @@ from fastapi.staticfiles import StaticFiles
 
 import instructo
 from instructo.api.session import Session
-from instructo.server import errors, instructions, language, stream, views
+from instructo.server import errors, instructions, language, live, stream, views
 from instructo.server.auth import TokenMiddleware
 from instructo.server.idempotency import IdempotencyMiddleware
 from instructo.server.limits import BodyLimitMiddleware
@@ -48,10 +48,12 @@ def create_app(session: Session, *, token: str, poll_interval: float = 0.1, host
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         state.watcher.start(asyncio.get_running_loop())
+        state.live.start(asyncio.get_running_loop())
         try:
             yield
         finally:
             state.watcher.close()
+            state.live.close()
             state.replayer.close()
 
     app = FastAPI(
@@ -68,6 +70,7 @@ def create_app(session: Session, *, token: str, poll_interval: float = 0.1, host
     app.include_router(language.router)
     app.include_router(views.router)
     app.include_router(stream.router)
+    app.include_router(live.router)
 
     @app.get("/", include_in_schema=False)
     async def page() -> FileResponse:

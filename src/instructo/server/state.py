@@ -12,6 +12,7 @@ from instructo.api.results import TaskResult
 from instructo.api.session import Session
 from instructo.kg.records import ObservationRecord, TaskRecord
 from instructo.server import schemas
+from instructo.server.camera import LiveView
 from instructo.server.replay import Replayer
 from instructo.server.watcher import GraphWatcher
 
@@ -22,6 +23,7 @@ class ServiceState:
     poll_interval: float = 0.1
     watcher: GraphWatcher = field(init=False)
     replayer: Replayer = field(init=False)
+    live: LiveView = field(init=False)
 
     def __post_init__(self) -> None:
         self.watcher = GraphWatcher(
@@ -30,6 +32,7 @@ class ServiceState:
             observation_event=self.observation_event,
             interval=self.poll_interval,
         )
+        self.live = LiveView(self.session)
         self.replayer = Replayer(self.session.store, lambda task: message_text(self.task_json(task)))
 
     def task_json(self, task: TaskRecord) -> dict[str, Any]:

@@ -158,8 +158,43 @@ function showFrame(task) {
   img.src = task.frame_url;
   img.dataset.seq = String(task.seq);
   img.hidden = false;
+  $("#live").hidden = true; // the picture after the task replaces the live one
   $("#frame-empty").hidden = true;
   $("#frame-caption").textContent = `after #${task.seq} ${task.signature}: ${task.status}`;
+}
+
+// The live view: while a task runs the service streams the camera (a JSON header, then the JPEG).
+function connectLive() {
+  const scheme = location.protocol === "https:" ? "wss" : "ws";
+  const socket = new WebSocket(`${scheme}://${location.host}/api/live`);
+  socket.binaryType = "blob";
+  let header = null;
+  socket.onmessage = (message) => {
+    if (typeof message.data === "string") {
+      header = JSON.parse(message.data);
+      if (header.type === "unavailable") socket.onclose = null; // no camera here: do not retry
+      return;
+    }
+    if (!header || header.type !== "frame") return;
+    const frame = header;
+    header = null;
+    const live = $("#live");
+    const previous = live.dataset.url;
+    live.dataset.url = URL.createObjectURL(message.data);
+    live.src = live.dataset.url;
+    if (previous) URL.revokeObjectURL(previous);
+    live.dataset.seq = String(frame.seq);
+    live.dataset.moving = String(frame.moving);
+    if (frame.moving || $("#frame").hidden) {
+      live.hidden = false;
+      $("#frame").hidden = true;
+      $("#frame-empty").hidden = true;
+      const caption = $("#frame-caption");
+      const badge = Object.assign(document.createElement("span"), { className: "live-badge", textContent: "● live " });
+      caption.replaceChildren(badge, document.createTextNode(frame.task ? `${frame.task}, robot time ${frame.robot_time.toFixed(1)} s` : "the scene now"));
+    }
+  };
+  socket.onclose = () => setTimeout(connectLive, 2000);
 }
 
 // --- the console -------------------------------------------------------------------------------
@@ -540,6 +575,7 @@ async function start() {
   loadScene();
   loadTree();
   connectStream();
+  connectLive();
 }
 
 start();
