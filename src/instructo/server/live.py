@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-from typing import Annotated, Any
+from typing import Annotated
 
 from fastapi import APIRouter, Depends, WebSocket, WebSocketDisconnect
 
@@ -60,6 +60,6 @@ async def live(websocket: WebSocket, state: Annotated[ServiceState, Depends(serv
 
 async def _until_closed(websocket: WebSocket) -> None:
     while True:
-        message: dict[str, Any] = await websocket.receive()
+        message = await websocket.receive()
         if message["type"] == "websocket.disconnect":
             return

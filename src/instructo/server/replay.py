@@ -98,8 +98,8 @@ class Replayer:
         missing = [key[0] for key, text in texts.items() if text is None]
         for task in self.store.tasks_by_id(missing):
             # cached under the version read; sent for the version listed (it changed meanwhile: the newer)
-            text = self._remember((task.element_id, (task.updated, task.status.value)), self.task_text(task))
-            texts[(task.element_id, listed[task.element_id])] = text
+            made = self._remember((task.element_id, (task.updated, task.status.value)), self.task_text(task))
+            texts[(task.element_id, listed[task.element_id])] = made
         page = [(key, text) for key in fresh if (text := texts.get(key)) is not None]  # a task removed meanwhile: none
         last_updated = rows[-1][1] if rows else None
         last = len(rows) < self.page_size or last_updated is None or last_updated <= since

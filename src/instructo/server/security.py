@@ -64,7 +64,8 @@ class HostRule:
 
     @classmethod
     def for_binding(cls, bind_host: str, allow: Iterable[str] = ()) -> HostRule:
-        names, exact = set(LOOPBACK_NAMES), set()
+        names: set[str] = set(LOOPBACK_NAMES)
+        exact: set[str] = set()
         for given in allow:
             name = check_host_name(given)
             (exact if _split(name)[1] is not None else names).add(name)
