@@ -28,6 +28,7 @@ from instructo.errors import (
     TaskFailedError,
     ValidationError,
 )
+from instructo.server.logs import printable
 
 log = logging.getLogger("instructo.server")
 
@@ -66,7 +67,7 @@ def install(app: FastAPI) -> None:
         assert isinstance(exc, InstructoError)
         status = status_for(exc)
         if status >= 500:
-            log.warning("%s %s failed: %s", request.method, request.url.path, exc)
+            log.warning("%s %s failed: %s", request.method, printable(request.url.path), exc)
         extra = {"queued": exc.queued} if isinstance(exc, RefusedError) else {}
         return error_response(status, type(exc).__name__, str(exc), **extra)
 
@@ -86,7 +87,7 @@ def install(app: FastAPI) -> None:
         )
 
     async def internal_error(request: Request, exc: Exception) -> JSONResponse:
-        log.error("%s %s crashed", request.method, request.url.path, exc_info=exc)
+        log.error("%s %s crashed", request.method, printable(request.url.path), exc_info=exc)
         return error_response(
             500, "InternalError", f"the service failed unexpectedly ({type(exc).__name__}); see its log"
         )
