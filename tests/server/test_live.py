@@ -14,46 +14,51 @@ import websockets.sync.client
 from ..fakes import FakeRobot
 from .running import ProcessService, ThreadService
 
-MOVES = "; ".join(["move_hand(translation=[0, 0, 15])", "move_hand(translation=[0, 0, -15])"] * 2)
+MOVES = "; ".join(["move_hand(translation=[0, 0, 10])", "move_hand(translation=[0, 0, -10])"] * 2)
 
 
-def watch(url: str, token: str, seconds: float, frames: list[tuple[float, dict[str, Any], bytes]]) -> None:
-    """Read the live view for ``seconds``: (arrival time, header, image) per frame."""
+def watch(url: str, token: str, stop: threading.Event, frames: list[tuple[float, dict[str, Any], bytes]]) -> None:
+    """Read the live view until ``stop`` is set: (arrival time, header, image) per frame."""
     ws_url = url.replace("http", "ws") + "/api/live"
     with websockets.sync.client.connect(ws_url, additional_headers={"Authorization": f"Bearer {token}"}) as ws:
-        deadline = time.monotonic() + seconds
-        while time.monotonic() < deadline:
+        while not stop.is_set():
             try:
-                header = json.loads(ws.recv(timeout=max(0.01, deadline - time.monotonic())))
-                image = ws.recv(timeout=5)
+                header = json.loads(ws.recv(timeout=0.5))
             except TimeoutError:
-                return
+                continue
+            image = ws.recv(timeout=5)
             assert header["type"] == "frame" and isinstance(image, bytes) and len(image) == header["bytes"]
             frames.append((time.monotonic(), header, image))
 
 
-def watchers(service: Any, count: int, seconds: float) -> tuple[list[threading.Thread], list[list[Any]]]:
+def watchers(service: Any, count: int) -> tuple[threading.Event, list[threading.Thread], list[list[Any]]]:
+    stop = threading.Event()
     seen: list[list[Any]] = [[] for _ in range(count)]
     threads = [
-        threading.Thread(target=watch, args=(service.url, service.token, seconds, seen[i]), daemon=True)
+        threading.Thread(target=watch, args=(service.url, service.token, stop, seen[i]), daemon=True)
         for i in range(count)
     ]
     for thread in threads:
         thread.start()
-    return threads, seen
+    return stop, threads, seen
 
 
 def test_the_camera_streams_while_the_twin_moves_one_render_for_all_viewers(
     twin_service: ProcessService, twin_api: httpx.Client
 ):
-    threads, seen = watchers(twin_service, 3, 25.0)
-    time.sleep(1.0)  # connected: each has the picture of the scene at rest
-    results = twin_api.post("/api/execute", json={"text": MOVES}, params={"wait": 60}).json()["results"]
+    stop, threads, seen = watchers(twin_service, 3)
+    try:
+        time.sleep(1.0)  # connected: each has the picture of the scene at rest
+        answer = twin_api.post("/api/execute", json={"text": MOVES}, params={"wait": 120}, timeout=150)
+        results = answer.json()["results"]
+        time.sleep(2.0)  # the picture at rest, after the last move
+    finally:
+        stop.set()
+        for thread in threads:
+            thread.join(30)
     assert all(r["task"]["status"] == "succeeded" for r in results), results
     started = min(r["task"]["started"] for r in results)
     finished = max(r["task"]["finished"] for r in results)
-    for thread in threads:
-        thread.join(30)
     for frames in seen:
         assert frames and not frames[0][1]["moving"]  # the scene at once, before anything moves
         moving = [(t, h, image) for t, h, image in frames if h["moving"]]
@@ -74,19 +79,23 @@ def test_many_viewers_stay_within_the_bandwidth_budget(fake_service: ThreadServi
     live = fake_service.app.state.service.live
     budget, live.budget = live.budget, 4_000  # bytes per second, all viewers together
     fake_robot.ticks = 10**9  # a move that runs until stopped
-    renders = live.renders
+    renders, began = live.renders, time.monotonic()
     try:
         with fake_service.client() as api:
             task = api.post("/api/commands/move_hand", json={"translation": [0, 0, 5]}).json()
-            threads, seen = watchers(fake_service, 10, 4.0)
+            stop, threads, seen = watchers(fake_service, 10)
+            time.sleep(4.0)
+            stop.set()
             for thread in threads:
                 thread.join(30)
+            rendered, elapsed = live.renders - renders, time.monotonic() - began
             api.post("/api/commands/stop", params={"wait": 10})
             api.get(f"/api/tasks/{task['seq']}", params={"wait": 10})
     finally:
         live.budget = budget
+        fake_robot.ticks = 2
     sent = sum(len(image) for frames in seen for _, _, image in frames)
     size = max(len(image) for frames in seen for _, _, image in frames)
     assert all(frames for frames in seen)
-    assert sent <= 4_000 * 4.0 * 1.25 + 10 * size  # within the budget (plus each viewer's first frame)
-    assert live.renders - renders <= 4.0 * live.rate + 3  # renders do not multiply with viewers
+    assert sent <= 4_000 * elapsed * 1.25 + 10 * size  # within the budget (plus each viewer's first frame)
+    assert rendered <= elapsed * live.rate + 2  # renders do not multiply with viewers

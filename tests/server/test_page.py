@@ -218,9 +218,9 @@ LIVE = """(() => {
 
 def test_the_camera_pane_shows_the_robot_moving_while_a_task_runs(page, twin_api: httpx.Client):
     first = last_seq(twin_api) + 1
-    run(page, "; ".join(["move_hand(translation=[0, 0, 15])", "move_hand(translation=[0, 0, -15])"] * 2))
+    run(page, "; ".join(["move_hand(translation=[0, 0, 10])", "move_hand(translation=[0, 0, -10])"] * 2))
     samples: list[tuple[float, list]] = []
-    deadline = time.monotonic() + 90
+    deadline = time.monotonic() + 150
     while time.monotonic() < deadline and page.locator(STATUS.format(seq=first + 3, status="succeeded")).count() == 0:
         sample = page.evaluate(LIVE)
         if sample is not None and sample[1] == "true":

@@ -34,7 +34,9 @@ def events_until(ws: Any, done, timeout: float = 10.0) -> list[dict]:
 
 def tasks_in(events: list[dict]) -> list[dict]:
     """The tasks of live ``task`` messages and of the replay's ``tasks`` pages, in order."""
-    return [t for e in events for t in ([e["task"]] if e["type"] == "task" else e.get("tasks", []))]
+    return [
+        t for e in events for t in ([e["task"]] if e["type"] == "task" else e["tasks"] if e["type"] == "tasks" else [])
+    ]
 
 
 def statuses(events: list[dict], seq: int) -> list[str]:

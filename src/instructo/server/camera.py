@@ -137,8 +137,13 @@ class LiveView:
             except Exception as exc:  # a failed render must not end the live view
                 log.warning("live view: no camera frame: %r", exc)
                 moving = False
-            pause = 1.0 / self.rate if moving or wanted else 0.1  # idle: look for a task 10 times a second
-            self._wake.wait(max(0.0, pause - (time.monotonic() - began)))
+            spent = time.monotonic() - began
+            if moving or wanted:
+                # A frame waits for the twin's thread (between simulation steps), then renders in
+                # 10-50 ms; never back to back, so the simulation always gets the thread too.
+                self._wake.wait(max(1.0 / self.rate - spent, 0.05))
+            else:
+                self._wake.wait(max(0.0, 0.1 - spent))  # idle: look for a task 10 times a second
 
     def _render(self, moving: bool, task: str | None) -> None:
         from PIL import Image
