@@ -185,6 +185,7 @@ function connectLive() {
     if (previous) URL.revokeObjectURL(previous);
     live.dataset.seq = String(frame.seq);
     live.dataset.moving = String(frame.moving);
+    live.dataset.received = String(Number(live.dataset.received || 0) + 1);
     if (frame.moving || $("#frame").hidden) {
       live.hidden = false;
       $("#frame").hidden = true;
