@@ -141,7 +141,7 @@ class LiveView:
             if moving or wanted:
                 # A frame waits for the twin's thread (between simulation steps), then renders in
                 # 10-50 ms; never back to back, so the simulation always gets the thread too.
-                self._wake.wait(max(1.0 / self.rate - spent, 0.05))
+                self._stop.wait(max(1.0 / self.rate - spent, 0.05))  # a viewer joining waits its turn
             else:
                 self._wake.wait(max(0.0, 0.1 - spent))  # idle: look for a task 10 times a second
 

@@ -186,7 +186,8 @@ function connectLive() {
     live.dataset.seq = String(frame.seq);
     live.dataset.moving = String(frame.moving);
     live.dataset.received = String(Number(live.dataset.received || 0) + 1);
-    if (frame.moving || $("#frame").hidden) {
+    const running = [...state.tasks.values()].some((t) => t.status === "running");
+    if ((frame.moving && running) || $("#frame").hidden) { // a late frame of a task that ended: not over its picture
       live.hidden = false;
       $("#frame").hidden = true;
       $("#frame-empty").hidden = true;
