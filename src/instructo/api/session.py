@@ -107,6 +107,17 @@ class Session:
         bound = spec.complete(spec.bind((), arguments or {}))
         return self._run(spec, bound, wait=wait, strict=strict, request_id=request_id, session_id=session_id)
 
+    def check(self, name: str, arguments: Mapping[str, Any] | None = None) -> None:
+        """Validate one command as ``submit`` would, writing nothing: raises ValidationError with the
+        reason, or returns (what the service uses to refuse a text before queueing any of it).
+
+        save_last_n_tasks checks its name here; whether the history holds n tasks, when it runs.
+        A local session's (the graph is here)."""
+        spec = command(name)
+        if arguments is not None and not isinstance(arguments, Mapping):
+            raise ValidationError(f"the arguments of {name} must be a mapping by name, got {type(arguments).__name__}")
+        self.local.check(spec, spec.complete(spec.bind((), arguments or {})))
+
     def execute(self, text: str, *, wait: bool = True, strict: bool = False) -> list[Any]:
         """Run instructions given as text (parsed, never executed as Python); one result per call.
 

@@ -41,6 +41,7 @@ INDEXES = (
     ("Tasked", "updated"),
     ("Tasked", "frame"),
     ("Observed", "element_id"),
+    ("RequestKey", "key"),
 )
 
 # 'element' numbers every node; 'task' numbers Tasked events densely (1, 2, 3, ...) so that the
@@ -166,6 +167,13 @@ FOREACH (o IN objs | CREATE (t)-[:ACTS_ON {role: $roles[o.name]}]->(o))
 RETURN t.element_id, t.seq, t.kind
 """
 
+# An idempotency key bound to the first request it came with (the service's, scoped per client).
+CLAIM_REQUEST_KEY = """
+MERGE (r:RequestKey {key: $key})
+ON CREATE SET r.fingerprint = $fingerprint, r.request = $request, r.created = $now
+RETURN r.fingerprint, r.request
+"""
+
 GET_TASK = "MATCH (t:Tasked {element_id: $id}) RETURN properties(t)"
 
 GET_TASK_BY_SEQ = "MATCH (t:Tasked {seq: $seq}) RETURN properties(t)"
@@ -227,6 +235,17 @@ RETURN properties(t)
 ORDER BY t.updated, t.element_id
 LIMIT $limit
 """
+
+# The same, as (element id, updated, status) only: cheap to read for a replay that has the rest cached.
+TASK_VERSIONS_CHANGED = """
+MATCH (t:Tasked)
+WHERE t.updated >= $since
+RETURN t.element_id, t.updated, t.status
+ORDER BY t.updated, t.element_id
+LIMIT $limit
+"""
+
+GET_TASKS = "MATCH (t:Tasked) WHERE t.element_id IN $ids RETURN properties(t)"
 
 COUNT_TASKS = "MATCH (t:Tasked) RETURN count(t)"
 

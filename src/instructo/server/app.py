@@ -16,9 +16,12 @@ from fastapi.staticfiles import StaticFiles
 
 import instructo
 from instructo.api.session import Session
-from instructo.server import errors, instructions, language, stream, views
+from instructo.server import errors, instructions, language, live, stream, views
 from instructo.server.auth import TokenMiddleware
+from instructo.server.idempotency import IdempotencyMiddleware
 from instructo.server.limits import BodyLimitMiddleware
+from instructo.server.logs import RefusalLimiter
+from instructo.server.security import HostRule, SecurityMiddleware
 from instructo.server.state import ServiceState
 
 STATIC = Path(__file__).parent / "static"
@@ -35,17 +38,23 @@ streams task changes and observations.
 """
 
 
-def create_app(session: Session, *, token: str, poll_interval: float = 0.1) -> FastAPI:
-    """The service for ``session``: its API, stream and page, behind ``token``."""
+def create_app(session: Session, *, token: str, poll_interval: float = 0.1, hosts: HostRule | None = None) -> FastAPI:
+    """The service for ``session``: its API, stream and page, behind ``token``.
+
+    ``hosts``: the Host names it answers (default: those of a service bound to loopback)."""
     state = ServiceState(session, poll_interval)
+    limiter = RefusalLimiter()
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         state.watcher.start(asyncio.get_running_loop())
+        state.live.start(asyncio.get_running_loop())
         try:
             yield
         finally:
             state.watcher.close()
+            state.live.close()
+            state.replayer.close()
 
     app = FastAPI(
         title="instructo",
@@ -62,12 +71,16 @@ def create_app(session: Session, *, token: str, poll_interval: float = 0.1) -> F
     app.include_router(language.router)
     app.include_router(views.router)
     app.include_router(stream.router)
+    app.include_router(live.router)
 
     @app.get("/", include_in_schema=False)
     async def page() -> FileResponse:
         return FileResponse(STATIC / "index.html", headers={"Cache-Control": "no-cache"})
 
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
+    # The last added runs first: Host and headers, the token, the body's size, the idempotency key.
+    app.add_middleware(IdempotencyMiddleware, token=token, store=lambda: session.local.store)
     app.add_middleware(BodyLimitMiddleware)
-    app.add_middleware(TokenMiddleware, token=token)  # added last: it runs first
+    app.add_middleware(TokenMiddleware, token=token, limiter=limiter)
+    app.add_middleware(SecurityMiddleware, rule=hosts or HostRule.for_binding("127.0.0.1"), limiter=limiter)
     return app

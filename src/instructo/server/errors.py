@@ -28,6 +28,7 @@ from instructo.errors import (
     TaskFailedError,
     ValidationError,
 )
+from instructo.server.logs import printable
 
 log = logging.getLogger("instructo.server")
 
@@ -66,7 +67,7 @@ def install(app: FastAPI) -> None:
         assert isinstance(exc, InstructoError)
         status = status_for(exc)
         if status >= 500:
-            log.warning("%s %s failed: %s", request.method, request.url.path, exc)
+            log.warning("%s %s failed: %s", request.method, printable(request.url.path), exc)
         extra = {"queued": exc.queued} if isinstance(exc, RefusedError) else {}
         return error_response(status, type(exc).__name__, str(exc), **extra)
 
@@ -77,16 +78,16 @@ def install(app: FastAPI) -> None:
     async def http_error(request: Request, exc: Exception) -> JSONResponse:
         assert isinstance(exc, HTTPException)
         message = exc.detail if isinstance(exc.detail, str) else str(exc.detail)
+        status = exc.status_code
         if message == "There was an error parsing the body":  # FastAPI's words for undecodable JSON
             message = "the request body is not JSON that can be read (not UTF-8, or nested too deeply)"
+            status = 422  # a body that is not a JSON object, like any other
         return JSONResponse(
-            {"error": _http_error_name(exc.status_code), "message": message},
-            status_code=exc.status_code,
-            headers=exc.headers,
+            {"error": _http_error_name(status), "message": message}, status_code=status, headers=exc.headers
         )
 
     async def internal_error(request: Request, exc: Exception) -> JSONResponse:
-        log.error("%s %s crashed", request.method, request.url.path, exc_info=exc)
+        log.error("%s %s crashed", request.method, printable(request.url.path), exc_info=exc)
         return error_response(
             500, "InternalError", f"the service failed unexpectedly ({type(exc).__name__}); see its log"
         )

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -12,6 +13,8 @@ from instructo.api.results import TaskResult
 from instructo.api.session import Session
 from instructo.kg.records import ObservationRecord, TaskRecord
 from instructo.server import schemas
+from instructo.server.camera import LiveView
+from instructo.server.replay import Replayer
 from instructo.server.watcher import GraphWatcher
 
 
@@ -21,6 +24,8 @@ class ServiceState:
     poll_interval: float = 0.1
     local: LocalBackend = field(init=False)
     watcher: GraphWatcher = field(init=False)
+    replayer: Replayer = field(init=False)
+    live: LiveView = field(init=False)
 
     def __post_init__(self) -> None:
         self.local = self.session.local  # the service serves the robot and graph of a local session
@@ -30,6 +35,8 @@ class ServiceState:
             observation_event=self.observation_event,
             interval=self.poll_interval,
         )
+        self.live = LiveView(self.session)
+        self.replayer = Replayer(self.session.local.store, lambda task: message_text(self.task_json(task)))
 
     def task_json(self, task: TaskRecord) -> dict[str, Any]:
         return schemas.task_out(task, self.local.frames_dir).model_dump(mode="json")
@@ -44,6 +51,11 @@ class ServiceState:
         """A task as JSON; a TaskResult is read again from the graph, for the whole record."""
         record = self.local.store.task(task.element_id) if isinstance(task, TaskResult) else task
         return schemas.task_out(record, self.local.frames_dir)
+
+
+def message_text(message: dict[str, Any]) -> str:
+    """JSON as the stream sends it (as ``send_json`` would)."""
+    return json.dumps(message, separators=(",", ":"), ensure_ascii=False)
 
 
 def service(request: HTTPConnection) -> ServiceState:

@@ -10,6 +10,7 @@ import re
 import time
 from pathlib import Path
 from typing import Annotated, Any
+from urllib.parse import parse_qs, urlparse
 
 from fastapi import APIRouter, Depends, HTTPException, Query
 from fastapi import Path as PathParam
@@ -43,7 +44,7 @@ async def info(state: Service) -> schemas.InfoOut:
     return schemas.InfoOut(
         version=instructo.__version__,
         agent=session.agent,
-        graph=state.local.location,
+        graph=public_location(state.local.location),
         robot=type(state.local.robot).__name__ if state.local.robot is not None else None,
         controller=state.local.controller is not None,
         meshcat_url=session.meshcat_url,
@@ -144,6 +145,15 @@ async def tree(state: Service) -> schemas.TreeOut:
         ticks=status.ticks,
         alive=status.alive,
     )
+
+
+def public_location(location: str) -> str:
+    """The graph's location without file-system paths: a unix socket's path says where the data lives."""
+    parsed = urlparse(location)
+    if parsed.scheme == "falkordb+unix":
+        graph = parse_qs(parsed.query).get("graph", ["instructo"])[0]
+        return f"falkordb+unix (a socket on the robot's machine), graph {graph}"
+    return location
 
 
 async def _task(state: ServiceState, seq: int) -> TaskRecord:
