@@ -27,6 +27,8 @@ def live(tmp_path_factory: pytest.TempPathFactory) -> Iterator[ThreadService]:
         Session(data_dir=tmp_path_factory.mktemp("contract"), robot=FakeRobot(objects, ticks=1), echo=False) as s,
         ThreadService(s) as service,
     ):
+        with service.client() as client:  # the sentence model loads on the first sentence: not inside a timed check
+            assert client.post("/api/translate", json={"text": "stop"}).status_code == 200
         yield service
 
 

@@ -3,8 +3,12 @@ type an instruction, see it run, see the frame change and the history grow, stop
 
 from __future__ import annotations
 
+import http.server
 import shutil
+import threading
+import time
 from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import httpx
@@ -52,12 +56,24 @@ def page(browser, twin_service: ProcessService):
     page = browser.new_page()
     errors: list[str] = []
     page.on("pageerror", lambda error: errors.append(str(error)))
+    # The page lives within its own Content-Security-Policy: the browser refuses nothing of it.
+    page.on("console", lambda m: errors.append(m.text) if "Content Security Policy" in m.text else None)
     page.goto(f"{twin_service.url}/?token={twin_service.token}")
     page.wait_for_selector("#skills li[data-name='pickup_brick']")
     page.wait_for_selector("#conn[data-state='live']")
     yield page
     page.close()
     assert errors == [], errors
+
+
+def until(page, expression: str, timeout: float = 30.0) -> None:
+    """Wait until a JavaScript expression is true in the page. (Not ``wait_for_function``: it compiles
+    its predicate with eval inside the page, which the page's Content-Security-Policy refuses.)"""
+    deadline = time.monotonic() + timeout
+    while not page.evaluate(expression):
+        if time.monotonic() > deadline:
+            raise AssertionError(f"not true within {timeout} s: {expression}")
+        page.wait_for_timeout(50)
 
 
 def last_seq(client: httpx.Client) -> int:
@@ -78,14 +94,12 @@ def test_type_an_instruction_see_it_run_the_frame_change_and_the_history_grow(
     first = last_seq(twin_api) + 1
     run(page, "move_hand(translation=[0, 0, 5])")
     page.wait_for_selector(STATUS.format(seq=first, status="succeeded"), timeout=60_000)
-    page.wait_for_function(f"document.querySelector('#frame').dataset.seq === '{first}'")
+    until(page, f"document.querySelector('#frame').dataset.seq === '{first}'")
     first_src = page.get_attribute("#frame", "src")
     run(page, "move_hand(translation=[0, 0, -5])")
     page.wait_for_selector(STATUS.format(seq=first + 1, status="succeeded"), timeout=60_000)
-    page.wait_for_function(f"document.querySelector('#frame').dataset.seq === '{first + 1}'")
-    page.wait_for_function(
-        "document.querySelector('#frame').complete && document.querySelector('#frame').naturalWidth > 0"
-    )
+    until(page, f"document.querySelector('#frame').dataset.seq === '{first + 1}'")
+    until(page, "document.querySelector('#frame').complete && document.querySelector('#frame').naturalWidth > 0")
     second_src = page.get_attribute("#frame", "src")
     assert first_src != second_src
     assert twin_api.get(first_src).content != twin_api.get(second_src).content  # the picture itself changed
@@ -104,6 +118,7 @@ def test_the_stop_button_stops_a_running_move(page, twin_api: httpx.Client):
     page.click("#stop")
     page.wait_for_selector(STATUS.format(seq=seq, status="stopped"), timeout=10_000)
     stop = page.locator("#history tbody tr").filter(has_text="stop()").first
+    stop.locator(".pill.succeeded").wait_for(timeout=10_000)  # the stop's own task ends a moment later
     assert f"stopped task #{seq}" in stop.inner_text()
     task = twin_api.get(f"/api/tasks/{seq}").json()
     assert task["status"] == "stopped" and task["reason"].startswith("stopped by stop()")
@@ -116,7 +131,7 @@ def test_errors_show_in_words_and_the_console_remembers(page):
     page.wait_for_selector("#error:not([hidden])")
     assert "import statements are not instructions; allowed: pickup_brick(obj, offset)" in page.inner_text("#error")
     run(page, "pickup_brick('pink')")
-    page.wait_for_function("document.querySelector('#error-text').textContent.includes(\"unknown object 'pink'\")")
+    until(page, "document.querySelector('#error-text').textContent.includes(\"unknown object 'pink'\")")
     page.press("#input", "ArrowUp")
     assert page.input_value("#input") == "pickup_brick('pink')"
     page.press("#input", "ArrowUp")
@@ -136,7 +151,7 @@ def test_plain_english_in_the_console_shows_the_calls_then_runs_them(page, twin_
     assert "means: move_hand(translation=[0, 0, 3])" in log
     assert twin_api.get(f"/api/tasks/{seq}").json()["signature"] == "move_hand(translation=[0, 0, 3])"
     run(page, "pick up the pink brick")  # nothing such: no call, words in the page, nothing queued
-    page.wait_for_function("document.querySelector('#log').innerText.includes('not understood')")
+    until(page, "document.querySelector('#log').innerText.includes('not understood')")
     assert last_seq(twin_api) == seq
 
 
@@ -145,18 +160,102 @@ def test_the_console_takes_locate_grasp_release_and_forget_skill(page, twin_api:
     seq = last_seq(twin_api) + 1
     run(page, "locate('red')")
     page.wait_for_selector(STATUS.format(seq=seq, status="succeeded"), timeout=60_000)
-    page.wait_for_function("document.querySelector('#log').innerText.includes('red at 55.0, 20.0, 2.5 cm')")
+    until(page, "document.querySelector('#log').innerText.includes('red at 55.0, 20.0, 2.5 cm')")
     assert "key point 55.0, 20.0, 5.0 cm" in page.inner_text("#log")
     assert twin_api.get(f"/api/tasks/{seq}").json()["value"]["key_point"][2] > 0.049
     run(page, "release()")  # nothing held: done at once
     page.wait_for_selector(STATUS.format(seq=seq + 1, status="succeeded"), timeout=60_000)
     run(page, "save_last_n_tasks('blue', 1)")
-    page.wait_for_function(
-        "document.querySelector('#error-text').textContent.includes(\"a skill may not be named 'blue'\")"
-    )
+    until(page, "document.querySelector('#error-text').textContent.includes(\"a skill may not be named 'blue'\")")
     run(page, "save_last_n_tasks('PageRelease', 1)")
     page.wait_for_selector("#skills li[data-name='PageRelease']", timeout=10_000)
     run(page, "forget_skill('PageRelease')")
     page.wait_for_selector("#skills li[data-name='PageRelease']", state="detached", timeout=10_000)
     run(page, "forget_skill('pickup_brick')")
-    page.wait_for_function("document.querySelector('#error-text').textContent.includes('cannot be removed')")
+    until(page, "document.querySelector('#error-text').textContent.includes('cannot be removed')")
+
+
+@contextmanager
+def another_site(html: str) -> Iterator[str]:
+    """A page served from another port of 127.0.0.1, as any local program or dev server could."""
+
+    class Handler(http.server.BaseHTTPRequestHandler):
+        def do_GET(self) -> None:
+            body = html.encode()
+            self.send_response(200)
+            self.send_header("Content-Type", "text/html")
+            self.send_header("Content-Length", str(len(body)))
+            self.end_headers()
+            self.wfile.write(body)
+
+        def log_message(self, *args: object) -> None:
+            pass
+
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    try:
+        yield f"http://127.0.0.1:{server.server_address[1]}/"
+    finally:
+        server.shutdown()
+        server.server_close()
+        thread.join(5)
+
+
+def test_another_page_on_this_machine_cannot_frame_the_logged_in_app(page, browser, twin_service: ProcessService):
+    assert page.locator("#console").count() == 1  # logged in: the browser holds the page's cookie
+    html = f'<!doctype html><title>elsewhere</title><iframe id="app" src="{twin_service.url}/"></iframe>'
+    with another_site(html) as url:
+        evil = browser.new_page()
+        messages: list[str] = []
+        evil.on("console", lambda m: messages.append(m.text))
+        try:
+            evil.goto(url)
+            until(evil, "document.querySelector('#app') !== null")
+            deadline = time.monotonic() + 10
+            while time.monotonic() < deadline and not any("frame-ancestors" in m for m in messages):
+                evil.wait_for_timeout(100)
+            assert any("frame-ancestors 'none'" in m for m in messages), messages
+            framed = [f for f in evil.frames if f is not evil.main_frame]
+            assert framed and all(f.query_selector("#console") is None for f in framed)  # nothing of the app
+        finally:
+            evil.close()
+
+
+LIVE = """(() => {
+  const live = document.querySelector('#live');
+  if (live.hidden || !live.complete || !live.naturalWidth) return null;
+  const canvas = document.createElement('canvas');
+  canvas.width = 80;
+  canvas.height = 60;
+  const context = canvas.getContext('2d');
+  context.drawImage(live, 0, 0, 80, 60);
+  let sum = 0;
+  for (const value of context.getImageData(0, 0, 80, 60).data) sum = (sum * 31 + value) >>> 0;
+  return [live.dataset.seq, live.dataset.moving, sum, document.querySelector('#frame-caption').textContent,
+          Number(live.dataset.received)];
+})()"""
+
+
+def test_the_camera_pane_shows_the_robot_moving_while_a_task_runs(page, twin_api: httpx.Client):
+    first = last_seq(twin_api) + 1
+    run(page, "; ".join(["move_hand(translation=[0, 0, 10])", "move_hand(translation=[0, 0, -10])"] * 2))
+    samples: list[tuple[float, list]] = []
+    deadline = time.monotonic() + 150
+    while time.monotonic() < deadline and page.locator(STATUS.format(seq=first + 3, status="succeeded")).count() == 0:
+        sample = page.evaluate(LIVE)
+        if sample is not None and sample[1] == "true":
+            samples.append((time.monotonic(), sample))
+        page.wait_for_timeout(50)
+    assert page.locator(STATUS.format(seq=first + 3, status="succeeded")).count() == 1
+    frames = {sample[0]: (at, sample) for at, sample in samples}  # the first time each frame was seen
+    assert len(frames) >= 4, samples
+    (began, first_sample), (ended, last_sample) = samples[0], samples[-1]
+    rate = (last_sample[4] - first_sample[4]) / (ended - began)  # frames the page received and showed
+    # The service aims at 4 a second (>= 2 asserted over its WebSocket: test_live.py); the page, with a
+    # browser rendering them on the same 2 cores, gets fewer on a busy machine: 1.5 a second at least.
+    assert rate >= 1.5, f"{rate:.1f} frames a second"
+    assert len({sample[2] for _, sample in frames.values()}) >= 3  # and the pictures differ: it moves
+    assert all("live" in sample[3] and "move_hand" in sample[3] for _, sample in frames.values())
+    until(page, f"document.querySelector('#frame').dataset.seq === '{first + 3}'")
+    assert page.is_visible("#frame") and not page.is_visible("#live")  # at rest: the picture after the task

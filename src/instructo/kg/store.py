@@ -278,6 +278,18 @@ class GraphStore:
         rows = self._backend.query(cypher.FIND_TASK_BY_REQUEST, {"request_id": _name(request_id, "request id")}).rows
         return _task(rows[0][0]) if rows else None
 
+    def claim_request_key(self, key: str, fingerprint: str, request: str) -> tuple[str, str]:
+        """Bind ``key`` to ``fingerprint`` (and a description, ``request``) unless it is bound already;
+        the (fingerprint, request) it is bound to, atomically (one write: two claims cannot both win)."""
+        params = {
+            "key": _name(key, "request key"),
+            "fingerprint": _name(fingerprint, "fingerprint"),
+            "request": _text(request, "request"),
+            "now": time.time(),
+        }
+        (bound, described), *_ = self._backend.query(cypher.CLAIM_REQUEST_KEY, params).rows
+        return str(bound), str(described)
+
     def task_by_seq(self, seq: int) -> TaskRecord:
         rows = self._backend.query(cypher.GET_TASK_BY_SEQ, {"seq": _int(seq, "task number")}).rows
         if not rows:
@@ -310,6 +322,18 @@ class GraphStore:
             raise ValidationError(f"since must be a finite number of epoch seconds, got {since!r}")
         params = {"since": float(since), "limit": _int(limit, "limit")}
         return [_task(row[0]) for row in self._backend.query(cypher.TASKS_CHANGED, params).rows]
+
+    def task_versions_changed(self, since: float, *, limit: int = 1000) -> list[tuple[int, float | None, str]]:
+        """``tasks_changed`` as (element id, updated, status) only: which tasks, not the tasks."""
+        if isinstance(since, bool) or not isinstance(since, int | float) or not math.isfinite(since):
+            raise ValidationError(f"since must be a finite number of epoch seconds, got {since!r}")
+        params = {"since": float(since), "limit": _int(limit, "limit")}
+        return [(row[0], row[1], row[2]) for row in self._backend.query(cypher.TASK_VERSIONS_CHANGED, params).rows]
+
+    def tasks_by_id(self, element_ids: Sequence[int]) -> list[TaskRecord]:
+        """The tasks with these element ids (those that exist), in no particular order."""
+        ids = [_int(i, "task id") for i in element_ids]
+        return [_task(row[0]) for row in self._backend.query(cypher.GET_TASKS, {"ids": ids}).rows] if ids else []
 
     def update_task(
         self,

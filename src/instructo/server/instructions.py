@@ -19,8 +19,9 @@ from starlette.concurrency import run_in_threadpool
 
 from instructo.api.commands import COMMANDS
 from instructo.api.results import Table, TaskResult
+from instructo.api.session import Session
 from instructo.api.spec import CommandSpec
-from instructo.api.text import format_calls, parse
+from instructo.api.text import Call, format_calls, parse
 from instructo.errors import ValidationError
 from instructo.kg.records import TaskStatus
 from instructo.server import schemas
@@ -62,6 +63,8 @@ ERRORS: dict[int | str, dict[str, Any]] = {
     409: {"model": schemas.ErrorOut, "description": "the robot could not do it now, or a reused idempotency key"},
     411: {"model": schemas.ErrorOut, "description": "a body without its length"},
     413: {"model": schemas.ErrorOut, "description": "the body is too large"},
+    421: {"model": schemas.ErrorOut, "description": "a Host this service does not answer to (see --allow-host)"},
+    429: {"model": schemas.ErrorOut, "description": "too many requests without the token from this address"},
     422: {"model": schemas.ErrorOut, "description": "the request body is not a JSON object"},
     503: {"model": schemas.ErrorOut, "description": "the graph is unavailable"},
 }
@@ -149,14 +152,38 @@ def command_routes() -> list[APIRoute]:
     return [command_route(spec) for spec in COMMANDS.values()]
 
 
+def check_all(session: Session, calls: list[Call]) -> None:
+    """Every call checked before any is queued; a refusal names the call and says nothing was queued.
+
+    A skill the text saves first may be run later in it: that run is checked when it is queued."""
+    saved: set[str] = set()
+    for index, call in enumerate(calls):
+        bound = call.bound()
+        if call.name == "save_last_n_tasks":
+            saved.add(str(bound.get("name")))
+        if call.name == "do_skill_from_library" and bound.get("name") in saved:
+            continue
+        try:
+            session.check(call.name, bound)
+        except ValidationError as exc:
+            if len(calls) == 1:
+                raise
+            raise ValidationError(
+                f"instruction {index + 1} of {len(calls)}, {format_calls([call])[0]}, was refused: {exc} "
+                "(nothing was queued)"
+            ) from None
+
+
 @router.post("/execute", response_model=schemas.ExecuteOut, responses=ERRORS)
 async def execute(
     body: schemas.Instructions, state: Service, wait: Wait = 0, key: Key = None, caller: Caller = None
 ) -> schemas.ExecuteOut:
     """Text instructions, parsed and never executed as Python: calls of the commands with literal
-    arguments, one per line or separated by ``;``. All are checked for form before the first is
-    queued; they are queued in order (``wait`` applies to the last)."""
+    arguments, one per line or separated by ``;``. All are checked (form, objects, ranges) before
+    the first is queued, and none is queued if one is refused; they are queued in order (``wait``
+    applies to the last)."""
     calls = parse(body.text)
+    await run_in_threadpool(check_all, state.session, calls)  # all or nothing: none is queued if one is refused
     results: list[Any] = []
     for index, call in enumerate(calls):
         try:

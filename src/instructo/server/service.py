@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import contextlib
 import ipaddress
 import logging
+import signal
 import socket
 import sys
+import threading
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -13,6 +17,7 @@ from instructo.api.session import Session
 from instructo.errors import ValidationError
 from instructo.kg.connect import default_data_dir
 from instructo.server.auth import TOKEN_FILE, load_or_create_token
+from instructo.server.security import HostRule
 
 log = logging.getLogger("instructo.server")
 
@@ -31,12 +36,14 @@ def serve(
     realtime: float | None = None,
     meshcat: bool = False,
     scene: str | Path | None = None,
+    allow_hosts: Sequence[str] = (),
     out: TextIO | None = None,
 ) -> None:
     """Run the service until interrupted (Ctrl-C or SIGTERM), then close the session.
 
     Binds ``host`` (loopback by default: ``0.0.0.0`` opens it to the network, deliberately).
-    ``port`` 0 picks a free one; the address is printed either way."""
+    ``port`` 0 picks a free one; the address is printed either way. ``allow_hosts``: Host names
+    answered besides localhost and the addresses (``instructo.server.security``)."""
     out = out or sys.stdout
     import uvicorn
 
@@ -45,6 +52,7 @@ def serve(
     data = Path(data_dir) if data_dir is not None else default_data_dir()
     given = token is not None
     token, created = load_or_create_token(data, token)
+    rule = HostRule.for_binding(host, allow_hosts)  # checked before anything starts
     listener = bind_listener(host, port)
     try:
         session = Session(
@@ -54,17 +62,52 @@ def serve(
         listener.close()
         raise
     try:
-        app = create_app(session, token=token)
+        app = create_app(session, token=token, hosts=rule)
         bound_port = listener.getsockname()[1]
         origin = (
             "given with --token" if given else f"{'new, ' if created else ''}kept in {data / TOKEN_FILE} (mode 0600)"
         )
         _banner(out, session, host, bound_port, token, origin)
-        config = uvicorn.Config(app, log_level="warning", access_log=False, lifespan="on", ws_ping_interval=20)
-        uvicorn.Server(config).run(sockets=[listener])
+        # No per-message deflate: compressing every stream message would cost the event loop more
+        # than it saves on loopback or a LAN (and camera frames are JPEG already).
+        config = uvicorn.Config(
+            app,
+            log_level="warning",
+            access_log=False,
+            lifespan="on",
+            ws_ping_interval=20,
+            ws_per_message_deflate=False,
+        )
+        with _terminate_cleanly():
+            uvicorn.Server(config).run(sockets=[listener])
     finally:
         listener.close()
-        session.close()
+        session.close()  # the controller, the twin, and the graph server if this is its last user
+
+
+class _TerminatedError(Exception):
+    """SIGTERM arrived (and uvicorn has shut down): close the session, then exit."""
+
+
+@contextlib.contextmanager
+def _terminate_cleanly() -> Iterator[None]:
+    """uvicorn shuts down on SIGTERM, then raises the signal again with the handler it found; by
+    default that ends the process at once, before ``serve`` closes its session (which would leave
+    the embedded graph server running, orphaned). Here that handler raises ``_TerminatedError`` instead."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def terminated(signum: int, frame: object) -> None:
+        raise _TerminatedError
+
+    previous = signal.signal(signal.SIGTERM, terminated)
+    try:
+        yield
+    except _TerminatedError:
+        log.info("stopped by SIGTERM")
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def bind_listener(host: str, port: int) -> socket.socket:
