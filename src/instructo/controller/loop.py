@@ -42,6 +42,7 @@ from instructo.errors import InstructoError, ValidationError
 from instructo.kg.records import SkillKind, SkillRecord, TaskRecord, TaskStatus
 from instructo.kg.store import GraphStore
 from instructo.robot.interface import Robot
+from instructo.skills.clearance import GraphSurroundings
 from instructo.skills.execution import Execution
 from instructo.skills.steps import Step, flatten, validate_step
 
@@ -106,14 +107,14 @@ class TaskController:
         self.period = 1.0 / rate_hz
         self.frames_dir = Path(frames_dir) if frames_dir is not None else None
         self.on_finish = on_finish
-        self.tree = MainTree(robot)
+        self._observations = ObservationWriter(store, agent, observation_flush_s)
+        self.tree = MainTree(robot, GraphSurroundings(store, before_read=self._observations.flush))
         self.queue = TaskQueue(store, agent)
         self.history = UndoHistory(robot, undo_depth)
         self.frames = FrameRecorder(robot, self.frames_dir, self._note)
         self.library: dict[str, SkillRecord] = {}
         self.tick_log: collections.deque[TickRecord] = collections.deque(maxlen=5000)
         self.errors: collections.deque[str] = collections.deque(maxlen=100)
-        self._observations = ObservationWriter(store, agent, observation_flush_s)
         self._unsubscribe: Callable[[], None] | None = None
         self._run: _Run | None = None
         self._ticks = 0

@@ -9,6 +9,7 @@ taken outside it.
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -20,6 +21,7 @@ from instructo.controller.chooser import chooser
 from instructo.controller.custom_skill import CurrentExecution, CustomSkillNode, StepsRemaining
 from instructo.robot.interface import Robot
 from instructo.skills.base import BaseSkillClient, base_skill_tree
+from instructo.skills.clearance import Surroundings
 from instructo.skills.execution import Execution, RobotView, SkillSlot, StepResult
 from instructo.skills.steps import CARTESIAN, GRIPPER, PERCEPTION
 
@@ -47,8 +49,10 @@ class Progress:
 class MainTree:
     """The task controller's tree, its chooser flags (slots) and the task it is running."""
 
-    def __init__(self, robot: Robot) -> None:
-        self.view = RobotView(robot)
+    def __init__(self, robot: Robot, surroundings: Callable[[], Surroundings] | None = None) -> None:
+        """``surroundings``: the scene as last known, against which every Cartesian goal's path is
+        checked before it is sent (None: paths go unchecked)."""
+        self.view = RobotView(robot, surroundings)
         self.current = CurrentExecution()
         self.slots = {name: SkillSlot(name) for name in (CARTESIAN, GRIPPER, PERCEPTION)}
         clients: dict[str, BaseSkillClient] = {

@@ -57,12 +57,17 @@ class CartesianGoal:
     translation (``speed`` in m/s, average) and rotation (``angular_speed`` in
     rad/s, average) sets it. ``stop_on_grasp`` makes a guarded move that ends
     (succeeded) as soon as the vacuum holds an object.
+
+    ``waypoints``: poses X_WT the tip passes through on its way to ``target``, in order (the
+    skills' clear travel: rise, travel, descend). Each leg is a minimum-jerk straight move of
+    its own, at rest at every waypoint; the duration is the sum of the legs'.
     """
 
     target: Pose
     speed: float = 0.10
     angular_speed: float = 0.8
     stop_on_grasp: bool = False
+    waypoints: tuple[Pose, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -147,12 +152,27 @@ class ObjectSpec:
 
 
 @dataclass(frozen=True)
+class ToolPart:
+    """One convex part of the tool (with the hand it is mounted on), in the tool frame T.
+
+    ``shape`` "box": ``size`` is its extents along T's axes; "cylinder": ``size`` is
+    (radius, radius, length), its axis along T's z. ``center`` is its centre in T, m."""
+
+    name: str
+    shape: str  # "box" | "cylinder"
+    size: Vector3
+    center: Vector3
+
+
+@dataclass(frozen=True)
 class AgentSpec:
-    """The robot's static attributes (the paper's Table II)."""
+    """The robot's static attributes (the paper's Table II); ``tool``: the tool's geometry, for
+    checking paths against the scene before they are sent (empty: unknown)."""
 
     name: str
     joint_names: tuple[str, ...]
     tool_frame: str = "suction_tip"
+    tool: tuple[ToolPart, ...] = ()
 
 
 @dataclass(frozen=True)

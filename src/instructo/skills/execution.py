@@ -11,7 +11,7 @@ sees the same state and none of them waits for the robot.
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -24,7 +24,7 @@ from instructo.robot.interface import (
     PerceptionGoal,
     Robot,
 )
-from instructo.skills import targets
+from instructo.skills import clearance, targets
 from instructo.skills.steps import CARTESIAN, GRIPPER, PERCEPTION, Step
 
 
@@ -36,9 +36,10 @@ class StepResult:
     status: str  # "succeeded" | "failed"
     reason: str
     duration: float  # s, wall clock
+    clearance: Mapping[str, Any] | None = None  # a Cartesian step's path check (Checked.summary)
 
     def to_dict(self) -> dict[str, Any]:
-        return {
+        out = {
             "index": self.index,
             "base_skill": self.base_skill,
             "name": self.name,
@@ -46,6 +47,9 @@ class StepResult:
             "reason": self.reason,
             "duration": round(self.duration, 4),
         }
+        if self.clearance is not None:
+            out["clearance"] = dict(self.clearance)
+        return out
 
 
 @dataclass
@@ -86,8 +90,9 @@ class RobotView:
     older, asks with ``want_fresh()`` for the tree to be ticked again on a new one.
     """
 
-    def __init__(self, robot: Robot) -> None:
+    def __init__(self, robot: Robot, surroundings: Callable[[], clearance.Surroundings] | None = None) -> None:
         self.robot = robot
+        self.surroundings = surroundings  # the scene as last known, for checking paths (None: unchecked)
         self.observation: Observation = robot.observe()
         self.stamp = 0
         self.fresh_wanted = False
@@ -122,6 +127,7 @@ class SkillSlot:
         self.result_value: Any = None
         self.result_stamp: int | None = None  # RobotView.stamp of the tick that saw the goal's result
         self._goal: CartesianGoal | GripperGoal | PerceptionGoal | None = None
+        self.checked: clearance.Checked | None = None  # the set-up Cartesian goal's path check
         self._started = 0.0
 
     @property
@@ -131,6 +137,7 @@ class SkillSlot:
     def set_up(self, step: Step, execution: Execution) -> None:
         self.step, self.execution = step, execution
         self.failure_reason, self.result_value, self.result_stamp, self._goal = None, None, None, None
+        self.checked = None
         self._started = time.monotonic()
 
     def clear(self) -> None:
@@ -147,12 +154,33 @@ class SkillSlot:
                 self._goal = targets.gripper_goal(step.data)
             elif self.base_skill == CARTESIAN:
                 speed = float(execution.params.get("velocity", targets.DEFAULT_SPEED))
-                self._goal = targets.cartesian_goal(
+                goal = targets.cartesian_goal(
                     step.data, tip=view.observation.tip, perceived=execution.perceived, speed=speed
                 )
+                self._goal = self._checked(goal, step, execution, view)
             else:
                 raise SkillError(f"no base skill {self.base_skill!r}")
         return self._goal
+
+    def _checked(self, goal: CartesianGoal, step: Step, execution: Execution, view: RobotView) -> CartesianGoal:
+        """The goal after the path check (through waypoints if it must clear obstacles); raises
+        ``PathBlockedError`` if its path would hit something. A step keeps the travel it was taught
+        with; else the task's ``travel`` parameter; else "clear"."""
+        if view.surroundings is None:
+            return goal
+        travel = str(step.data.get("travel", execution.params.get("travel", "clear")))
+        surroundings = view.surroundings()
+        held = clearance.held_box(view.observation, surroundings)
+        exclude = {held.name} if held is not None else set()
+        self.checked = clearance.check_goal(
+            goal,
+            tip=view.observation.tip,
+            tool=view.robot.agent.tool,
+            held=held,
+            obstacles=surroundings.obstacles(exclude),
+            travel=travel,
+        )
+        return self.checked.goal
 
     def finish(self, succeeded: bool) -> None:
         """Record the step's end on its execution and lower the flag."""
@@ -166,6 +194,7 @@ class SkillSlot:
                 "succeeded" if succeeded else "failed",
                 reason,
                 time.monotonic() - self._started,
+                self.checked.summary() if self.checked is not None else None,
             )
         )
         if succeeded:

@@ -22,7 +22,7 @@ from instructo.geometry import Pose
 from instructo.robot.interface import ObjectState, Observation
 from instructo.robot.twin.builder import Station
 from instructo.robot.twin.config import TwinConfig
-from instructo.robot.twin.trajectory import MinimumJerkPose
+from instructo.robot.twin.trajectory import PosePath
 
 __all__ = ["Engine", "TwinSnapshot"]
 
@@ -90,7 +90,7 @@ class Engine:
         """Measured X_WT."""
         return Pose.from_rigid_transform(self.station.panda.tip_frame.CalcPoseInWorld(self._plant_context))
 
-    def path(self) -> MinimumJerkPose:
+    def path(self) -> PosePath:
         return self.station.pose_source.trajectory(self._pose_context)
 
     def desired_tip(self) -> Pose:
@@ -174,7 +174,7 @@ class Engine:
 
     # --- writing -------------------------------------------------------------------------
 
-    def start_path(self, path: MinimumJerkPose) -> None:
+    def start_path(self, path: PosePath) -> None:
         self.station.pose_source.set_trajectory(self._pose_context, path)
 
     def hold_here(self) -> None:

@@ -26,7 +26,7 @@ from instructo.robot.interface import (
 )
 from instructo.robot.twin.engine import Engine
 from instructo.robot.twin.perception import perceive
-from instructo.robot.twin.trajectory import MinimumJerkPose, move_duration
+from instructo.robot.twin.trajectory import MinimumJerkPath, MinimumJerkPose, PosePath, move_duration
 
 __all__ = ["CartesianRun", "GripperRun", "run_perception"]
 
@@ -44,7 +44,7 @@ def _mm(metres: float) -> str:
 @dataclass
 class CartesianRun:
     handle: ThreadedGoalHandle[CartesianFeedback, Pose]
-    path: MinimumJerkPose | None = None
+    path: PosePath | None = None
     touched_at: float | None = None  # robot time a guarded move stopped at contact
     server: str = field(default="cartesian", init=False)
 
@@ -59,11 +59,17 @@ class CartesianRun:
         engine.start_path(planned)
         self.handle.start()
 
-    def _plan(self, engine: Engine, goal: CartesianGoal) -> MinimumJerkPose | str:
-        """The path from the commanded pose, if differential IK can follow it to the end."""
+    def _plan(self, engine: Engine, goal: CartesianGoal) -> PosePath | str:
+        """The path from the commanded pose (through the goal's waypoints), if differential IK can
+        follow it to the end."""
         start = engine.desired_tip()
-        duration = move_duration(start, goal.target, goal.speed, goal.angular_speed)
-        path = MinimumJerkPose(start, goal.target, engine.time, duration)
+        path: PosePath
+        if goal.waypoints:
+            poses = (start, *goal.waypoints, goal.target)
+            path = MinimumJerkPath.through(poses, engine.time, goal.speed, goal.angular_speed)
+        else:
+            duration = move_duration(start, goal.target, goal.speed, goal.angular_speed)
+            path = MinimumJerkPose(start, goal.target, engine.time, duration)
         dry = engine.station.kinematics.dry_run(engine.commanded_positions(), path)
         config = engine.config
         if dry.position_error > config.position_tolerance or dry.angle_error > config.angle_tolerance:
@@ -78,13 +84,22 @@ class CartesianRun:
         if not isinstance(goal, CartesianGoal):
             return f"the cartesian server takes a CartesianGoal, not {type(goal).__name__}"
         config = engine.config
-        target = goal.target
-        if not _finite(*target.translation, *target.orientation, goal.speed, goal.angular_speed):
+        if not _finite(goal.speed, goal.angular_speed):
             return f"the goal has a non-finite number: {goal}"
         if not 0 < goal.speed <= config.max_speed:
             return f"speed must be in (0, {config.max_speed}] m/s, got {goal.speed}"
         if not 0 < goal.angular_speed <= config.max_angular_speed:
             return f"angular_speed must be in (0, {config.max_angular_speed}] rad/s, got {goal.angular_speed}"
+        for target in (*goal.waypoints, goal.target):
+            refused = self._check_pose(engine, goal, target)
+            if refused:
+                return refused
+        return None
+
+    def _check_pose(self, engine: Engine, goal: CartesianGoal, target: Pose) -> str | None:
+        """Why the tip cannot go to ``target`` (the goal's target or one of its waypoints), or None."""
+        if not _finite(*target.translation, *target.orientation):
+            return f"the goal has a non-finite number: {goal}"
         z = target.translation[2]
         if z < 0:
             return f"the target puts the suction tip {-z * 1000:.2f} mm inside the table (z = {z:.5f} m < 0)"

@@ -29,7 +29,7 @@ from pydrake.solvers import Solve
 from instructo.geometry import Pose
 from instructo.robot.twin.panda_model import add_panda
 from instructo.robot.twin.scene import ToolSpec
-from instructo.robot.twin.trajectory import MinimumJerkPose
+from instructo.robot.twin.trajectory import PosePath
 
 __all__ = ["READY_POSITIONS", "ArmKinematics", "DryRun"]
 
@@ -88,7 +88,7 @@ class ArmKinematics:
         result = Solve(prog)
         return result.GetSolution(q) if result.is_success() else None  # type: ignore[return-value]
 
-    def dry_run(self, q0: np.ndarray, path: MinimumJerkPose, settle_steps: int = 20) -> DryRun:
+    def dry_run(self, q0: np.ndarray, path: PosePath, settle_steps: int = 20) -> DryRun:
         """Integrate differential IK along ``path`` from ``q0`` at the controller's period."""
         q = np.array(q0, dtype=float)
         steps = int(np.ceil(path.duration / self.period)) + settle_steps

@@ -55,6 +55,7 @@ from pydrake.multibody.plant import CoulombFriction, MultibodyPlant
 from pydrake.multibody.tree import FixedOffsetFrame, Frame, ModelInstanceIndex, RigidBody
 
 from instructo.errors import RobotError
+from instructo.robot.interface import ToolPart
 from instructo.robot.twin.scene import ToolSpec
 
 __all__ = [
@@ -278,6 +279,31 @@ def add_panda(plant: MultibodyPlant, urdf: Path, tool: ToolSpec, *, with_tool_ge
     if with_tool_geometry:
         _add_tool_geometry(plant, hand, tool)
     return PandaParts(instance, hand, tip_frame)
+
+
+def tool_parts(tool: ToolSpec) -> tuple[ToolPart, ...]:
+    """The tool's geometry in the tool frame T (z up from the tip), as the skills' path check sees
+    it: the cup and rod, the hand's body box and the wrist camera housing (which the twin shows
+    but does not collide with: checking it too errs on the safe side)."""
+    rod_start = 0.06  # as in _add_tool_geometry: H's z runs down, T's z = tip_offset - H's z
+    rod_length = tool.tip_offset - tool.cup_length - rod_start
+    cx, cy, cz = tool.camera_position
+    return (
+        ToolPart(
+            "suction cup",
+            "cylinder",
+            (tool.cup_radius, tool.cup_radius, tool.cup_length),
+            (0.0, 0.0, tool.cup_length / 2.0),
+        ),
+        ToolPart(
+            "suction rod",
+            "cylinder",
+            (tool.rod_radius, tool.rod_radius, rod_length),
+            (0.0, 0.0, tool.tip_offset - rod_start - rod_length / 2.0),
+        ),
+        ToolPart("hand", "box", (0.06, 0.21, 0.08), (0.0, 0.0, tool.tip_offset - 0.02)),
+        ToolPart("wrist camera", "box", tool.camera_size, (cx, -cy, tool.tip_offset - cz)),
+    )
 
 
 def _add_tool_geometry(plant: MultibodyPlant, hand: RigidBody, tool: ToolSpec) -> None:

@@ -1,6 +1,6 @@
 """The minimum-jerk pose source: the desired tool pose X_WT(t) for differential IK.
 
-The current ``MinimumJerkPose`` lives in the context's abstract state, so a
+The current ``MinimumJerkPose`` (or ``MinimumJerkPath`` through waypoints) lives in the context's abstract state, so a
 context snapshot carries the motion in progress too. The output is only
 evaluated when differential IK samples it (once per control period).
 
@@ -17,7 +17,7 @@ from pydrake.math import RigidTransform
 from pydrake.systems.framework import Context, LeafSystem
 
 from instructo.geometry import Pose
-from instructo.robot.twin.trajectory import MinimumJerkPose
+from instructo.robot.twin.trajectory import MinimumJerkPose, PosePath
 
 __all__ = ["MinimumJerkPoseSource"]
 
@@ -37,11 +37,11 @@ class MinimumJerkPoseSource(LeafSystem):
             prerequisites_of_calc={self.abstract_state_ticket(self._state), self.time_ticket()},
         )
 
-    def trajectory(self, context: Context) -> MinimumJerkPose:
-        trajectory: MinimumJerkPose = context.get_abstract_state(self._state).get_value()  # type: ignore[call-overload]
+    def trajectory(self, context: Context) -> PosePath:
+        trajectory: PosePath = context.get_abstract_state(self._state).get_value()  # type: ignore[call-overload]
         return trajectory
 
-    def set_trajectory(self, context: Context, trajectory: MinimumJerkPose) -> None:
+    def set_trajectory(self, context: Context, trajectory: PosePath) -> None:
         context.get_mutable_abstract_state(self._state).set_value(trajectory)  # type: ignore[call-overload]
 
     def hold(self, context: Context, pose: Pose) -> None:

@@ -9,6 +9,7 @@ both by ``s``. Times in s, positions in m, angles in rad, quaternions (x, y, z, 
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -18,7 +19,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 
 from instructo.geometry import Pose
 
-__all__ = ["MinimumJerkPose", "min_jerk_scale", "move_duration", "slerp"]
+__all__ = ["MinimumJerkPath", "MinimumJerkPose", "PosePath", "min_jerk_scale", "move_duration", "slerp"]
 
 
 def min_jerk_scale(tau: float) -> tuple[float, float, float]:
@@ -92,3 +93,69 @@ class MinimumJerkPose:
         """X_WT(t) as Drake's RigidTransform (what the controller samples 100 times a second)."""
         x, y, z, w = self.orientation(t)
         return RigidTransform(RotationMatrix(DrakeQuaternion(w, x, y, z)), self.position(t))  # type: ignore[arg-type]
+
+
+@dataclass(frozen=True)
+class MinimumJerkPath:
+    """X_WT(t) through ``legs``, each a ``MinimumJerkPose`` starting where and when the one before
+    ends; the same interface as one leg (``progress`` runs over the whole path's time)."""
+
+    legs: tuple[MinimumJerkPose, ...]
+
+    @classmethod
+    def through(
+        cls, poses: tuple[Pose, ...], t0: float, speed: float, angular_speed: float
+    ) -> MinimumJerkPath:
+        """Straight minimum-jerk legs between consecutive ``poses``, each timed by ``move_duration``."""
+        legs, t = [], t0
+        for start, goal in itertools.pairwise(poses):
+            duration = move_duration(start, goal, speed, angular_speed)
+            legs.append(MinimumJerkPose(start, goal, t, duration))
+            t += duration
+        return cls(tuple(legs))
+
+    @property
+    def start(self) -> Pose:
+        return self.legs[0].start
+
+    @property
+    def goal(self) -> Pose:
+        return self.legs[-1].goal
+
+    @property
+    def t0(self) -> float:
+        return self.legs[0].t0
+
+    @property
+    def duration(self) -> float:
+        return self.legs[-1].t_end - self.legs[0].t0
+
+    @property
+    def t_end(self) -> float:
+        return self.legs[-1].t_end
+
+    def progress(self, t: float) -> float:
+        if self.duration <= 0.0:
+            return 1.0
+        return min(max((t - self.t0) / self.duration, 0.0), 1.0)
+
+    def leg(self, t: float) -> MinimumJerkPose:
+        for leg in self.legs:
+            if t < leg.t_end:
+                return leg
+        return self.legs[-1]
+
+    def position(self, t: float) -> np.ndarray:
+        return self.leg(t).position(t)
+
+    def orientation(self, t: float) -> np.ndarray:
+        return self.leg(t).orientation(t)
+
+    def pose(self, t: float) -> Pose:
+        return self.leg(t).pose(t)
+
+    def rigid_transform(self, t: float) -> RigidTransform:
+        return self.leg(t).rigid_transform(t)
+
+
+PosePath = MinimumJerkPose | MinimumJerkPath

@@ -61,7 +61,7 @@ from instructo.robot.twin.builder import Station, build_station
 from instructo.robot.twin.config import TwinConfig
 from instructo.robot.twin.engine import Engine, TwinSnapshot
 from instructo.robot.twin.goals import CartesianRun, GripperRun, run_perception
-from instructo.robot.twin.panda_model import ARM_JOINTS, prepare_panda_model
+from instructo.robot.twin.panda_model import ARM_JOINTS, prepare_panda_model, tool_parts
 from instructo.robot.twin.scene import Scene, load_scene
 
 __all__ = ["DrakeTwin"]
@@ -103,7 +103,9 @@ class DrakeTwin:
         self.scene: Scene = load_scene(self.config.scene_path)
         model = prepare_panda_model(self.config.cache_path)
         self.model_converted = model.converted  # True: this start converted the Panda's meshes
-        self._agent = AgentSpec(name="panda", joint_names=ARM_JOINTS, tool_frame="suction_tip")
+        self._agent = AgentSpec(
+            name="panda", joint_names=ARM_JOINTS, tool_frame="suction_tip", tool=tool_parts(self.scene.tool)
+        )
         self._cartesian: _Server[CartesianGoal, CartesianFeedback, Pose] = _Server(self, "cartesian")
         self._gripper: _Server[GripperGoal, GripperFeedback, str] = _Server(self, "gripper")
         self._perception: _Server[PerceptionGoal, None, PerceivedObject] = _Server(self, "perception")
