@@ -19,6 +19,7 @@ from typing import Any
 from instructo.api.catalog import ObjectCatalog
 from instructo.api.spec import (
     MAX_HISTORY,
+    Choice,
     CommandKind,
     CommandSpec,
     Count,
@@ -57,6 +58,14 @@ OFFSET = Number(0.0, MAX_OFFSET_CM, Unit.CM)
 ANGLES = Vector3(MAX_ANGLE_DEG, Unit.DEGREES)
 TRANSLATION = Vector3(MAX_TRANSLATION_CM, Unit.CM)
 ZERO = (0, 0, 0)
+TRAVEL = Param(
+    "travel",
+    Choice(("clear", "direct")),
+    "clear",
+    Shown.UNLESS_DEFAULT,
+    "'clear': rise over obstacles on the way when the straight path would hit one; 'direct': straight, "
+    "refused if it would hit something",
+)
 
 
 def _run_saved_skill(
@@ -128,6 +137,7 @@ PAPER_COMMANDS = (
         (
             Param("orientation", ANGLES, ZERO, Shown.UNLESS_ZERO, "degrees, roll-pitch-yaw"),
             Param("translation", TRANSLATION, ZERO, Shown.UNLESS_ZERO, "cm, world x forward, y left, z up"),
+            TRAVEL,
         ),
     ),
     CommandSpec(
@@ -136,6 +146,7 @@ PAPER_COMMANDS = (
         (
             Param("obj", ObjectRef("reference"), shown=Shown.POSITIONAL, doc="the reference object's name or color"),
             Param("translation", TRANSLATION, ZERO, doc="cm from its key point"),
+            TRAVEL,
         ),
     ),
     CommandSpec(

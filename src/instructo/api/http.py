@@ -147,6 +147,7 @@ class HttpBackend:
             frame=self._frame(data),
             steps=tuple(data.get("steps", ())),
             details=dict(data.get("details", {})),
+            warnings=tuple(data.get("warnings", ())),
         )
 
     def _frame(self, data: Mapping[str, Any]) -> Path | None:

@@ -268,11 +268,13 @@ class LocalBackend:
                 "duration": t.duration,
                 "reason": t.reason,
                 "timestamp": t.timestamp,
+                "warnings": "; ".join(t.warnings),
             }
             for t in tasks
         ]
         self._insert(instruction, request_id, TaskStatus.SUCCEEDED, f"showed {len(rows)} tasks")
-        return Table(rows, HISTORY_COLUMNS)
+        warned = any(t.warnings for t in tasks)
+        return Table(rows, HISTORY_COLUMNS + (["warnings"] if warned else []))
 
     def _insert(
         self,

@@ -24,6 +24,7 @@ class TaskResult:
     frame: Path | None = None  # PNG of the workspace camera after the step
     steps: tuple[Mapping[str, Any], ...] = ()
     details: Mapping[str, Any] = field(default_factory=dict)
+    warnings: tuple[str, ...] = ()  # what the task did beyond its instruction: "yellow moved 28.3 cm during this task"
 
     @classmethod
     def from_record(cls, task: TaskRecord, frames_dir: Path | None) -> TaskResult:
@@ -39,10 +40,12 @@ class TaskResult:
             frame=frame,
             steps=steps,
             details=details,
+            warnings=tuple(task.warnings),
         )
 
     @property
     def ok(self) -> bool:
+        """Succeeded, whatever the warnings (``strict=True`` fails a task with warnings)."""
         return self.status is TaskStatus.SUCCEEDED
 
     def image(self) -> Any:
@@ -69,6 +72,7 @@ class TaskResult:
             "frame": str(self.frame) if self.frame else None,
             "steps": [dict(s) for s in self.steps],
             "details": dict(self.details),
+            "warnings": list(self.warnings),
         }
 
     def __str__(self) -> str:
@@ -77,6 +81,8 @@ class TaskResult:
             text += f": {self.reason}"
         if self.duration is not None:
             text += f" ({self.duration:.1f} s)"
+        if self.warnings:
+            text += "; warning: " + "; ".join(self.warnings)
         return text
 
     def __repr__(self) -> str:

@@ -232,6 +232,11 @@ class Session:
             if strict:
                 raise TaskFailedError(str(result), status=result.status, reason=result.reason)
             log.warning("%s", result)
+        elif result.warnings:  # it succeeded, but moved what it was not told to
+            if strict:
+                message = f"{result} (strict: a task with warnings fails)"
+                raise TaskFailedError(message, status=result.status, reason="; ".join(result.warnings))
+            log.warning("%s", result)
         return result
 
 

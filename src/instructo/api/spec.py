@@ -224,6 +224,7 @@ class Shown(enum.Enum):
     POSITIONAL = "positional"
     KEYWORD = "keyword"
     UNLESS_ZERO = "unless zero"  # a keyword, left out while it is all zeros (its default)
+    UNLESS_DEFAULT = "unless default"  # a keyword, left out while it has its default value
 
 
 @dataclass(frozen=True)
@@ -347,6 +348,9 @@ class CommandSpec:
             value = raw.get(p.name, p.default)
             if p.shown is Shown.POSITIONAL:
                 args.append({} if value is None and isinstance(p.kind, RoleMapping) else value)
+            elif p.shown is Shown.UNLESS_DEFAULT:
+                if value != p.default:
+                    kwargs[p.name] = value
             elif p.shown is Shown.KEYWORD or any(x != 0 for x in value):
                 kwargs[p.name] = value
         return call_signature(self.name, args, kwargs)

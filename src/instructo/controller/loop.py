@@ -33,6 +33,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from instructo.controller.bystanders import Bystanders
 from instructo.controller.frames import FrameRecorder
 from instructo.controller.observations import ObservationWriter
 from instructo.controller.queue import STOP, TaskQueue
@@ -84,6 +85,7 @@ class _Run:
     task: TaskRecord
     first_tick_latency: float | None = None
     ending: Future[None] | None = None
+    bystanders: Bystanders | None = None  # the scene as the task started, once it is set up
 
 
 class TaskController:
@@ -266,6 +268,8 @@ class TaskController:
         self.history.before(task)
         params = {**context.skill.params, **task.params}
         roles = {c.role: c.record.name for c in context.objects}
+        assert self._run is not None
+        self._run.bystanders = Bystanders.watch(self.robot.observe(), roles.values())
         self.tree.begin(Execution(task.element_id, task.signature, steps, roles, params))
 
     def _steps(self, task: TaskRecord, skill: SkillRecord) -> list[Step]:
@@ -315,6 +319,7 @@ class TaskController:
             self.robot.stop()
         self.history.after(run.task)
         result: dict[str, Any] = dict(extra or {})
+        warnings = self._bystanders(run)
         if steps is not None:
             result["steps"] = [r.to_dict() for r in steps]
         if run.first_tick_latency is not None:
@@ -324,16 +329,39 @@ class TaskController:
         except InstructoError as exc:  # they stay pending; the task's ending must not wait for them
             self._note(f"observations not written at the end of task {run.task.seq}: {exc}")
         task = run.task
-        run.ending = self.frames.submit(task.seq, lambda frame: self._record(task, status, reason, result, frame))
+        run.ending = self.frames.submit(
+            task.seq, lambda frame: self._record(task, status, reason, result, frame, warnings)
+        )
         run.ending.add_done_callback(lambda _: self._wake.set())
 
+    def _bystanders(self, run: _Run) -> tuple[str, ...]:
+        """The objects the task moved without acting on them, in sentences (none if it never started)."""
+        if run.bystanders is None:
+            return ()
+        try:
+            moved = run.bystanders.moved(self.robot.observe())
+        except InstructoError as exc:
+            self._note(f"could not compare the scene after task {run.task.seq}: {exc}")
+            return ()
+        for sentence in moved:
+            log.warning("task #%d %s: %s", run.task.seq, run.task.signature, sentence)
+        return moved
+
     def _record(
-        self, task: TaskRecord, status: TaskStatus, reason: str, result: dict[str, Any], frame: str | None
+        self,
+        task: TaskRecord,
+        status: TaskStatus,
+        reason: str,
+        result: dict[str, Any],
+        frame: str | None,
+        warnings: tuple[str, ...] = (),
     ) -> None:
         if frame:
             result["frame"] = frame
         try:
-            record = self.store.update_task(task.element_id, status, reason, finished=time.time(), result=result)
+            record = self.store.update_task(
+                task.element_id, status, reason, finished=time.time(), result=result, warnings=warnings
+            )
         except ValidationError as exc:  # stopped from elsewhere meanwhile
             self._note(f"could not record the end of task {task.seq}: {exc}")
             return

@@ -140,6 +140,7 @@ class TaskRecord:
     result: Mapping[str, Any] = field(default_factory=dict)
     name: str = "Tasked"
     updated: float | None = None  # UNIX epoch, s, of the last write (the writer's clock)
+    warnings: tuple[str, ...] = ()  # what the task did beyond its instruction (bystanders it moved)
 
     @property
     def duration(self) -> float | None:

@@ -302,8 +302,10 @@ class GraphStore:
         started: float | None = None,
         finished: float | None = None,
         result: Mapping[str, Any] | None = None,
+        warnings: Sequence[str] | None = None,
     ) -> TaskRecord:
-        """Move a task to ``status``; refuses transitions the lifecycle does not allow."""
+        """Move a task to ``status``; refuses transitions the lifecycle does not allow.
+        ``warnings``: sentences kept on the Tasked event (a list of strings, ``t.warnings``)."""
         status = TaskStatus(status)
         allowed_from = [s.value for s, nexts in ALLOWED_TRANSITIONS.items() if status in nexts]
         extra: dict[str, Any] = {}
@@ -313,6 +315,8 @@ class GraphStore:
             extra["finished"] = float(finished)
         if result is not None:
             extra["result_json"] = _json(result, "task result")
+        if warnings:
+            extra["warnings"] = [_text(w, "warning") for w in warnings]
         params = {
             "id": _int(element_id, "task id"),
             "allowed_from": allowed_from,
@@ -573,6 +577,7 @@ def _task(p: Mapping[str, Any]) -> TaskRecord:
         finished=p.get("finished"),
         result=json.loads(p.get("result_json", "{}")),
         updated=p.get("updated", p["timestamp"]),
+        warnings=tuple(p.get("warnings") or ()),
     )
 
 

@@ -69,6 +69,9 @@ class TaskOut(BaseModel):
     frame_url: str | None = Field(description="the camera frame after the task, if one was saved")
     steps: list[dict[str, Any]]
     details: dict[str, Any]
+    warnings: list[str] = Field(
+        default_factory=list, description="what the task did beyond its instruction: bystanders it moved"
+    )
 
 
 class TableOut(BaseModel):
@@ -183,6 +186,7 @@ def task_out(task: TaskRecord, frames_dir: Path | None) -> TaskOut:
         frame_url=f"/api/tasks/{task.seq}/frame" if frame is not None else None,
         steps=[dict(s) for s in steps],
         details=details,
+        warnings=list(task.warnings),
     )
 
 

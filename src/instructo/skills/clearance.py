@@ -50,6 +50,7 @@ from instructo.errors import InstructoError, SkillError
 from instructo.geometry import Pose, Vector3
 from instructo.kg.store import GraphStore
 from instructo.robot.interface import CartesianGoal, Observation, ToolPart
+from instructo.skills.steps import TRAVELS
 
 __all__ = [
     "CLEAR_MARGIN",
@@ -68,7 +69,6 @@ __all__ = [
     "sweep",
 ]
 
-TRAVELS = ("clear", "direct")
 TABLE = "the table"
 TOUCH_TOLERANCE = 0.004  # m: deeper than this inside something is a hit
 CLEAR_MARGIN = 0.02  # m: clear travel passes at least this far above the obstacles near its way

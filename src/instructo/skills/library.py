@@ -103,10 +103,10 @@ COMPOSITE_SKILLS = (
     SkillRecord(
         "move_hand",
         SkillKind.COMPOSITE,
-        "move_hand(orientation=[0, 0, 0], translation=[0, 0, 0])",
+        "move_hand(orientation=[0, 0, 0], translation=[0, 0, 0], travel='clear')",
         "Move the tip by translation (cm, world axes) and rotate it by orientation (degrees, "
         "roll-pitch-yaw about world axes through the tip).",
-        params={"velocity": 0.10},
+        params={"velocity": 0.10, "travel": "clear"},
         children=(
             _step(
                 "Move hand",
@@ -116,16 +116,17 @@ COMPOSITE_SKILLS = (
                     "translation": {"param": "translation"},
                     "rotation": {"param": "orientation"},
                 },
+                travel={"param": "travel"},
             ),
         ),
     ),
     SkillRecord(
         "move_by_object",
         SkillKind.COMPOSITE,
-        "move_by_object(obj, translation=[0, 0, 0])",
+        "move_by_object(obj, translation=[0, 0, 0], travel='clear')",
         "Put the tip at the object's key point plus translation (cm, world axes), keeping the tip's "
         "orientation: a move relative to a reference object.",
-        params={"velocity": 0.10},
+        params={"velocity": 0.10, "travel": "clear"},
         roles=("reference",),
         children=(
             _step("Locate", PERCEPTION, object="reference"),
@@ -138,6 +139,7 @@ COMPOSITE_SKILLS = (
                     "offset": {"param": "translation"},
                     "style": "keep",
                 },
+                travel={"param": "travel"},
             ),
         ),
     ),

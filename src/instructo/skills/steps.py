@@ -12,12 +12,14 @@ Step data, all SI (m, rad, s), objects named by the role they play:
 
     Perception  {"object": ROLE}
     Gripper     {"suction": bool, "wait_for_grasp": bool, "timeout": s}
-    Cartesian   {"target": TARGET, "speed": m/s, "stop_on_grasp": bool}
+    Cartesian   {"target": TARGET, "speed": m/s, "stop_on_grasp": bool, "travel": TRAVEL}
       TARGET    {"frame": "tip", "translation": [3], "rotation": [3]}                 relative to the tip,
                                                                                      world axes through it
                 {"frame": "object", "object": ROLE, "offset": [3], "style": STYLE}    the object's key point
                                                                                      + offset (world axes)
                 {"frame": "world", "translation": [3], "orientation": [4]}           absolute
+      TRAVEL    "clear" (default: rise over obstacles when the straight path would hit one) or
+                "direct" (straight, refused if it would hit); see ``skills.clearance``
       STYLE     "keep" (the tip's orientation), "normal" (suction normal to the object's top face),
                 "oblique" (normal tilted by 30 degrees)
 """
@@ -39,6 +41,7 @@ BASE_SKILLS = (CARTESIAN, GRIPPER, PERCEPTION)
 CONDITIONS = {"holding": "Holding?", "not_holding": "Not holding?"}
 TARGET_FRAMES = ("tip", "object", "world")
 STYLES = ("keep", "normal", "oblique")
+TRAVELS = ("clear", "direct")
 
 
 @dataclass(frozen=True)
@@ -172,6 +175,7 @@ def validate_step(step: Step) -> None:
         if frame == "world":
             _require(_vector(target.get("orientation", [0, 0, 0, 1]), 4), step, "'orientation' must be 4 numbers")
         _require(_positive(data.get("speed", 0.1)), step, "'speed' must be a positive number of m/s")
+        _require(data.get("travel", "clear") in TRAVELS, step, f"'travel' must be one of {TRAVELS}")
 
 
 def _require(ok: bool, step: Step, message: str) -> None:

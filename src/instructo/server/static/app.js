@@ -127,6 +127,13 @@ function renderRow(task, fresh) {
   cells[3].replaceChildren(pill(task.status));
   cells[4].textContent = task.duration === null ? "" : `${task.duration.toFixed(1)} s`;
   cells[5].textContent = task.reason;
+  const warnings = task.warnings || [];
+  if (warnings.length) {
+    const note = document.createElement("div");
+    note.className = "warning";
+    note.textContent = `warning: ${warnings.join("; ")}`;
+    cells[5].appendChild(note);
+  }
   $("#history-empty").hidden = true;
   $("#history-count").textContent = `${state.tasks.size} shown`;
 }
@@ -192,6 +199,7 @@ function describe(task) {
   let text = `#${task.seq} ${task.status}`;
   if (task.reason) text += `: ${task.reason}`;
   if (task.duration !== null && task.status !== "queued") text += ` (${task.duration.toFixed(1)} s)`;
+  if ((task.warnings || []).length) text += `; warning: ${task.warnings.join("; ")}`;
   return text;
 }
 
