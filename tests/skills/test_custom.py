@@ -92,3 +92,18 @@ def test_meta_tasks_have_nothing_to_save():
         skill_from_tasks("X", [task(1, "show_last_n_tasks", "show_last_n_tasks(3)", {"n": 3})], LIBRARY)
     with pytest.raises(ValidationError, match="no tasks to save"):
         skill_from_tasks("X", [], LIBRARY)
+
+
+def test_a_saved_step_keeps_the_travel_it_was_taught_with():
+    history = [
+        task(
+            1,
+            "move_hand",
+            "move_hand(translation=[0, 0, 5], travel='direct')",
+            {"translation": [0, 0, 0.05], "orientation": [0, 0, 0], "travel": "direct"},
+        ),
+        task(2, "move_by_object", "move_by_object('red')", {"translation": [0, 0, 0.08]}, [("reference", "red")]),
+    ]
+    skill = skill_from_tasks("Moves", history, LIBRARY)
+    moves = [s for s in flatten(skill.children) if s.base_skill == "Cartesian"]
+    assert [s.data["travel"] for s in moves] == ["direct", "clear"]  # the second: the library's default

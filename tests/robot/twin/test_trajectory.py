@@ -71,3 +71,18 @@ def test_duration_is_set_by_the_slower_of_translation_and_rotation():
     assert move_duration(start, far, speed=0.1, angular_speed=1.0) == pytest.approx(2.0)
     assert move_duration(start, turned, speed=0.1, angular_speed=0.5) == pytest.approx(2.0)
     assert move_duration(start, start, speed=0.1, angular_speed=0.5) == pytest.approx(0.1)  # the minimum
+
+
+def test_a_path_through_waypoints_stops_at_each_and_ends_at_the_goal():
+    from instructo.robot.twin.trajectory import MinimumJerkPath
+
+    poses = (Pose((0.5, 0.2, 0.08)), Pose((0.5, 0.2, 0.17)), Pose((0.5, -0.2, 0.17)), Pose((0.5, -0.2, 0.13)))
+    path = MinimumJerkPath.through(poses, 1.0, 0.1, 0.8)
+    assert len(path.legs) == 3 and path.t0 == 1.0
+    assert path.duration == pytest.approx((0.09 + 0.40 + 0.04) / 0.1)
+    t = path.t0
+    for leg, pose in zip(path.legs, poses[1:], strict=True):
+        t += leg.duration
+        assert path.pose(t - 1e-9).distance_to(pose) < 1e-6  # at rest on each waypoint
+    assert path.pose(path.t_end + 1.0).distance_to(poses[-1]) == 0.0 and path.progress(path.t_end) == 1.0
+    assert max(path.position(path.t0 + k * 0.05)[2] for k in range(120)) == pytest.approx(0.17)
