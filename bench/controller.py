@@ -6,6 +6,12 @@ idle_cycle_ms           one control cycle with nothing to do (poll the graph, no
 tick_ms                 one tree tick while a base skill runs (observation + tree, no robot work)
 pick_and_place_s        wall time of pickup_brick + move_by_object + drop_brick on the twin
 pick_and_place_robot_s  the same in robot (simulated) time
+clearance_check_ms      the path check before each Cartesian goal (sweep of tool and held brick
+                        against the scene from the graph), p50/p95/max over every goal sent here
+clear_travel            after the demo's teaching step (yellow beside red), the README example's
+                        move_by_object('blue', [0, 0, 8]) must rise over yellow: its path length
+                        against the direct path's, the extra robot time that costs, and the
+                        move's robot time
 
 python bench/controller.py [--samples 30]
 """
@@ -54,6 +60,30 @@ def main() -> None:
         wall, robot = time.perf_counter() - wall_start, twin.time() - robot_start
         assert all(s.ok for s in steps), steps
         ticks = [r.duration_ms for r in controller.tick_log]
+        print("clear travel ...", file=sys.stderr)
+        for undo in range(3):
+            assert session.undo().ok, undo
+        for taught in (
+            session.pickup_brick("yellow", offset=3),
+            session.move_by_object("red", translation=[0, -10, 8]),
+            session.drop_brick(offset=3),
+            session.pickup_brick("red", offset=3),
+        ):
+            assert taught.ok, taught
+        robot_start = twin.time()
+        move = session.move_by_object("blue", translation=[0, 0, 8])
+        move_robot = twin.time() - robot_start
+        assert move.ok and not move.warnings, move
+        drop = session.drop_brick(offset=3)
+        assert drop.ok and not drop.warnings, drop
+        cleared = move.steps[-1]["clearance"]
+        checks = [
+            step["clearance"]
+            for task in session.local.store.last_tasks(1000, include_meta=False)
+            for step in task.result.get("steps", ())
+            if "clearance" in step
+        ]
+        check_ms = [c["check_ms"] for c in checks]
         figures = {
             "first_tick_latency_ms": percentiles(latencies),
             "idle_cycle_ms": percentiles(idle),
@@ -63,6 +93,18 @@ def main() -> None:
             "pick_and_place_s": round(wall, 2),
             "pick_and_place_robot_s": round(robot, 2),
             "per_instruction_s": [round(s.duration or 0.0, 2) for s in steps],
+            "clearance_check_ms": percentiles(check_ms) | {"max": round(max(check_ms), 2)},
+            "clearance_checks": len(check_ms),
+            "clearance_samples_per_check": percentiles([float(c["samples"]) for c in checks]),
+            "clear_travel": {
+                "avoided": cleared["avoided"],
+                "travel_height_m": cleared["travel_z_m"],
+                "path_m": cleared["length_m"],
+                "direct_path_m": cleared["direct_length_m"],
+                "extra_robot_s": round((cleared["length_m"] - cleared["direct_length_m"]) / 0.10, 2),
+                "move_robot_s": round(move_robot, 2),
+                "check_ms": cleared["check_ms"],
+            },
         }
     print(json.dumps(figures, indent=2))
 
