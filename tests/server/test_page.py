@@ -125,7 +125,7 @@ def test_errors_show_in_words_and_the_console_remembers(page):
     page.press("#input", "ArrowDown")
     assert page.input_value("#input") == ""
     page.click("#skills li[data-name='move_by_object']")
-    assert page.input_value("#input") == "move_by_object(obj, translation=[0, 0, 0])"
+    assert page.input_value("#input") == "move_by_object(obj, translation=[0, 0, 0], travel='clear')"
 
 
 def test_plain_english_in_the_console_shows_the_calls_then_runs_them(page, twin_api: httpx.Client):

@@ -112,9 +112,12 @@ def run_align_brick(session: Session, progress: Callable[[str], None] = print) -
         result: TaskResult = call(session)
         duration = time.perf_counter() - begun
         image = result.image() if result.frame is not None else robot.camera_frame().image
-        steps.append(StepRecord(index, instruction, result.status, result.reason, duration, result.seq, image))
-        progress(f"      {result.status}{': ' + result.reason if result.reason else ''} ({duration:.1f} s)")
-        if not result.ok:
+        # a step that moved a brick it was not about (a bystander) does not pass the demo
+        status = f"{result.status} with warnings" if result.warnings else str(result.status)
+        reason = "; ".join(part for part in (result.reason, *result.warnings) if part)
+        steps.append(StepRecord(index, instruction, status, reason, duration, result.seq, image))
+        progress(f"      {status}{': ' + reason if reason else ''} ({duration:.1f} s)")
+        if not result.ok or result.warnings:
             break
     wall = time.perf_counter() - started
     robot_time = clock() - robot_started
