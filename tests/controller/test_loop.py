@@ -185,6 +185,10 @@ def check_a_slow_render(graph: GraphStore, robot: SlowCamera, controller: TaskCo
     run_until_idle(controller)
     done = graph.task(first.element_id)
     assert done.status is TaskStatus.SUCCEEDED and (tmp_path / done.result["frame"]).exists()
+    deadline = time.monotonic() + 10  # the stop's record follows the first task's on the recorder's thread
+    while not graph.task(stop.element_id).status.terminal:
+        assert time.monotonic() < deadline
+        time.sleep(0.005)
     stopped = graph.task(stop.element_id)
     assert stopped.reason == f"nothing was running; cancelled queued tasks #{second.seq}"
     assert done.finished <= stopped.finished  # endings land in the order they happened
