@@ -76,6 +76,10 @@ class FakeRobot:
             return
         goal = handle.goal
         if isinstance(goal, CartesianGoal):
+            if self.held is not None:  # a held brick goes where the tip goes
+                shift = [b - a for a, b in zip(self.tip.translation, goal.target.translation, strict=True)]
+                moved = tuple(p + d for p, d in zip(self.positions[self.held], shift, strict=True))
+                self.positions[self.held] = (moved[0], moved[1], moved[2])
             self.tip = goal.target
             handle.succeed(goal.target)
         elif isinstance(goal, GripperGoal):

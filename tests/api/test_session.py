@@ -178,6 +178,7 @@ def test_grasp_release_locate_and_forget_skill_the_same_here_and_remote(session:
     assert session.grasp().value is None  # only locate gives a value
     saved = session.save_last_n_tasks("LocateGrab", 4)
     assert saved.ok, saved.reason
+    assert session.release().ok  # let red go before the skill takes blue (a held red would hit it)
     assert session.do_skill_from_library("LocateGrab", {"red": "blue"}).ok
     with pytest.raises(ValidationError, match="a skill may not be named 'red': that is the name of an object"):
         session.save_last_n_tasks("red", 1)
@@ -225,7 +226,7 @@ def test_two_clients_of_one_service_keep_their_histories_apart(tmp_path: Path):
         assert len({alice.id, bob.id, served.id}) == 3
         alice.move_hand(translation=[0, 0, 5])
         bob.pickup_brick("red")
-        alice.move_hand(translation=[0, 0, -5])
+        alice.move_hand(translation=[0, 0, -2])  # bob holds red: not down into the table
         assert [t.session for t in served.local.store.last_tasks(3)] == [alice.id, bob.id, alice.id]
         assert [r["seq"] for r in alice.show_last_n_tasks(5)] == [1, 3]
         assert [r["seq"] for r in bob.show_last_n_tasks(5)] == [2]

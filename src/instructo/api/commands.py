@@ -19,6 +19,7 @@ from typing import Any
 from instructo.api.catalog import ObjectCatalog
 from instructo.api.spec import (
     MAX_HISTORY,
+    Choice,
     CommandKind,
     CommandSpec,
     Count,
@@ -60,6 +61,14 @@ ANGLES = Vector3(MAX_ANGLE_DEG, Unit.DEGREES)
 TRANSLATION = Vector3(MAX_TRANSLATION_CM, Unit.CM)
 ZERO = (0, 0, 0)
 EVERYONE = Flag()
+TRAVEL = Param(
+    "travel",
+    Choice(("clear", "direct")),
+    "clear",
+    Shown.UNLESS_DEFAULT,
+    "'clear': rise over obstacles on the way when the straight path would hit one; 'direct': straight, "
+    "refused if it would hit something",
+)
 
 
 def _run_saved_skill(
@@ -131,6 +140,7 @@ PAPER_COMMANDS = (
         (
             Param("orientation", ANGLES, ZERO, Shown.UNLESS_ZERO, "degrees, roll-pitch-yaw"),
             Param("translation", TRANSLATION, ZERO, Shown.UNLESS_ZERO, "cm, world x forward, y left, z up"),
+            TRAVEL,
         ),
     ),
     CommandSpec(
@@ -139,6 +149,7 @@ PAPER_COMMANDS = (
         (
             Param("obj", ObjectRef("reference"), shown=Shown.POSITIONAL, doc="the reference object's name or color"),
             Param("translation", TRANSLATION, ZERO, doc="cm from its key point"),
+            TRAVEL,
         ),
     ),
     CommandSpec(

@@ -159,6 +159,7 @@ class HttpBackend:
             steps=tuple(data.get("steps", ())),
             details=dict(data.get("details", {})),
             value=data.get("value"),
+            warnings=tuple(data.get("warnings", ())),
         )
 
     def _frame(self, data: Mapping[str, Any]) -> Path | None:

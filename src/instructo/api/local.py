@@ -326,12 +326,15 @@ class LocalBackend:
                 "timestamp": t.timestamp,
                 "undone_by": t.undone_by,
                 "session": t.session,
+                "warnings": "; ".join(t.warnings),
             }
             for t in tasks
         ]
         if write:
             self._insert(instruction, request_id, caller, TaskStatus.SUCCEEDED, f"showed {len(rows)} tasks")
-        columns = [*HISTORY_COLUMNS[:2], "session", *HISTORY_COLUMNS[2:]] if everyone else HISTORY_COLUMNS
+        columns = [*HISTORY_COLUMNS[:2], "session", *HISTORY_COLUMNS[2:]] if everyone else list(HISTORY_COLUMNS)
+        if any(t.warnings for t in tasks):
+            columns.append("warnings")
         return Table(rows, columns)
 
     def _insert(

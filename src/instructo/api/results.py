@@ -28,6 +28,7 @@ class TaskResult:
     steps: tuple[Mapping[str, Any], ...] = ()
     details: Mapping[str, Any] = field(default_factory=dict)
     value: Any = None
+    warnings: tuple[str, ...] = ()  # what the task did beyond its instruction: "yellow moved 28.3 cm during this task"
 
     @classmethod
     def from_record(cls, task: TaskRecord, frames_dir: Path | None) -> TaskResult:
@@ -44,10 +45,12 @@ class TaskResult:
             steps=steps,
             details=details,
             value=task_value(task),
+            warnings=tuple(task.warnings),
         )
 
     @property
     def ok(self) -> bool:
+        """Succeeded, whatever the warnings (``strict=True`` fails a task with warnings)."""
         return self.status is TaskStatus.SUCCEEDED
 
     def image(self) -> Any:
@@ -75,6 +78,7 @@ class TaskResult:
             "steps": [dict(s) for s in self.steps],
             "details": dict(self.details),
             "value": self.value,
+            "warnings": list(self.warnings),
         }
 
     def __str__(self) -> str:
@@ -83,6 +87,8 @@ class TaskResult:
             text += f": {self.reason}"
         if self.duration is not None:
             text += f" ({self.duration:.1f} s)"
+        if self.warnings:
+            text += "; warning: " + "; ".join(self.warnings)
         return text
 
     def __repr__(self) -> str:

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from instructo.controller.bystanders import Bystanders
 from instructo.controller.frames import FrameRecorder
 from instructo.controller.observations import ObservationWriter
 from instructo.controller.queue import STOP, TaskQueue
@@ -42,6 +43,7 @@ from instructo.errors import InstructoError, ValidationError
 from instructo.kg.records import ObservationRecord, SkillKind, SkillRecord, TaskRecord, TaskStatus
 from instructo.kg.store import GraphStore
 from instructo.robot.interface import Robot
+from instructo.skills.clearance import GraphSurroundings
 from instructo.skills.execution import Execution, StepResult
 from instructo.skills.steps import PERCEPTION, Step, flatten, validate_step
 from instructo.storage.frames import FrameBound, prune
@@ -84,6 +86,7 @@ class _Run:
     task: TaskRecord
     first_tick_latency: float | None = None
     ending: Future[None] | None = None
+    bystanders: Bystanders | None = None  # the scene as the task started, once it is set up
 
 
 class TaskController:
@@ -111,14 +114,16 @@ class TaskController:
         self.frames_dir = Path(frames_dir) if frames_dir is not None else None
         self.frame_bound = frame_bound or FrameBound.from_env()  # frames_dir keeps the newest frames only
         self.on_finish = on_finish
-        self.tree = MainTree(robot, on_step=self._step_ended)
+        self._observations = ObservationWriter(store, agent, observation_flush_s)
+        self.tree = MainTree(
+            robot, GraphSurroundings(store, before_read=self._observations.flush), on_step=self._step_ended
+        )
         self.queue = TaskQueue(store, agent)
         self.history = UndoHistory(robot, undo_depth, undo_dir)
         self.frames = FrameRecorder(robot, self.frames_dir, self._note)
         self.library: dict[str, SkillRecord] = {}
         self.tick_log: collections.deque[TickRecord] = collections.deque(maxlen=5000)
         self.errors: collections.deque[str] = collections.deque(maxlen=100)
-        self._observations = ObservationWriter(store, agent, observation_flush_s)
         self._unsubscribe: Callable[[], None] | None = None
         self._run: _Run | None = None
         self._ticks = 0
@@ -274,6 +279,8 @@ class TaskController:
         self.history.before(task)
         params = {**context.skill.params, **task.params}
         roles = {c.role: c.record.name for c in context.objects}
+        assert self._run is not None
+        self._run.bystanders = Bystanders.watch(self.robot.observe(), roles.values())
         self.tree.begin(Execution(task.element_id, task.signature, steps, roles, params))
 
     def _steps(self, task: TaskRecord, skill: SkillRecord) -> list[Step]:
@@ -323,6 +330,7 @@ class TaskController:
             self.robot.stop()
         self.history.after(run.task)
         result: dict[str, Any] = dict(extra or {})
+        warnings = self._bystanders(run)
         if steps is not None:
             result["steps"] = [r.to_dict() for r in steps]
             reported = [r.value for r in steps if r.reported and r.value is not None]
@@ -335,7 +343,9 @@ class TaskController:
         except InstructoError as exc:  # they stay pending; the task's ending must not wait for them
             self._note(f"observations not written at the end of task {run.task.seq}: {exc}")
         task = run.task
-        run.ending = self.frames.submit(task.seq, lambda frame: self._record(task, status, reason, result, frame))
+        run.ending = self.frames.submit(
+            task.seq, lambda frame: self._record(task, status, reason, result, frame, warnings)
+        )
         run.ending.add_done_callback(lambda _: self._wake.set())
 
     def _step_ended(self, step: StepResult) -> None:
@@ -356,13 +366,34 @@ class TaskController:
             )
         )
 
+    def _bystanders(self, run: _Run) -> tuple[str, ...]:
+        """The objects the task moved without acting on them, in sentences (none if it never started)."""
+        if run.bystanders is None:
+            return ()
+        try:
+            moved = run.bystanders.moved(self.robot.observe())
+        except InstructoError as exc:
+            self._note(f"could not compare the scene after task {run.task.seq}: {exc}")
+            return ()
+        for sentence in moved:
+            log.warning("task #%d %s: %s", run.task.seq, run.task.signature, sentence)
+        return moved
+
     def _record(
-        self, task: TaskRecord, status: TaskStatus, reason: str, result: dict[str, Any], frame: str | None
+        self,
+        task: TaskRecord,
+        status: TaskStatus,
+        reason: str,
+        result: dict[str, Any],
+        frame: str | None,
+        warnings: tuple[str, ...] = (),
     ) -> None:
         if frame:
             result["frame"] = frame
         try:
-            record = self.store.update_task(task.element_id, status, reason, finished=time.time(), result=result)
+            record = self.store.update_task(
+                task.element_id, status, reason, finished=time.time(), result=result, warnings=warnings
+            )
         except ValidationError as exc:  # stopped from elsewhere meanwhile
             self._note(f"could not record the end of task {task.seq}: {exc}")
             return

@@ -148,6 +148,7 @@ class TaskRecord:
     @property
     def undone(self) -> bool:
         return self.undone_by is not None
+    warnings: tuple[str, ...] = ()  # what the task did beyond its instruction (bystanders it moved)
 
     @property
     def duration(self) -> float | None:

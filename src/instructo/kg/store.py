@@ -344,8 +344,10 @@ class GraphStore:
         started: float | None = None,
         finished: float | None = None,
         result: Mapping[str, Any] | None = None,
+        warnings: Sequence[str] | None = None,
     ) -> TaskRecord:
-        """Move a task to ``status``; refuses transitions the lifecycle does not allow."""
+        """Move a task to ``status``; refuses transitions the lifecycle does not allow.
+        ``warnings``: sentences kept on the Tasked event (a list of strings, ``t.warnings``)."""
         status = TaskStatus(status)
         allowed_from = [s.value for s, nexts in ALLOWED_TRANSITIONS.items() if status in nexts]
         extra: dict[str, Any] = {}
@@ -357,6 +359,8 @@ class GraphStore:
             extra["result_json"] = _json(result, "task result")
             if isinstance(result.get("frame"), str):
                 extra["frame"] = result["frame"]  # its camera frame's file name, found by mark_frames_pruned
+        if warnings:
+            extra["warnings"] = [_text(w, "warning") for w in warnings]
         params = {
             "id": _int(element_id, "task id"),
             "allowed_from": allowed_from,
@@ -664,6 +668,7 @@ def _task(p: Mapping[str, Any]) -> TaskRecord:
         frame_pruned=p.get("frame_pruned"),
         session=p.get("session") or "",
         undone_by=p.get("undone_by"),
+        warnings=tuple(p.get("warnings") or ()),
     )
 
 

@@ -78,6 +78,9 @@ class TaskOut(BaseModel):
     value: Any = Field(
         None, description="plain data the instruction gives (locate: the object's pose, key point and affordances, m)"
     )
+    warnings: list[str] = Field(
+        default_factory=list, description="what the task did beyond its instruction: bystanders it moved"
+    )
 
 
 class TableOut(BaseModel):
@@ -196,6 +199,7 @@ def task_out(task: TaskRecord, frames_dir: Path | None) -> TaskOut:
         steps=[dict(s) for s in steps],
         details=details,
         value=task_value(task),
+        warnings=list(task.warnings),
     )
 
 

@@ -150,6 +150,13 @@ function renderRow(task, fresh) {
   }
   cells[4].textContent = task.duration === null ? "" : `${task.duration.toFixed(1)} s`;
   cells[5].textContent = task.reason;
+  const warnings = task.warnings || [];
+  if (warnings.length) {
+    const note = document.createElement("div");
+    note.className = "warning";
+    note.textContent = `warning: ${warnings.join("; ")}`;
+    cells[5].appendChild(note);
+  }
   $("#history-empty").hidden = true;
   $("#history-count").textContent = `${state.tasks.size} shown`;
 }
@@ -257,6 +264,7 @@ function describe(task) {
     // what locate() saw, in cm like the instructions
     text += ` · ${value.name} at ${value.centroid.map(cm).join(", ")} cm, key point ${value.key_point.map(cm).join(", ")} cm`;
   }
+  if ((task.warnings || []).length) text += `; warning: ${task.warnings.join("; ")}`;
   return text;
 }
 
