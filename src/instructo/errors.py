@@ -5,6 +5,7 @@
     ├── GraphError                 the knowledge graph refused or failed a query
     │   └── GraphUnavailableError  no graph server could be reached (the message says where we looked)
     ├── RobotError                 the robot (or its twin) could not be built, started or commanded
+    │   └── PerceptionError        the camera could not locate an object (not visible, hidden, ambiguous)
     ├── SkillError                 a skill could not be set up from its data (the task fails with this reason)
     ├── TaskFailedError            a task did not succeed and the caller asked for strict=True
     └── ServiceError               the remote service (instructo serve) could not be reached or refused us
@@ -33,6 +34,19 @@ class GraphUnavailableError(GraphError):
 
 class RobotError(InstructoError):
     """The robot or its digital twin could not do what was asked."""
+
+
+class PerceptionError(RobotError):
+    """The camera could not locate an object; ``kind`` says why and the message says so in words.
+
+    Kinds: ``not_visible`` (no or too few pixels of its color), ``occluded`` (partly hidden beyond what
+    the fit tolerates), ``ambiguous`` (more than one object of its color), ``bad_fit`` (its pixels do
+    not fit its box).
+    """
+
+    def __init__(self, message: str, *, kind: str) -> None:
+        super().__init__(message)
+        self.kind = kind
 
 
 class SkillError(InstructoError):

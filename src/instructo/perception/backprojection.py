@@ -1,0 +1,23 @@
+"""Back-projection: masked depth pixels to 3-D points in the camera frame C and the world frame W."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from instructo.perception.frame import RgbdFrame
+
+__all__ = ["back_project", "valid_depth"]
+
+
+def valid_depth(depth: np.ndarray) -> np.ndarray:
+    """H x W bool: pixels with a depth reading (finite and positive)."""
+    return np.isfinite(depth) & (depth > 0)
+
+
+def back_project(frame: RgbdFrame, mask: np.ndarray) -> np.ndarray:
+    """The points (N x 3, W, metres) seen at the pixels of ``mask`` that have a depth reading."""
+    v, u = np.nonzero(mask & valid_depth(frame.depth))
+    z = frame.depth[v, u].astype(float)
+    k = frame.intrinsics
+    p_C = np.column_stack([(u - k.cx) * z / k.fx, (v - k.cy) * z / k.fy, z])
+    return np.asarray(p_C @ frame.X_WC[:3, :3].T + frame.X_WC[:3, 3])

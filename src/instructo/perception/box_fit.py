@@ -1,0 +1,163 @@
+"""Fitting an object's box to the 3-D points seen of it: its pose X_WO, up to the box's symmetries.
+
+The known size does most of the work. Every point seen lies on one of the box's faces that face
+the camera, so the fit minimises each point's distance to the box's surface (the box's signed
+distance function at the point) over the six pose parameters (``scipy.optimize.least_squares``,
+robust soft-L1 loss, then a plain least-squares polish on the inliers). A second residual keeps
+the box out of the free space in front of every point: a point a few millimetres towards the
+camera from a seen point must lie outside the box, or the box could sit with its back faces on
+the points. Each fit starts from the footprint: which box axis is up (each distinct extent in
+turn), the yaw and centre of the points' minimum-area rectangle on the table plane (OpenCV's
+``minAreaRect``) and the top from the highest points; the best-scoring start wins.
+
+A box looks the same under its symmetries (a 4 x 4 cm brick under quarter turns about its axis);
+the reported orientation is the equivalent one nearest the identity, so an upright square brick's
+yaw is in [-45, 45] degrees.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from scipy.optimize import least_squares
+from scipy.spatial.transform import Rotation
+
+from instructo.perception.model import ObjectModel
+
+__all__ = ["BoxFit", "box_distance", "fit_box"]
+
+_FREE_SPACE_STEP = 0.004  # m towards the camera from each point: must be outside the box
+_ROBUST_SCALE = 0.0015  # m: residuals beyond this count less and less (soft L1)
+_FIT_POINTS = 300  # the fit uses at most this many points (evenly spread); the checks use them all
+
+
+@dataclass(frozen=True, eq=False)
+class BoxFit:
+    """The fitted pose and how well the points agree with it."""
+
+    R_WO: np.ndarray  # 3 x 3
+    p_WO: np.ndarray  # 3, m  # noqa: N815 (monogram notation)
+    rms: float  # m: root mean square distance of the inlier points to the box's surface
+    inlier_fraction: float  # of the points, within ``inlier_distance`` of the surface
+    n_points: int
+
+
+def box_distance(q_B: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """Signed distance (m) of points q_B (N x 3, in the box's centred frame B) to a box of half extents
+    ``half``: positive outside, negative inside, zero on the surface."""
+    d = np.abs(q_B) - half
+    positive = np.maximum(d, 0.0)
+    outside = np.sqrt(np.einsum("ij,ij->i", positive, positive))
+    inside = np.minimum(np.maximum(np.maximum(d[:, 0], d[:, 1]), d[:, 2]), 0.0)
+    return np.asarray(outside + inside)
+
+
+def fit_box(
+    points_W: np.ndarray, model: ObjectModel, camera_W: np.ndarray, *, inlier_distance: float = 0.003
+) -> BoxFit:
+    """The pose of ``model``'s box that best explains ``points_W`` (N x 3, seen from ``camera_W``)."""
+    P = np.asarray(points_W, dtype=float)
+    if len(P) < 6:
+        raise ValueError(f"a box fit needs at least 6 points, got {len(P)}")
+    rays = P - np.asarray(camera_W, dtype=float)
+    P_free_all = P - _FREE_SPACE_STEP * rays / np.linalg.norm(rays, axis=1, keepdims=True)
+    step = max(1, int(np.ceil(len(P) / _FIT_POINTS)))
+    Q, Q_free = P[::step], P_free_all[::step]
+    half = model.half_size
+    best: tuple[float, np.ndarray] | None = None
+    for x0 in _starts(P, half):
+        x = _solve(x0, Q, Q_free, half, "soft_l1")
+        score = _score(x, Q, Q_free, half, inlier_distance)
+        if best is None or score < best[0]:
+            best = (score, x)
+        if _good_enough(x, Q, half, inlier_distance):
+            break
+    assert best is not None
+    x = best[1]
+    inliers = np.abs(_distances(x, Q, half)) < inlier_distance
+    if inliers.sum() >= 6:  # polish on the inliers alone, without the robust loss
+        x = _solve(x, Q[inliers], Q_free[inliers], half, "linear")
+    distances = np.abs(_distances(x, P, half))
+    inliers = distances < inlier_distance
+    rms = float(np.sqrt(np.mean(distances[inliers] ** 2))) if inliers.any() else float("inf")
+    R_WB, p_WB = _pose(x)
+    R_WO = _canonical(R_WB, model)
+    p_WO = p_WB - R_WO @ model.box_center_O
+    return BoxFit(R_WO, p_WO, rms, float(inliers.mean()), len(P))
+
+
+def _pose(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return Rotation.from_rotvec(x[:3]).as_matrix(), x[3:]
+
+
+def _distances(x: np.ndarray, P: np.ndarray, half: np.ndarray) -> np.ndarray:
+    R, t = _pose(x)
+    return box_distance((P - t) @ R, half)
+
+
+def _residuals(x: np.ndarray, P: np.ndarray, P_free: np.ndarray, half: np.ndarray) -> np.ndarray:
+    R, t = _pose(x)
+    on_surface = box_distance((P - t) @ R, half)
+    in_free_space = np.maximum(-box_distance((P_free - t) @ R, half), 0.0)
+    return np.concatenate([on_surface, in_free_space])
+
+
+def _solve(x0: np.ndarray, P: np.ndarray, P_free: np.ndarray, half: np.ndarray, loss: str) -> np.ndarray:
+    result = least_squares(
+        _residuals,
+        x0,
+        args=(P, P_free, half),
+        loss=loss,
+        f_scale=_ROBUST_SCALE,
+        x_scale=np.array([0.1, 0.1, 0.1, 0.01, 0.01, 0.01]),
+        xtol=1e-8,
+        ftol=1e-8,
+        max_nfev=100,
+    )
+    return np.asarray(result.x)
+
+
+def _score(x: np.ndarray, P: np.ndarray, P_free: np.ndarray, half: np.ndarray, cap: float) -> float:
+    r = np.minimum(np.abs(_residuals(x, P, P_free, half)), cap)
+    return float(np.mean(r**2))
+
+
+def _good_enough(x: np.ndarray, P: np.ndarray, half: np.ndarray, inlier_distance: float) -> bool:
+    d = np.abs(_distances(x, P, half))
+    return bool(np.mean(d < inlier_distance) > 0.97 and np.sqrt(np.mean(np.minimum(d, inlier_distance) ** 2)) < 0.001)
+
+
+def _starts(P: np.ndarray, half: np.ndarray) -> list[np.ndarray]:
+    """Initial poses (rotation vector, centre) of B: each distinct extent up in turn, the most plausible
+    first (the one whose height best matches the highest point above the lowest)."""
+    (cx, cy), (w, h), angle = cv2.minAreaRect(P[:, :2].astype(np.float32))
+    top = float(np.percentile(P[:, 2], 99))
+    height_seen = top - float(np.percentile(P[:, 2], 1))
+    starts: list[tuple[float, np.ndarray]] = []
+    seen: set[tuple[float, ...]] = set()
+    for up in (2, 0, 1):
+        a, b = (i for i in range(3) if i != up)
+        key = (round(half[up], 6), *sorted((round(half[a], 6), round(half[b], 6))))
+        if key in seen:
+            continue
+        seen.add(key)
+        yaw = np.radians(angle)
+        if (half[a] >= half[b]) != (w >= h):  # the longer horizontal extent along the longer side
+            yaw += np.pi / 2
+        R = np.zeros((3, 3))
+        R[:, up] = (0.0, 0.0, 1.0)
+        R[:, a] = (np.cos(yaw), np.sin(yaw), 0.0)
+        R[:, b] = np.cross(R[:, up], R[:, a])
+        if np.linalg.det(R) < 0:
+            R[:, b] *= -1.0
+        x0 = np.concatenate([Rotation.from_matrix(R).as_rotvec(), [cx, cy, top - half[up]]])
+        starts.append((abs(2 * half[up] - height_seen), x0))
+    return [x0 for _, x0 in sorted(starts, key=lambda s: s[0])]
+
+
+def _canonical(R_WB: np.ndarray, model: ObjectModel) -> np.ndarray:
+    """The symmetric equivalent of R_WB nearest the identity (largest trace)."""
+    candidates = [R_WB @ S for S in model.symmetries()]
+    return max(candidates, key=lambda R: float(np.trace(R)))

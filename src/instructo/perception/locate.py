@@ -1,0 +1,217 @@
+"""``locate``: one object's pose from one RGB-D frame, or a ``PerceptionError`` that says why not.
+
+    color --hue window--> mask --connected regions--> group by 3-D distance --> back-project
+          --> box fit (size, mesh) --> checks (points, outline seen, residual) --> Estimate
+
+A plain function of the frame (images, intrinsics, camera pose) and the object's model: no
+simulator inside, so the same call runs on a RealSense frame. It never guesses:
+
+- ``not_visible``: no region of the object's color, or too few points with depth to fit;
+- ``ambiguous``: two regions of its color farther apart than the object is long, or one region
+  whose points no single box of its size explains (two objects of that color touching);
+- ``occluded``: the fitted box's outline in the image is covered by its pixels less than
+  ``min_visible_fraction`` (something in front hides it);
+- ``bad_fit``: the points lie farther from the box's surface than ``max_rms``.
+
+Objects whose pose is known otherwise (the one held by the vacuum) can be passed as ``exclude``:
+their outlines are cut out of the mask first.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from instructo.errors import PerceptionError
+from instructo.geometry import Pose, Vector3, as_vector3
+from instructo.perception.backprojection import back_project
+from instructo.perception.box_fit import BoxFit, fit_box
+from instructo.perception.frame import RgbdFrame
+from instructo.perception.model import ObjectModel, key_point
+from instructo.perception.segmentation import ColorWindow, Region, color_mask, regions
+from instructo.robot.interface import PerceivedObject
+
+__all__ = ["Estimate", "LocateParams", "locate", "outline"]
+
+
+@dataclass(frozen=True)
+class LocateParams:
+    """The estimator's tolerances (pixels, metres, fractions)."""
+
+    window: ColorWindow = field(default_factory=ColorWindow)
+    min_region_area: int = 12  # px: smaller specks of the color are ignored
+    min_points: int = 40  # points with depth needed for a fit
+    min_visible_fraction: float = 0.6  # of the fitted box's outline covered by its pixels
+    inlier_distance: float = 0.003  # m from the box's surface
+    min_inlier_fraction: float = 0.85
+    max_rms: float = 0.002  # m, of the inliers
+
+
+@dataclass(frozen=True, eq=False)
+class Estimate:
+    """Where the camera sees an object, all in the world frame W (m, rad)."""
+
+    name: str
+    pose: Pose  # X_WO; the box's symmetric equivalent nearest the identity
+    affordances: tuple[Vector3, ...]
+    key_point: Vector3  # the affordance farthest from the table
+    yaw: float  # rad about W's z of O's x axis (for an upright box: in [-pi/4, pi/4] when square)
+    tilt: float  # rad between O's z axis and W's z (0: upright)
+    residual: float  # m: RMS distance of the inlier points to the box's surface
+    inlier_fraction: float
+    visible_fraction: float  # of the box's outline in the image, covered by its pixels
+    n_points: int
+    mask: np.ndarray = field(repr=False)  # H x W bool: the pixels used
+
+    @property
+    def confidence(self) -> float:
+        """0..1: the visible fraction times the inlier fraction, times exp(-residual / 1 mm)."""
+        return float(self.visible_fraction * self.inlier_fraction * math.exp(-self.residual / 0.001))
+
+    def perceived(self, held: bool = False) -> PerceivedObject:
+        """As the robot interface reports it."""
+        return PerceivedObject(self.name, self.pose, self.affordances, self.key_point, held)
+
+    def summary(self) -> str:
+        return (
+            f"camera: residual {self.residual * 1000:.2f} mm, {self.visible_fraction:.0%} of its outline seen, "
+            f"{self.n_points} points, yaw {math.degrees(self.yaw):.1f} deg, tilt {math.degrees(self.tilt):.1f} deg"
+        )
+
+
+def locate(
+    frame: RgbdFrame,
+    model: ObjectModel,
+    *,
+    exclude: Sequence[tuple[ObjectModel, Pose]] = (),
+    params: LocateParams | None = None,
+) -> Estimate:
+    """Locate ``model`` in ``frame``; raises PerceptionError (with ``kind``) when it cannot say for sure."""
+    p = params if params is not None else LocateParams()
+    name = model.name
+    mask = color_mask(frame.color, model.color, p.window)
+    for other, X_WO in exclude:
+        mask &= ~outline(frame, other, X_WO)
+    found = regions(mask, p.min_region_area)
+    if not found:
+        raise PerceptionError(
+            f"{name!r} is not visible: no region of its color in the camera image "
+            f"({int(mask.sum())} pixels of it, regions need {p.min_region_area})",
+            kind="not_visible",
+        )
+    groups = _group(frame, found, model.diagonal)
+    if len(groups) > 1:
+        where = "; ".join(f"({c[0]:.2f}, {c[1]:.2f}, {c[2]:.2f})" for _, _, c in groups[:4])
+        raise PerceptionError(
+            f"{name!r} is ambiguous: {len(groups)} separate regions of its color, around {where} m; "
+            "more than one object looks like it",
+            kind="ambiguous",
+        )
+    group_mask, points, _ = groups[0]
+    if len(points) < p.min_points:
+        raise PerceptionError(
+            f"{name!r} is not visible enough: {len(points)} points with depth, a fit needs {p.min_points}",
+            kind="not_visible",
+        )
+    fit = fit_box(points, model, frame.camera_position_W, inlier_distance=p.inlier_distance)
+    X_WO = _pose(fit)
+    seen = outline(frame, model, X_WO)
+    visible = float((group_mask & seen).sum() / max(int(seen.sum()), 1))
+    if fit.inlier_fraction < p.min_inlier_fraction:
+        extent = float(np.linalg.norm(np.ptp(points, axis=0)))
+        if extent > 1.15 * model.diagonal:
+            raise PerceptionError(
+                f"{name!r} is ambiguous: its color covers {extent * 100:.1f} cm, more than one object of its size "
+                f"({model.diagonal * 100:.1f} cm across); two objects of that color touching?",
+                kind="ambiguous",
+            )
+        if visible < p.min_visible_fraction:
+            raise _occluded(name, visible, p)
+        raise PerceptionError(
+            f"{name!r} does not fit its box: only {fit.inlier_fraction:.0%} of its {fit.n_points} points lie within "
+            f"{p.inlier_distance * 1000:.0f} mm of it (needs {p.min_inlier_fraction:.0%})",
+            kind="bad_fit",
+        )
+    if visible < p.min_visible_fraction:
+        raise _occluded(name, visible, p)
+    if fit.rms > p.max_rms:
+        raise PerceptionError(
+            f"{name!r} does not fit its box: residual {fit.rms * 1000:.1f} mm (tolerated: {p.max_rms * 1000:.1f} mm)",
+            kind="bad_fit",
+        )
+    affordances = tuple(X_WO.transform_point(a) for a in model.affordances)
+    R = fit.R_WO
+    return Estimate(
+        name=name,
+        pose=X_WO,
+        affordances=affordances,
+        key_point=key_point(affordances),
+        yaw=float(math.atan2(R[1, 0], R[0, 0])),
+        tilt=float(math.acos(float(np.clip(R[2, 2], -1.0, 1.0)))),
+        residual=fit.rms,
+        inlier_fraction=fit.inlier_fraction,
+        visible_fraction=visible,
+        n_points=fit.n_points,
+        mask=group_mask & seen,
+    )
+
+
+def outline(frame: RgbdFrame, model: ObjectModel, X_WO: Pose) -> np.ndarray:
+    """H x W bool: the image of ``model``'s box at X_WO (the convex hull of its projected corners)."""
+    k = frame.intrinsics
+    result = np.zeros((k.height, k.width), dtype=np.uint8)
+    X = X_WO.to_rigid_transform()
+    corners_W = (X.rotation().matrix() @ model.corners_O.T).T + X.translation()
+    R_WC, p_WC = frame.X_WC[:3, :3], frame.X_WC[:3, 3]
+    corners_C = (corners_W - p_WC) @ R_WC
+    if np.any(corners_C[:, 2] <= 1e-3):
+        return result.astype(bool)  # behind or at the lens: no sensible outline
+    uv = np.round(k.project(corners_C) * 16.0).astype(np.int32)  # 4 bits of sub-pixel position
+    hull = cv2.convexHull(uv.reshape(-1, 1, 2))
+    cv2.fillConvexPoly(result, hull, 1, lineType=cv2.LINE_8, shift=4)
+    return result.astype(bool)
+
+
+def _group(frame: RgbdFrame, found: list[Region], reach: float) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Regions whose 3-D centres lie within ``reach`` of each other are one object (split in the image by
+    something in front); returns each group's mask, points and centre, the most points first."""
+    parts = []
+    for region in found:
+        points = back_project(frame, region.mask)
+        if len(points):
+            parts.append((region.mask, points, np.median(points, axis=0)))
+    groups: list[list[int]] = []
+    for i, (_, _, centre) in enumerate(parts):
+        near = [g for g in groups if any(np.linalg.norm(parts[j][2] - centre) < reach for j in g)]
+        merged = [i] + [j for g in near for j in g]
+        groups = [g for g in groups if g not in near] + [merged]
+    result = []
+    for g in groups:
+        mask = np.logical_or.reduce([parts[j][0] for j in g])
+        points = np.concatenate([parts[j][1] for j in g])
+        result.append((mask, points, np.median(points, axis=0)))
+    return sorted(result, key=lambda r: -len(r[1]))
+
+
+def _pose(fit: BoxFit) -> Pose:
+    q = _quaternion(fit.R_WO)
+    return Pose(as_vector3(fit.p_WO), q)
+
+
+def _quaternion(R: np.ndarray) -> tuple[float, float, float, float]:
+    from scipy.spatial.transform import Rotation
+
+    x, y, z, w = Rotation.from_matrix(R).as_quat()
+    return (float(x), float(y), float(z), float(w))
+
+
+def _occluded(name: str, visible: float, p: LocateParams) -> PerceptionError:
+    return PerceptionError(
+        f"{name!r} is partly hidden: {visible:.0%} of its outline is visible, the fit needs "
+        f"{p.min_visible_fraction:.0%} (something in front of it?)",
+        kind="occluded",
+    )

@@ -1,0 +1,143 @@
+"""What the estimator knows of an object before it looks: its color, its box and its affordance points.
+
+An ``ObjectModel`` is made from the object's node in the knowledge graph (``ObjectRecord``) or the
+robot's ``ObjectSpec``: the same Table I attributes. The graph stores a color *name*; ``color_rgb``
+turns it into the nominal RGB the segmentation looks for (a ``#rrggbb`` string works too). The box
+is the axis-aligned bounding box of the mesh points in O (its extents must agree with ``size``), or
+``size`` centred on O when there are no mesh points.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from instructo.geometry import Vector3, as_vector3
+
+__all__ = ["NAMED_COLORS", "ObjectModel", "color_rgb", "key_point"]
+
+#: Nominal sRGB (0..1) of the color names objects carry in the graph: the bricks of the paper's scene.
+NAMED_COLORS: dict[str, tuple[float, float, float]] = {
+    "red": (0.85, 0.10, 0.10),
+    "green": (0.10, 0.70, 0.15),
+    "blue": (0.10, 0.25, 0.90),
+    "yellow": (0.95, 0.85, 0.10),
+    "orange": (0.95, 0.50, 0.05),
+    "purple": (0.55, 0.15, 0.70),
+    "cyan": (0.10, 0.80, 0.85),
+    "magenta": (0.90, 0.10, 0.70),
+}
+
+
+def color_rgb(color: str) -> tuple[float, float, float]:
+    """The nominal RGB (0..1) of a color name or ``#rrggbb``; ValueError lists the known names."""
+    text = color.strip().lower()
+    if text in NAMED_COLORS:
+        return NAMED_COLORS[text]
+    if len(text) == 7 and text.startswith("#"):
+        try:
+            r, g, b = (int(text[i : i + 2], 16) / 255.0 for i in (1, 3, 5))
+        except ValueError:
+            pass
+        else:
+            return (r, g, b)
+    raise ValueError(f"unknown color {color!r}; known: {', '.join(sorted(NAMED_COLORS))} or #rrggbb")
+
+
+def key_point(affordances_W: tuple[Vector3, ...]) -> Vector3:
+    """The highest affordance (largest z in W); the first listed wins a tie (within 1e-9 m)."""
+    if not affordances_W:
+        raise ValueError("an object needs at least one affordance point")
+    best = affordances_W[0]
+    for point in affordances_W[1:]:
+        if point[2] > best[2] + 1e-9:
+            best = point
+    return best
+
+
+class _ObjectAttributes(Protocol):
+    """Table I as both ``ObjectRecord`` (graph) and ``ObjectSpec`` (robot) carry it."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def color(self) -> str: ...
+    @property
+    def size(self) -> Vector3: ...
+    @property
+    def affordances(self) -> tuple[Vector3, ...]: ...
+    @property
+    def mesh(self) -> tuple[Vector3, ...]: ...
+
+
+@dataclass(frozen=True)
+class ObjectModel:
+    """A box-shaped object: ``color`` nominal RGB 0..1, ``size`` extents along O's axes (m), ``mesh``
+    surface points and ``affordances`` in O (m)."""
+
+    name: str
+    color: tuple[float, float, float]
+    size: Vector3
+    affordances: tuple[Vector3, ...]
+    mesh: tuple[Vector3, ...] = ()
+
+    def __post_init__(self) -> None:
+        if len(self.size) != 3 or min(self.size) <= 0:
+            raise ValueError(f"object {self.name!r}: size must be three positive extents, got {self.size}")
+        if not self.affordances:
+            raise ValueError(f"object {self.name!r} needs at least one affordance point")
+        if len(self.color) != 3 or not all(0.0 <= c <= 1.0 for c in self.color):
+            raise ValueError(f"object {self.name!r}: color must be RGB in 0..1, got {self.color}")
+        if self.mesh:
+            extent = np.ptp(np.asarray(self.mesh, dtype=float), axis=0)
+            if not np.allclose(extent, self.size, atol=1e-4):
+                raise ValueError(f"object {self.name!r}: mesh points span {tuple(extent)}, not its size {self.size}")
+
+    @classmethod
+    def from_attributes(cls, attributes: _ObjectAttributes) -> ObjectModel:
+        """From an ``ObjectRecord`` (the graph's Object node) or an ``ObjectSpec``."""
+        return cls(
+            name=attributes.name,
+            color=color_rgb(attributes.color),
+            size=as_vector3(attributes.size),
+            affordances=tuple(as_vector3(p) for p in attributes.affordances),
+            mesh=tuple(as_vector3(p) for p in attributes.mesh),
+        )
+
+    @property
+    def box_center_O(self) -> np.ndarray:
+        """The box's centre in O."""
+        if not self.mesh:
+            return np.zeros(3)
+        points = np.asarray(self.mesh, dtype=float)
+        return np.asarray((points.min(axis=0) + points.max(axis=0)) / 2.0)
+
+    @property
+    def half_size(self) -> np.ndarray:
+        return np.asarray(self.size, dtype=float) / 2.0
+
+    @property
+    def corners_O(self) -> np.ndarray:
+        """The box's 8 corners in O (8 x 3)."""
+        signs = np.array(list(itertools.product((-1.0, 1.0), repeat=3)))
+        return np.asarray(self.box_center_O + signs * self.half_size)
+
+    @property
+    def diagonal(self) -> float:
+        return float(np.linalg.norm(self.size))
+
+    def symmetries(self) -> tuple[np.ndarray, ...]:
+        """The rotations S (3 x 3, in O) that map the box onto itself: R_WO and R_WO S look the same."""
+        found = []
+        h = self.half_size
+        for perm in itertools.permutations(range(3)):
+            for signs in itertools.product((-1.0, 1.0), repeat=3):
+                S = np.zeros((3, 3))
+                for row, col in enumerate(perm):
+                    S[row, col] = signs[row]
+                if np.linalg.det(S) > 0 and np.allclose(np.abs(S) @ h, h, atol=1e-6):
+                    found.append(S)
+        return tuple(found)
