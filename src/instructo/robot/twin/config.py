@@ -34,6 +34,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 from instructo.errors import ValidationError
 
@@ -52,6 +53,9 @@ class TwinConfig:
     contact_approximation: str = "similar"
     realtime_rate: float | None = None  # None: as fast as possible; 1.0: real time
     meshcat: bool = False  # a live 3-D view on http://localhost:<port>
+    # where the perception server's poses come from: "camera" estimates them from the workspace camera's
+    # color and depth images (instructo.perception); "simulator" reads the simulator's ground truth
+    perception: Literal["camera", "simulator"] = "camera"
     observation_rate: float = 10.0  # Hz of robot time, while the simulation advances
     settle_time: float = 0.3  # keep simulating this long after every goal ...
     max_settle_time: float = 3.0  # ... or longer while something still moves, up to this
@@ -89,6 +93,11 @@ class TwinConfig:
             raise ValidationError("TwinConfig.control_period must be a whole multiple of time_step")
         if self.realtime_rate is not None and not (self.realtime_rate > 0):
             raise ValidationError("TwinConfig.realtime_rate must be positive or None (as fast as possible)")
+        if self.perception not in ("camera", "simulator"):
+            raise ValidationError(
+                f"unknown perception {self.perception!r}; known: camera (from the workspace camera's images), "
+                "simulator (the simulator's ground truth)"
+            )
         if self.contact_approximation not in ("sap", "similar", "lagged"):
             raise ValidationError(
                 f"unknown contact_approximation {self.contact_approximation!r}; "

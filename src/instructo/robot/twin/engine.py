@@ -19,6 +19,7 @@ from pydrake.systems.framework import Context, Parameters, System
 from pydrake.systems.sensors import RgbdSensor
 
 from instructo.geometry import Pose
+from instructo.perception import CameraIntrinsics, RgbdFrame
 from instructo.robot.interface import ObjectState, Observation
 from instructo.robot.twin.builder import Station
 from instructo.robot.twin.config import TwinConfig
@@ -171,6 +172,28 @@ class Engine:
         """A color image (H x W x 3 uint8) from the workspace camera, rendered now."""
         image = self.station.camera.color_image_output_port().Eval(self._camera_context)
         return np.array(image.data[:, :, :3], dtype=np.uint8, copy=True)
+
+    def rgbd(self) -> RgbdFrame:
+        """A color and depth frame from the workspace camera, with its intrinsics and pose X_WC. Drake caches
+        the rendered images until the scene changes, so asking again at the same state costs nothing."""
+        camera = self.station.camera
+        color = camera.color_image_output_port().Eval(self._camera_context)
+        depth = camera.depth_image_32F_output_port().Eval(self._camera_context)
+        core = camera.default_color_render_camera().core()
+        info = core.intrinsics()
+        # Drake puts pixel (u, v)'s centre at image coordinates (u + 0.5, v + 0.5) (measured: without this
+        # the estimates sat half a pixel off); the estimator puts it at (u, v), so shift the principal point.
+        intrinsics = CameraIntrinsics(
+            info.width(), info.height(), info.focal_x(), info.focal_y(), info.center_x() - 0.5, info.center_y() - 0.5
+        )
+        X_WC = camera.default_X_PB() @ core.sensor_pose_in_camera_body()  # the sensor's parent is the world
+        return RgbdFrame(
+            color=np.array(color.data[:, :, :3], dtype=np.uint8, copy=True),
+            depth=np.array(depth.data[:, :, 0], dtype=np.float32, copy=True),
+            intrinsics=intrinsics,
+            X_WC=X_WC.GetAsMatrix4(),
+            time=self.time,
+        )
 
     # --- writing -------------------------------------------------------------------------
 

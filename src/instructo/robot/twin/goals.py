@@ -14,7 +14,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from instructo.errors import PerceptionError
 from instructo.geometry import Pose
+from instructo.perception import ObjectModel, locate
 from instructo.robot.actions import GoalHandle
 from instructo.robot.interface import (
     CartesianFeedback,
@@ -230,7 +232,12 @@ class GripperRun:
 
 
 def run_perception(engine: Engine, handle: GoalHandle[None, PerceivedObject]) -> None:
-    """Perception answers at once: succeeded with a PerceivedObject, or rejected."""
+    """Perception answers at once: succeeded with a PerceivedObject, rejected (a bad goal) or, from the
+    camera, aborted with the estimator's reason (not visible, partly hidden, ambiguous).
+
+    With ``perception="camera"`` the pose comes from the workspace camera's color and depth images, except
+    for the brick the vacuum holds: its pose is known from the grasp (the tool's pose and the lock), and
+    its outline is cut out of the images when another brick is located."""
     goal = handle.goal
     if not isinstance(goal, PerceptionGoal):
         handle.reject(f"the perception server takes a PerceptionGoal, not {type(goal).__name__}")
@@ -241,8 +248,24 @@ def run_perception(engine: Engine, handle: GoalHandle[None, PerceivedObject]) ->
         return
     index = names.index(goal.object_name)
     handle.start()
-    spec = engine.station.scene.bricks[index].object_spec
-    handle.succeed(perceive(spec, engine.brick_pose(index), engine.held() == index))
+    bricks = engine.station.scene.bricks
+    spec = bricks[index].object_spec
+    held = engine.held()
+    if engine.config.perception == "simulator":
+        handle.succeed(perceive(spec, engine.brick_pose(index), held == index), "simulator: ground truth")
+        return
+    if held == index:  # the vacuum holds it: its pose follows from the tool's and the grasp's, not the camera
+        handle.succeed(perceive(spec, engine.brick_pose(index), True), "held: pose from the grasp")
+        return
+    exclude = []
+    if held is not None:
+        exclude.append((ObjectModel.from_attributes(bricks[held].object_spec), engine.brick_pose(held)))
+    try:
+        estimate = locate(engine.rgbd(), ObjectModel.from_attributes(spec), exclude=exclude)
+    except PerceptionError as exc:
+        handle.abort(str(exc))
+        return
+    handle.succeed(estimate.perceived(held=False), estimate.summary())
 
 
 def _lowest_corner_at(engine: Engine, held: int, target: Pose) -> float:

@@ -10,7 +10,8 @@ Frames and units (SI throughout: m, rad, kg, s): world W with the robot base
 at the origin, x forward, y left, z up, table top at z = 0. A brick's frame O
 sits at its centre with its axes along the box's edges; ``size`` is the box's
 extent along O's x, y, z. A brick in a scene file rests upright on the table:
-its initial pose is (x, y, size_z / 2) with yaw about W's z.
+its initial pose is (x, y, size_z / 2), turned about W's z by its optional
+``yaw_deg`` (degrees, from -360 to 360; or ``yaw`` in radians, not both).
 """
 
 from __future__ import annotations
@@ -214,7 +215,7 @@ def _scene_from_dict(data: Mapping[str, Any], default_name: str) -> Scene:
                 rgba=_rgba(b["rgba"]),
                 size=as_vector3(b["size"]),
                 position_xy=_xy(b["position_xy"]),
-                yaw=float(b.get("yaw", 0.0)),
+                yaw=_brick_yaw(b),
                 mass=float(b.get("mass", 0.1)),
             )
             for b in data["bricks"]
@@ -241,6 +242,21 @@ def _dataclass_from(cls: type, values: Mapping[str, Any]) -> Any:
         raise ValueError(f"unknown {cls.__name__} keys {sorted(unknown)}; known: {sorted(known)}")
     converted = {k: as_vector3(v) if isinstance(v, list) else float(v) for k, v in values.items()}
     return cls(**converted)
+
+
+def _brick_yaw(brick: Mapping[str, Any]) -> float:
+    """A brick entry's turn about W's z in rad, from ``yaw_deg`` (degrees) or ``yaw`` (rad)."""
+    name = brick.get("name", "?")
+    if "yaw_deg" in brick and "yaw" in brick:
+        raise ValueError(f"brick {name!r}: give yaw_deg (degrees) or yaw (radians), not both")
+    if "yaw_deg" not in brick:
+        return float(brick.get("yaw", 0.0))
+    value = brick["yaw_deg"]
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ValueError(f"brick {name!r}: yaw_deg must be a number of degrees, got {value!r}")
+    if not -360.0 <= value <= 360.0:
+        raise ValueError(f"brick {name!r}: yaw_deg must be from -360 to 360 degrees, got {value}")
+    return math.radians(float(value))
 
 
 def _xy(values: Sequence[float]) -> tuple[float, float]:

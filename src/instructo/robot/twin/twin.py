@@ -43,6 +43,7 @@ from typing import Any, Generic, TypeVar
 
 from instructo.errors import RobotError
 from instructo.geometry import Pose
+from instructo.perception import RgbdFrame
 from instructo.robot.actions import GoalHandle
 from instructo.robot.interface import (
     AgentSpec,
@@ -206,6 +207,11 @@ class DrakeTwin:
 
     def camera_frame(self) -> CameraFrame:
         return self._call(lambda: CameraFrame(self._engine.time, self._engine.render()))
+
+    def rgbd_frame(self) -> RgbdFrame:
+        """The workspace camera's color and depth images now, with its intrinsics and pose: what the
+        camera perception estimates from (beyond ``Robot``; rendered only when the scene has changed)."""
+        return self._call(lambda: self._engine.rgbd())
 
     def close(self) -> None:
         """Stop the simulation thread (running goals end PREEMPTED "the twin closed"); idempotent."""
