@@ -79,6 +79,7 @@ def fit_box(
     inliers = np.abs(_distances(x, Q, half)) < inlier_distance
     if inliers.sum() >= 6:  # polish on the inliers alone, without the robust loss
         x = _solve(x, Q[inliers], Q_free[inliers], half, "linear")
+    x = _centre_unseen_axes(x, P, half, inlier_distance)
     distances = np.abs(_distances(x, P, half))
     inliers = distances < inlier_distance
     rms = float(np.sqrt(np.mean(distances[inliers] ** 2))) if inliers.any() else float("inf")
@@ -86,6 +87,26 @@ def fit_box(
     R_WO = _canonical(R_WB, model)
     p_WO = p_WB - R_WO @ model.box_center_O
     return BoxFit(R_WO, p_WO, rms, float(inliers.mean()), len(P))
+
+
+def _centre_unseen_axes(x: np.ndarray, P: np.ndarray, half: np.ndarray, inlier_distance: float) -> np.ndarray:
+    """Along a box axis neither of whose faces is seen (edge-on to the camera), the surface distance does
+    not pin the box: it may slide while the points stay on the faces seen. Centre it there on the
+    points' extent along that axis (the faces seen span the box's whole length along it)."""
+    R, t = _pose(x)
+    inliers = np.abs(_distances(x, P, half)) < inlier_distance
+    q = (P[inliers] - t) @ R
+    if len(q) < 6:
+        return x
+    ratio = np.abs(q) / half
+    face = np.argmax(ratio, axis=1)  # which axis's face each point lies on
+    shift = np.zeros(3)
+    for axis in range(3):
+        if np.count_nonzero(face == axis) < max(10, len(q) // 50):
+            shift[axis] = (q[:, axis].max() + q[:, axis].min()) / 2.0
+    if not shift.any():
+        return x
+    return np.concatenate([x[:3], t + R @ shift])
 
 
 def _pose(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -25,13 +25,14 @@ from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from instructo.errors import PerceptionError
 from instructo.geometry import Pose, Vector3, as_vector3
 from instructo.perception.backprojection import back_project
 from instructo.perception.box_fit import BoxFit, fit_box
 from instructo.perception.frame import RgbdFrame
-from instructo.perception.model import ObjectModel, key_point
+from instructo.perception.model import ObjectModel, key_point, pose_matrix
 from instructo.perception.segmentation import ColorWindow, Region, color_mask, regions
 from instructo.robot.interface import PerceivedObject
 
@@ -143,7 +144,8 @@ def locate(
             f"{name!r} does not fit its box: residual {fit.rms * 1000:.1f} mm (tolerated: {p.max_rms * 1000:.1f} mm)",
             kind="bad_fit",
         )
-    affordances = tuple(X_WO.transform_point(a) for a in model.affordances)
+    affordances_W = np.asarray(model.affordances, dtype=float) @ fit.R_WO.T + fit.p_WO
+    affordances = tuple(as_vector3(a) for a in affordances_W)
     R = fit.R_WO
     return Estimate(
         name=name,
@@ -164,8 +166,8 @@ def outline(frame: RgbdFrame, model: ObjectModel, X_WO: Pose) -> np.ndarray:
     """H x W bool: the image of ``model``'s box at X_WO (the convex hull of its projected corners)."""
     k = frame.intrinsics
     result = np.zeros((k.height, k.width), dtype=np.uint8)
-    X = X_WO.to_rigid_transform()
-    corners_W = (X.rotation().matrix() @ model.corners_O.T).T + X.translation()
+    R_WO, p_WO = pose_matrix(X_WO)
+    corners_W = model.corners_O @ R_WO.T + p_WO
     R_WC, p_WC = frame.X_WC[:3, :3], frame.X_WC[:3, 3]
     corners_C = (corners_W - p_WC) @ R_WC
     if np.any(corners_C[:, 2] <= 1e-3):
@@ -203,8 +205,6 @@ def _pose(fit: BoxFit) -> Pose:
 
 
 def _quaternion(R: np.ndarray) -> tuple[float, float, float, float]:
-    from scipy.spatial.transform import Rotation
-
     x, y, z, w = Rotation.from_matrix(R).as_quat()
     return (float(x), float(y), float(z), float(w))
 

@@ -14,10 +14,11 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
-from instructo.geometry import Vector3, as_vector3
+from instructo.geometry import Pose, Vector3, as_vector3
 
-__all__ = ["NAMED_COLORS", "ObjectModel", "color_rgb", "key_point"]
+__all__ = ["NAMED_COLORS", "ObjectModel", "color_rgb", "key_point", "pose_matrix"]
 
 #: Nominal sRGB (0..1) of the color names objects carry in the graph: the bricks of the paper's scene.
 NAMED_COLORS: dict[str, tuple[float, float, float]] = {
@@ -56,6 +57,11 @@ def key_point(affordances_W: tuple[Vector3, ...]) -> Vector3:
         if point[2] > best[2] + 1e-9:
             best = point
     return best
+
+
+def pose_matrix(X_AB: Pose) -> tuple[np.ndarray, np.ndarray]:
+    """R_AB (3 x 3) and p_AB (3) of a pose, with SciPy (the estimator does not need Drake)."""
+    return Rotation.from_quat(X_AB.orientation).as_matrix(), np.asarray(X_AB.translation, dtype=float)
 
 
 class _ObjectAttributes(Protocol):

@@ -11,7 +11,7 @@ import numpy as np
 from instructo.errors import PerceptionError
 from instructo.perception.frame import RgbdFrame
 from instructo.perception.locate import Estimate, locate
-from instructo.perception.model import ObjectModel
+from instructo.perception.model import ObjectModel, pose_matrix
 
 __all__ = ["draw_segmentation", "segmentation_image"]
 
@@ -51,8 +51,8 @@ def segmentation_image(frame: RgbdFrame, models: Sequence[ObjectModel], scale: i
             cv2.CHAIN_APPROX_NONE,
         )
         cv2.drawContours(image, contours, -1, (255, 255, 255), 1)
-        X = result.pose.to_rigid_transform()
-        corners_W = (X.rotation().matrix() @ model.corners_O.T).T + X.translation()
+        R_WO, p_WO = pose_matrix(result.pose)
+        corners_W = model.corners_O @ R_WO.T + p_WO
         uv = _image_points(frame, corners_W) * scale
         for a, b in _EDGES:
             cv2.line(image, tuple(int(v) for v in uv[a]), tuple(int(v) for v in uv[b]), (20, 20, 20), 1, cv2.LINE_AA)
