@@ -104,3 +104,37 @@ def test_bad_scene_files_say_what_is_wrong(tmp_path, text, message):
 def test_unknown_brick_lists_the_known_ones(scene):
     with pytest.raises(SceneError, match="known: red, green, blue"):
         scene.brick("pink")
+
+
+SCENE_WITH_ONE_BRICK = (
+    "table: {{size: [1, 1, 0.05], center_xy: [0.4, 0], rgba: [0.5, 0.5, 0.5, 1]}}\n"
+    "bricks: [{{name: red, color: red, rgba: [1, 0, 0, 1], size: [0.04, 0.04, 0.05], position_xy: [0.5, 0]{turn}}}]\n"
+    "camera: {{position: [1, 0, 1], target: [0.4, 0, 0]}}\nhome_tip: {{translation: [0.4, 0, 0.3]}}\n"
+)
+
+
+def test_a_brick_can_be_turned_on_the_table_in_degrees(tmp_path):
+    path = tmp_path / "turned.yaml"
+    path.write_text(SCENE_WITH_ONE_BRICK.format(turn=", yaw_deg: -30"))
+    brick = load_scene(path).bricks[0]
+    assert brick.yaw == pytest.approx(math.radians(-30))
+    assert brick.initial_pose.orientation == pytest.approx(
+        (0, 0, math.sin(math.radians(-15)), math.cos(math.radians(-15)))
+    )
+    assert brick.initial_pose.translation == pytest.approx((0.5, 0.0, 0.025))  # still resting upright
+
+
+@pytest.mark.parametrize(
+    ("turn", "message"),
+    [
+        (", yaw_deg: 400", "yaw_deg must be from -360 to 360 degrees, got 400"),
+        (", yaw_deg: left", "yaw_deg must be a number of degrees, got 'left'"),
+        (", yaw_deg: .nan", "yaw_deg must be a number of degrees"),
+        (", yaw_deg: 30, yaw: 0.5", "give yaw_deg \\(degrees\\) or yaw \\(radians\\), not both"),
+    ],
+)
+def test_a_bad_turn_says_what_is_allowed(tmp_path, turn, message):
+    path = tmp_path / "bad-turn.yaml"
+    path.write_text(SCENE_WITH_ONE_BRICK.format(turn=turn))
+    with pytest.raises(SceneError, match=f"brick 'red': {message}"):
+        load_scene(path)

@@ -1,0 +1,143 @@
+"""Camera perception on the real Drake twin: moved and turned bricks, a hidden brick, an ambiguous color."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import yaml
+from scipy.spatial.transform import Rotation
+
+from instructo import Session
+from instructo.errors import ValidationError
+from instructo.perception import ObjectModel, locate
+from instructo.robot.interface import GoalStatus, GripperGoal, PerceptionGoal
+from instructo.robot.twin import DrakeTwin, TwinConfig, default_scene_path
+
+# Bricks moved off their rows and turned: each side of every brick at some angle to the camera.
+TURNED = {
+    "red": ((0.60, 0.24), 33.0),
+    "green": ((0.50, 0.05), -62.5),
+    "blue": ((0.62, -0.22), 12.0),
+    "yellow": ((0.36, 0.22), 75.0),
+    "orange": ((0.40, -0.05), -20.0),
+    "purple": ((0.45, -0.28), 44.0),
+}
+
+
+def scene_file(folder: Path, name: str, changes: dict[str, dict[str, Any]]) -> Path:
+    scene = yaml.safe_load(default_scene_path().read_text())
+    for brick in scene["bricks"]:
+        brick.update(changes.get(brick["name"], {}))
+    scene.pop("targets")
+    path = folder / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(scene))
+    return path
+
+
+@pytest.fixture(scope="module")
+def turned_twin(tmp_path_factory: pytest.TempPathFactory) -> Iterator[DrakeTwin]:
+    changes = {name: {"position_xy": list(xy), "yaw_deg": yaw} for name, (xy, yaw) in TURNED.items()}
+    path = scene_file(tmp_path_factory.mktemp("scenes"), "turned", changes)
+    with DrakeTwin(TwinConfig(scene=path, perception="camera")) as twin:
+        yield twin
+
+
+@pytest.fixture(scope="module")
+def trouble_twin(tmp_path_factory: pytest.TempPathFactory) -> Iterator[DrakeTwin]:
+    """Red right behind the tall yellow brick as the camera sees it; green painted blue."""
+    blue = {"color": "blue", "rgba": [0.10, 0.25, 0.90, 1.0], "position_xy": [0.62, 0.22]}
+    changes = {
+        "yellow": {"position_xy": [0.45, 0.0]},
+        "red": {"position_xy": [0.401, 0.043]},  # 6.5 cm behind yellow on the line to the camera
+        "orange": {"position_xy": [0.38, 0.25]},
+        "green": blue,
+    }
+    path = scene_file(tmp_path_factory.mktemp("scenes"), "trouble", changes)
+    with DrakeTwin(TwinConfig(scene=path)) as twin:  # camera perception is the default
+        yield twin
+
+
+def rotation_error_deg(q_true: tuple[float, ...], q_seen: tuple[float, ...], model: ObjectModel) -> float:
+    R_true, R_seen = Rotation.from_quat(q_true).as_matrix(), Rotation.from_quat(q_seen).as_matrix()
+    return min(math.degrees(Rotation.from_matrix(R_true.T @ R_seen @ S).magnitude()) for S in model.symmetries())
+
+
+def test_moved_and_turned_bricks_are_located_within_the_targets(turned_twin: DrakeTwin):
+    truth = {state.name: state.pose for state in turned_twin.observe().objects}
+    for spec in turned_twin.objects():
+        result = turned_twin.perception.send_goal(PerceptionGoal(spec.name)).result()
+        assert result.succeeded, result.reason
+        assert result.reason.startswith("camera: residual")
+        seen, true = result.value, truth[spec.name]
+        assert seen is not None and not seen.held
+        model = ObjectModel.from_attributes(spec)
+        assert math.dist(seen.pose.translation, true.translation) < 0.003, spec.name
+        assert rotation_error_deg(true.orientation, seen.pose.orientation, model) < 2.0, spec.name
+        true_top = true.transform_point((0.0, 0.0, spec.size[2] / 2))
+        assert math.dist(seen.key_point, true_top) < 0.003, spec.name  # the key point: the top-face centre
+        assert TURNED[spec.name][1] % 90 == pytest.approx(
+            math.degrees(Rotation.from_quat(true.orientation).as_euler("xyz")[2]) % 90, abs=0.5
+        )  # the scene really turned it (yaw_deg)
+
+
+def test_the_estimator_gives_the_same_answer_on_the_twins_frame(turned_twin: DrakeTwin):
+    frame = turned_twin.rgbd_frame()
+    assert frame.color.shape == (480, 640, 3) and frame.depth.dtype == np.float32
+    assert np.isfinite(frame.depth).mean() > 0.5  # the table and robot have depth; the sky has none
+    spec = turned_twin.objects()[0]
+    estimate = locate(frame, ObjectModel.from_attributes(spec))
+    goal = turned_twin.perception.send_goal(PerceptionGoal(spec.name)).result().value
+    assert goal is not None and estimate.pose.translation == pytest.approx(goal.pose.translation, abs=1e-9)
+
+
+def test_a_hidden_brick_fails_with_a_reason_that_says_so(trouble_twin: DrakeTwin):
+    result = trouble_twin.perception.send_goal(PerceptionGoal("red")).result()
+    assert result.status is GoalStatus.ABORTED
+    assert "'red' is partly hidden" in result.reason or "'red' is not visible" in result.reason
+    assert trouble_twin.perception.send_goal(PerceptionGoal("yellow")).result().succeeded  # the one in front
+
+
+def test_two_bricks_of_one_color_are_ambiguous(trouble_twin: DrakeTwin):
+    for name in ("blue", "green"):
+        result = trouble_twin.perception.send_goal(PerceptionGoal(name)).result()
+        assert result.status is GoalStatus.ABORTED
+        assert f"'{name}' is ambiguous: 2 separate regions of its color" in result.reason
+
+
+def test_the_skill_ends_with_the_estimators_reason(trouble_twin: DrakeTwin, tmp_path: Path):
+    with Session(data_dir=tmp_path, robot=trouble_twin) as session:
+        result = session.pickup_brick("blue", offset=3)
+        assert result.status == "failed"
+        assert "Perception goal aborted: 'blue' is ambiguous" in result.reason
+        assert session.state()["robot"]["tip_translation"] == pytest.approx([0.45, 0.0, 0.30], abs=0.003)  # not moved
+
+
+def test_the_held_brick_is_known_from_the_grasp_and_cut_out_of_the_image(twin: DrakeTwin):
+    red = twin.perception.send_goal(PerceptionGoal("red")).result().value
+    assert red is not None
+    from instructo.geometry import Pose
+    from instructo.robot.interface import CartesianGoal
+
+    x, y, z = red.key_point
+    assert twin.cartesian.send_goal(CartesianGoal(Pose((x, y, z + 0.03)))).result().succeeded
+    assert twin.gripper.send_goal(GripperGoal(suction=True)).result().succeeded
+    grasp = CartesianGoal(Pose((x, y, z - 0.01)), speed=0.02, stop_on_grasp=True)
+    assert twin.cartesian.send_goal(grasp).result().succeeded
+    assert twin.cartesian.send_goal(CartesianGoal(Pose((x, y, z + 0.08)))).result().succeeded
+    held = twin.perception.send_goal(PerceptionGoal("red")).result()
+    assert held.succeeded and held.value is not None and held.value.held
+    assert held.reason == "held: pose from the grasp"
+    assert held.value.pose == twin.observe().object("red").pose
+    blue = twin.perception.send_goal(PerceptionGoal("blue")).result()
+    assert blue.succeeded and blue.reason.startswith("camera:")
+
+
+def test_perception_is_camera_or_simulator():
+    assert TwinConfig().perception == "camera"
+    with pytest.raises(ValidationError, match="unknown perception 'lidar'; known: camera"):
+        TwinConfig(perception="lidar")  # type: ignore[arg-type]
