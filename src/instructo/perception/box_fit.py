@@ -8,7 +8,8 @@ the box out of the free space in front of every point: a point a few millimetres
 camera from a seen point must lie outside the box, or the box could sit with its back faces on
 the points. Each fit starts from the footprint: which box axis is up (each distinct extent in
 turn), the yaw and centre of the points' minimum-area rectangle on the table plane (OpenCV's
-``minAreaRect``) and the top from the highest points; the best-scoring start wins.
+``minAreaRect``) and the top from the highest points; the best-scoring start wins (the others
+are skipped only after a near-perfect fit: the points seen may fit a wrong box too, less well).
 
 A box looks the same under its symmetries (a 4 x 4 cm brick under quarter turns about its axis);
 the reported orientation is the equivalent one nearest the identity, so an upright square brick's
@@ -55,19 +56,28 @@ def box_distance(q_B: np.ndarray, half: np.ndarray) -> np.ndarray:
 
 
 def fit_box(
-    points_W: np.ndarray, model: ObjectModel, camera_W: np.ndarray, *, inlier_distance: float = 0.003
+    points_W: np.ndarray,
+    model: ObjectModel,
+    camera_W: np.ndarray,
+    *,
+    inlier_distance: float = 0.003,
+    rim_points_W: np.ndarray | None = None,
 ) -> BoxFit:
-    """The pose of ``model``'s box that best explains ``points_W`` (N x 3, seen from ``camera_W``)."""
-    P = np.asarray(points_W, dtype=float)
-    if len(P) < 6:
-        raise ValueError(f"a box fit needs at least 6 points, got {len(P)}")
+    """The pose of ``model``'s box that best explains ``points_W`` (N x 3, seen from ``camera_W``).
+
+    ``rim_points_W``: the points of the image region's outermost pixels (their depth may be the
+    background's): fitted with the others, but the starts come from ``points_W`` alone."""
+    core = np.asarray(points_W, dtype=float)
+    if len(core) < 6:
+        raise ValueError(f"a box fit needs at least 6 points, got {len(core)}")
+    P = core if rim_points_W is None else np.concatenate([core, np.asarray(rim_points_W, dtype=float).reshape(-1, 3)])
     rays = P - np.asarray(camera_W, dtype=float)
     P_free_all = P - _FREE_SPACE_STEP * rays / np.linalg.norm(rays, axis=1, keepdims=True)
     step = max(1, int(np.ceil(len(P) / _FIT_POINTS)))
     Q, Q_free = P[::step], P_free_all[::step]
     half = model.half_size
     best: tuple[float, np.ndarray] | None = None
-    for x0 in _starts(P, half):
+    for x0 in _starts(core, half):
         x = _solve(x0, Q, Q_free, half, "soft_l1")
         score = _score(x, Q, Q_free, half, inlier_distance)
         if best is None or score < best[0]:
@@ -77,6 +87,12 @@ def fit_box(
     assert best is not None
     x = best[1]
     inliers = np.abs(_distances(x, Q, half)) < inlier_distance
+    if 6 <= inliers.sum() < 0.95 * len(Q):  # stray points may have misled the start: start again without them
+        for x0 in _starts(Q[inliers], half)[:1]:
+            x_again = _solve(x0, Q, Q_free, half, "soft_l1")
+            if _score(x_again, Q, Q_free, half, inlier_distance) < best[0]:
+                x = x_again
+                inliers = np.abs(_distances(x, Q, half)) < inlier_distance
     if inliers.sum() >= 6:  # polish on the inliers alone, without the robust loss
         x = _solve(x, Q[inliers], Q_free[inliers], half, "linear")
     x = _centre_unseen_axes(x, P, half, inlier_distance)
@@ -147,7 +163,7 @@ def _score(x: np.ndarray, P: np.ndarray, P_free: np.ndarray, half: np.ndarray, c
 
 def _good_enough(x: np.ndarray, P: np.ndarray, half: np.ndarray, inlier_distance: float) -> bool:
     d = np.abs(_distances(x, P, half))
-    return bool(np.mean(d < inlier_distance) > 0.97 and np.sqrt(np.mean(np.minimum(d, inlier_distance) ** 2)) < 0.001)
+    return bool(np.mean(d < inlier_distance) > 0.99 and np.sqrt(np.mean(np.minimum(d, inlier_distance) ** 2)) < 1e-4)
 
 
 def _starts(P: np.ndarray, half: np.ndarray) -> list[np.ndarray]:

@@ -11,7 +11,8 @@ simulator inside, so the same call runs on a RealSense frame. It never guesses:
   whose points no single box of its size explains (two objects of that color touching);
 - ``occluded``: the fitted box's outline in the image is covered by its pixels less than
   ``min_visible_fraction`` (something in front hides it);
-- ``bad_fit``: the points lie farther from the box's surface than ``max_rms``.
+- ``bad_fit``: the points lie farther from the box's surface than ``max_rms``, or too many of its
+  pixels fall outside the fitted box's outline.
 
 Objects whose pose is known otherwise (the one held by the vacuum) can be passed as ``exclude``:
 their outlines are cut out of the mask first.
@@ -38,6 +39,8 @@ from instructo.robot.interface import PerceivedObject
 
 __all__ = ["Estimate", "LocateParams", "locate", "outline"]
 
+_CROSS = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+
 
 @dataclass(frozen=True)
 class LocateParams:
@@ -49,6 +52,7 @@ class LocateParams:
     min_visible_fraction: float = 0.6  # of the fitted box's outline covered by its pixels
     inlier_distance: float = 0.003  # m from the box's surface
     min_inlier_fraction: float = 0.85
+    max_unexplained_fraction: float = 0.15  # of its pixels, outside the fitted box's outline
     max_rms: float = 0.002  # m, of the inliers
 
 
@@ -112,18 +116,26 @@ def locate(
             "more than one object looks like it",
             kind="ambiguous",
         )
-    group_mask, points, _ = groups[0]
+    group_mask = groups[0][0]
+    # The outermost ring of pixels mixes the object's color with what lies behind it, while their depth is
+    # either's: fit the points inside it (the ring still counts for how much of the outline is seen).
+    inner = cv2.erode(group_mask.astype(np.uint8), _CROSS).astype(bool)
+    points, rim = back_project(frame, inner), back_project(frame, group_mask & ~inner)
+    if len(points) < p.min_points:
+        points, rim = groups[0][1], rim[:0]
     if len(points) < p.min_points:
         raise PerceptionError(
             f"{name!r} is not visible enough: {len(points)} points with depth, a fit needs {p.min_points}",
             kind="not_visible",
         )
-    fit = fit_box(points, model, frame.camera_position_W, inlier_distance=p.inlier_distance)
+    fit = fit_box(points, model, frame.camera_position_W, inlier_distance=p.inlier_distance, rim_points_W=rim)
     X_WO = _pose(fit)
     seen = outline(frame, model, X_WO)
     visible = float((group_mask & seen).sum() / max(int(seen.sum()), 1))
-    if fit.inlier_fraction < p.min_inlier_fraction:
-        extent = float(np.linalg.norm(np.ptp(points, axis=0)))
+    unexplained = float((group_mask & ~seen).sum() / max(int(group_mask.sum()), 1))
+    if fit.inlier_fraction < p.min_inlier_fraction or unexplained > p.max_unexplained_fraction:
+        low, high = np.percentile(points, [1.0, 99.0], axis=0)
+        extent = float(np.linalg.norm(high - low))
         if extent > 1.15 * model.diagonal:
             raise PerceptionError(
                 f"{name!r} is ambiguous: its color covers {extent * 100:.1f} cm, more than one object of its size "
@@ -133,8 +145,9 @@ def locate(
         if visible < p.min_visible_fraction:
             raise _occluded(name, visible, p)
         raise PerceptionError(
-            f"{name!r} does not fit its box: only {fit.inlier_fraction:.0%} of its {fit.n_points} points lie within "
-            f"{p.inlier_distance * 1000:.0f} mm of it (needs {p.min_inlier_fraction:.0%})",
+            f"{name!r} does not fit its box: {fit.inlier_fraction:.0%} of its {fit.n_points} points lie within "
+            f"{p.inlier_distance * 1000:.0f} mm of it (needs {p.min_inlier_fraction:.0%}) and {unexplained:.0%} of "
+            f"its pixels outside it (tolerated: {p.max_unexplained_fraction:.0%})",
             kind="bad_fit",
         )
     if visible < p.min_visible_fraction:
