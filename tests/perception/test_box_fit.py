@@ -49,3 +49,21 @@ def test_a_brick_lying_on_its_side_is_found_lying():
 def test_too_few_points_are_refused():
     with pytest.raises(ValueError, match="at least 6 points"):
         fit_box(np.zeros((3, 3)), brick(), np.ones(3))
+
+
+def test_the_fits_jacobian_matches_finite_differences():
+    from instructo.perception.box_fit import _jacobian, _residuals
+
+    rng = np.random.default_rng(7)
+    half = np.array([0.02, 0.02, 0.05])
+    centre = np.array([0.4, 0.0, 0.05])
+    P = rng.uniform(-0.06, 0.06, (40, 3)) + centre
+    P_free = P + rng.normal(0, 0.004, P.shape)
+    for _ in range(5):
+        x = np.concatenate([rng.normal(0, 0.8, 3), centre + rng.normal(0, 0.01, 3)])
+        numeric = np.zeros((80, 6))
+        for k in range(6):
+            step = np.zeros(6)
+            step[k] = 1e-7
+            numeric[:, k] = (_residuals(x + step, P, P_free, half) - _residuals(x - step, P, P_free, half)) / 2e-7
+        assert _jacobian(x, P, P_free, half) == pytest.approx(numeric, abs=1e-5)

@@ -27,7 +27,7 @@ from scipy.spatial.transform import Rotation
 
 from instructo.perception.model import ObjectModel
 
-__all__ = ["BoxFit", "box_distance", "fit_box"]
+__all__ = ["BoxFit", "box_distance", "box_distance_gradient", "fit_box"]
 
 _FREE_SPACE_STEP = 0.004  # m towards the camera from each point: must be outside the box
 _ROBUST_SCALE = 0.0015  # m: residuals beyond this count less and less (soft L1)
@@ -75,6 +75,7 @@ def fit_box(
     P_free_all = P - _FREE_SPACE_STEP * rays / np.linalg.norm(rays, axis=1, keepdims=True)
     step = max(1, int(np.ceil(len(P) / _FIT_POINTS)))
     Q, Q_free = P[::step], P_free_all[::step]
+    Q_core = core[:: max(1, int(np.ceil(len(core) / _FIT_POINTS)))]
     half = model.half_size
     best: tuple[float, np.ndarray] | None = None
     for x0 in _starts(core, half):
@@ -82,7 +83,7 @@ def fit_box(
         score = _score(x, Q, Q_free, half, inlier_distance)
         if best is None or score < best[0]:
             best = (score, x)
-        if _good_enough(x, Q, half, inlier_distance):
+        if _good_enough(x, Q_core, half, inlier_distance):
             break
     assert best is not None
     x = best[1]
@@ -126,7 +127,24 @@ def _centre_unseen_axes(x: np.ndarray, P: np.ndarray, half: np.ndarray, inlier_d
 
 
 def _pose(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    return Rotation.from_rotvec(x[:3]).as_matrix(), x[3:]
+    """R (Rodrigues' formula for the rotation vector x[:3]) and t = x[3:]."""
+    w = x[:3]
+    theta = float(np.sqrt(w @ w))
+    W = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    if theta < 1e-8:
+        return np.eye(3) + W, x[3:]
+    return np.eye(3) + np.sin(theta) / theta * W + (1 - np.cos(theta)) / theta**2 * (W @ W), x[3:]
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise a x b of two N x 3 arrays (np.cross is slow for small arrays)."""
+    return np.column_stack(
+        [
+            a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+            a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+            a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0],
+        ]
+    )
 
 
 def _distances(x: np.ndarray, P: np.ndarray, half: np.ndarray) -> np.ndarray:
@@ -141,10 +159,52 @@ def _residuals(x: np.ndarray, P: np.ndarray, P_free: np.ndarray, half: np.ndarra
     return np.concatenate([on_surface, in_free_space])
 
 
+def box_distance_gradient(q_B: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """The gradient (N x 3) of ``box_distance`` at q_B: the outward normal of the nearest face (inside)
+    or the unit vector from the nearest surface point (outside)."""
+    d = np.abs(q_B) - half
+    sign = np.where(q_B < 0, -1.0, 1.0)
+    positive = np.maximum(d, 0.0)
+    norm = np.sqrt(np.einsum("ij,ij->i", positive, positive))
+    outside = norm > 0
+    gradient = np.zeros_like(q_B)
+    gradient[outside] = sign[outside] * positive[outside] / norm[outside, None]
+    inside = ~outside
+    nearest = np.argmax(d[inside], axis=1)
+    gradient[np.flatnonzero(inside), nearest] = sign[inside, nearest]
+    return gradient
+
+
+def _jacobian(x: np.ndarray, P: np.ndarray, P_free: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """d residuals / d x, exactly: with q = R(w)^T (p - t), dq/dw = [q]x J_r(w) (SO(3)'s right Jacobian)
+    and dq/dt = -R^T."""
+    R, t = _pose(x)
+    J_r = _right_jacobian(x[:3])
+    blocks = []
+    for points, free in ((P, False), (P_free, True)):
+        q = (points - t) @ R
+        g = box_distance_gradient(q, half)
+        rows = np.hstack([_cross(g, q) @ J_r, -(g @ R.T)])
+        if free:  # the residual is max(0, -distance)
+            active = box_distance(q, half) < 0
+            rows = np.where(active[:, None], -rows, 0.0)
+        blocks.append(rows)
+    return np.vstack(blocks)
+
+
+def _right_jacobian(w: np.ndarray) -> np.ndarray:
+    theta = float(np.linalg.norm(w))
+    W = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    if theta < 1e-8:
+        return np.asarray(np.eye(3) - 0.5 * W)
+    return np.asarray(np.eye(3) - (1 - np.cos(theta)) / theta**2 * W + (theta - np.sin(theta)) / theta**3 * (W @ W))
+
+
 def _solve(x0: np.ndarray, P: np.ndarray, P_free: np.ndarray, half: np.ndarray, loss: str) -> np.ndarray:
     result = least_squares(
         _residuals,
         x0,
+        jac=_jacobian,
         args=(P, P_free, half),
         loss=loss,
         f_scale=_ROBUST_SCALE,

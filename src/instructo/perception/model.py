@@ -9,6 +9,7 @@ is the axis-aligned bounding box of the mesh points in O (its extents must agree
 
 from __future__ import annotations
 
+import functools
 import itertools
 from dataclasses import dataclass
 from typing import Protocol
@@ -137,13 +138,19 @@ class ObjectModel:
 
     def symmetries(self) -> tuple[np.ndarray, ...]:
         """The rotations S (3 x 3, in O) that map the box onto itself: R_WO and R_WO S look the same."""
-        found = []
-        h = self.half_size
-        for perm in itertools.permutations(range(3)):
-            for signs in itertools.product((-1.0, 1.0), repeat=3):
-                S = np.zeros((3, 3))
-                for row, col in enumerate(perm):
-                    S[row, col] = signs[row]
-                if np.linalg.det(S) > 0 and np.allclose(np.abs(S) @ h, h, atol=1e-6):
-                    found.append(S)
-        return tuple(found)
+        return _box_symmetries(tuple(float(s) for s in self.size))
+
+
+@functools.lru_cache(maxsize=64)
+def _box_symmetries(size: tuple[float, ...]) -> tuple[np.ndarray, ...]:
+    """Signed permutation matrices with determinant 1 that keep the extents (cached per size; read only)."""
+    found = []
+    h = np.asarray(size) / 2.0
+    for perm in itertools.permutations(range(3)):
+        for signs in itertools.product((-1.0, 1.0), repeat=3):
+            S = np.zeros((3, 3))
+            for row, col in enumerate(perm):
+                S[row, col] = signs[row]
+            if np.linalg.det(S) > 0 and np.allclose(np.abs(S) @ h, h, atol=1e-6):
+                found.append(S)
+    return tuple(found)

@@ -132,7 +132,8 @@ def test_the_held_brick_is_known_from_the_grasp_and_cut_out_of_the_image(twin: D
     held = twin.perception.send_goal(PerceptionGoal("red")).result()
     assert held.succeeded and held.value is not None and held.value.held
     assert held.reason == "held: pose from the grasp"
-    assert held.value.pose == twin.observe().object("red").pose
+    now = twin.observe().object("red").pose  # (the twin settles after every goal: the held brick sways a little)
+    assert held.value.pose.distance_to(now) < 2e-4 and held.value.pose.angle_to(now) < 0.01
     blue = twin.perception.send_goal(PerceptionGoal("blue")).result()
     assert blue.succeeded and blue.reason.startswith("camera:")
 
