@@ -1,0 +1,155 @@
+"""Benchmark of camera perception on the Drake twin; prints one JSON object.
+
+Each of ``--scenes`` seeded random scenes moves and turns the six bricks of the default scene (each
+anywhere on a patch of the table in front of the robot, yaw uniform in [-180, 180) degrees, at least
+9 cm apart), builds a twin on it and locates every brick from the workspace camera's color and depth
+images (``perception="camera"``), against the simulator's ground truth:
+
+    position_error_mm   distance of the estimated brick centre from the true one, p50 / p95 / max
+    yaw_error_deg       rotation from the true orientation to the estimate, modulo the brick's
+                        symmetry (quarter turns about its axis): its yaw error, bricks being upright
+    key_point_error_mm  distance of the estimated key point (top-face centre) from the true one
+    locate_ms           wall time of a perception goal, rendering the frame (color + depth) included
+    locate_cpu_ms       CPU time the process spent on it (all threads: less sensitive to a busy machine)
+    estimate_ms         the estimator alone on an already rendered frame
+    render_ms           rendering one 640 x 480 color + depth frame
+    failures            locates that ended with a reason instead of a pose, by kind
+
+``--picture PATH`` also writes the segmentation over a camera frame (docs/images/segmentation.png).
+Run with ``.venv/bin/python bench/perception.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import math
+import os
+import platform
+import random
+import tempfile
+import time
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from scipy.spatial.transform import Rotation
+
+from instructo.errors import PerceptionError
+from instructo.perception import ObjectModel, locate
+from instructo.perception.overlay import draw_segmentation
+from instructo.robot.interface import PerceptionGoal
+from instructo.robot.twin import DrakeTwin, TwinConfig, default_scene_path
+
+X_RANGE = (0.30, 0.66)  # m: where bricks may be placed (reachable, seen by the camera)
+Y_RANGE = (-0.32, 0.32)
+MIN_SPACING = 0.09  # m between brick centres
+
+
+def random_scene(seed: int) -> dict[str, Any]:
+    """The default scene with its bricks moved and turned (a scene file's contents)."""
+    rng = random.Random(seed)
+    scene = yaml.safe_load(default_scene_path().read_text())
+    placed: list[tuple[float, float]] = []
+    for brick in scene["bricks"]:
+        while True:
+            xy = (rng.uniform(*X_RANGE), rng.uniform(*Y_RANGE))
+            if all(math.dist(xy, other) >= MIN_SPACING for other in placed):
+                break
+        placed.append(xy)
+        brick["position_xy"] = [round(xy[0], 4), round(xy[1], 4)]
+        brick["yaw_deg"] = round(rng.uniform(-180.0, 180.0), 2)
+    scene["name"] = f"random-{seed}"
+    scene.pop("targets", None)
+    return scene
+
+
+def rotation_error_deg(q_true: tuple[float, ...], q_est: tuple[float, ...], model: ObjectModel) -> float:
+    R_true, R_est = Rotation.from_quat(q_true).as_matrix(), Rotation.from_quat(q_est).as_matrix()
+    return min(math.degrees(Rotation.from_matrix(R_true.T @ R_est @ S).magnitude()) for S in model.symmetries())
+
+
+def percentiles(values: list[float], digits: int = 2) -> dict[str, float | None]:
+    if not values:
+        return {"p50": None, "p95": None, "max": None}
+    a = np.asarray(values)
+    return {
+        "p50": round(float(np.percentile(a, 50)), digits),
+        "p95": round(float(np.percentile(a, 95)), digits),
+        "max": round(float(a.max()), digits),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenes", type=int, default=50)
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--picture", type=Path, help="write the segmentation over a camera frame here (PNG)")
+    args = parser.parse_args()
+    load_before = os.getloadavg()[0]
+    position, yaw, key, locate_ms, locate_cpu_ms, estimate_ms, render_ms = [], [], [], [], [], [], []
+    failures: Counter[str] = Counter()
+    examples: list[str] = []
+    with tempfile.TemporaryDirectory(prefix="instructo-perception-") as folder:
+        for i in range(args.scenes):
+            path = Path(folder) / f"scene-{i}.yaml"
+            path.write_text(yaml.safe_dump(random_scene(args.seed + i)))
+            with DrakeTwin(TwinConfig(scene=path, perception="camera")) as twin:
+                truth = {state.name: state.pose for state in twin.observe().objects}
+                models = {spec.name: ObjectModel.from_attributes(spec) for spec in twin.objects()}
+                start = twin.snapshot()
+                twin.rgbd_frame()  # a twin's first frame is slow (the renderer warms up), as in bench/twin.py
+                for name, model in models.items():
+                    twin.restore(start)  # the scene "changed": the next goal renders a fresh frame
+                    t0, cpu0 = time.perf_counter(), time.process_time()
+                    result = twin.perception.send_goal(PerceptionGoal(name)).result()
+                    locate_ms.append((time.perf_counter() - t0) * 1000)
+                    locate_cpu_ms.append((time.process_time() - cpu0) * 1000)
+                    if not result.succeeded or result.value is None:
+                        failures[result.reason.split(":")[0].split(" is ")[-1]] += 1
+                        examples.append(f"scene {i} {name}: {result.reason}")
+                        continue
+                    seen, true = result.value, truth[name]
+                    position.append(1000 * math.dist(seen.pose.translation, true.translation))
+                    yaw.append(rotation_error_deg(true.orientation, seen.pose.orientation, model))
+                    true_key = max((true.transform_point(a) for a in model.affordances), key=lambda p: p[2])
+                    key.append(1000 * math.dist(seen.key_point, true_key))
+                twin.restore(start)
+                t0 = time.perf_counter()
+                frame = twin.rgbd_frame()
+                render_ms.append((time.perf_counter() - t0) * 1000)
+                for model in models.values():
+                    t0 = time.perf_counter()
+                    with contextlib.suppress(PerceptionError):
+                        locate(frame, model)
+                    estimate_ms.append((time.perf_counter() - t0) * 1000)
+                if args.picture is not None and i == 0:
+                    draw_segmentation(frame, list(models.values()), args.picture)
+    figures = {
+        "scenes": args.scenes,
+        "locates": len(locate_ms),
+        "position_error_mm": percentiles(position),
+        "yaw_error_deg": percentiles(yaw),
+        "key_point_error_mm": percentiles(key),
+        "locate_ms": percentiles(locate_ms, 1),
+        "locate_cpu_ms": percentiles(locate_cpu_ms, 1),
+        "estimate_ms": percentiles(estimate_ms, 1),
+        "render_ms": percentiles(render_ms, 1),
+        "failures": dict(failures),
+        "failure_examples": examples[:5],
+        "targets": {"position_p95_mm": 3.0, "yaw_p95_deg": 2.0, "locate_p50_ms": 100.0},
+        "machine": {
+            "python": platform.python_version(),
+            "cpus": os.cpu_count(),
+            "load_before": round(load_before, 2),
+            "load_after": round(os.getloadavg()[0], 2),
+        },
+    }
+    print(json.dumps(figures, indent=2))
+
+
+if __name__ == "__main__":
+    main()
