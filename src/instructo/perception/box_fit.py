@@ -2,8 +2,8 @@
 
 The known size does most of the work. Every point seen lies on one of the box's faces that face
 the camera, so the fit minimises each point's distance to the box's surface (the box's signed
-distance function at the point) over the six pose parameters (``scipy.optimize.least_squares``,
-robust soft-L1 loss, then a plain least-squares polish on the inliers). A second residual keeps
+distance function at the point) over the six pose parameters (``scipy.optimize.least_squares``
+with the exact Jacobian, robust soft-L1 loss, then a plain least-squares polish on the inliers). A second residual keeps
 the box out of the free space in front of every point: a point a few millimetres towards the
 camera from a seen point must lie outside the box, or the box could sit with its back faces on
 the points. Each fit starts from the footprint: which box axis is up (each distinct extent in

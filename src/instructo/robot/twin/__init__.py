@@ -19,8 +19,9 @@ Modules, one job each: ``scene`` (the scene as data, ``scenes/*.yaml``),
 ``builder`` (the diagram recipe), ``trajectory`` and ``pose_source``
 (minimum-jerk motion), ``kinematics`` (the arm's own plant: IK and the
 reachability dry run), ``vacuum`` and ``grasp_lock`` (the paper's grasp
-model and the jump-free lock), ``camera``, ``perception``, ``goals`` (the
-three controllers' goals), ``engine`` (the simulator) and ``twin`` (the
+model and the jump-free lock), ``camera`` (color and depth), ``perception``
+(the ground truth; the camera's estimates come from ``instructo.perception``),
+``goals`` (the three controllers' goals), ``engine`` (the simulator) and ``twin`` (the
 thread and the Robot interface).
 """
 

@@ -1,9 +1,12 @@
 """The fixed workspace camera: an RgbdSensor rendered headless by VTK on EGL (Mesa, no GPU needed).
 
 Nothing is connected to the sensor's output ports, so no image is rendered
-while the simulation steps; the twin evaluates the color port only when a
-frame is asked for. Drake's camera frame C: +z out of the lens, +x to the
-image's right, +y down the image.
+while the simulation steps; the twin evaluates the color port when a frame is
+asked for, and the color and 32-bit depth ports when camera perception
+locates an object (Drake caches both until the scene changes). Drake's camera
+frame C: +z out of the lens, +x to the image's right, +y down the image; it
+centres pixel (u, v) at image coordinates (u + 0.5, v + 0.5), see
+``Engine.rgbd``.
 """
 
 from __future__ import annotations
