@@ -47,3 +47,16 @@ def test_a_frame_refuses_images_that_do_not_match_its_intrinsics():
         RgbdFrame(color, depth, k, np.diag([1.0, 1.0, -1.0, 1.0]))
     with pytest.raises(ValueError, match="focal lengths"):
         CameraIntrinsics(4, 3, 0.0, 10.0, 1.5, 1.0)
+
+
+def test_a_crop_is_the_same_camera_looking_through_a_window():
+    k = CameraIntrinsics(64, 48, 50.0, 52.0, 31.0, 24.5)
+    depth = np.random.default_rng(1).uniform(0.5, 1.5, (48, 64)).astype(np.float32)
+    X_WC = np.eye(4)
+    frame = RgbdFrame(np.zeros((48, 64, 3), np.uint8), depth, k, X_WC)
+    window = frame.crop(10, 5, 20, 12)
+    mask = np.zeros((48, 64), bool)
+    mask[5:17, 10:30] = True
+    assert back_project(window, np.ones((12, 20), bool)) == pytest.approx(back_project(frame, mask))
+    with pytest.raises(ValueError, match="not inside"):
+        frame.crop(50, 0, 20, 10)

@@ -90,6 +90,18 @@ class RgbdFrame:
             raise ValueError("X_WC's rotation must be orthonormal and right-handed")
         object.__setattr__(self, "X_WC", X)
 
+    def crop(self, left: int, top: int, width: int, height: int) -> RgbdFrame:
+        """The window of ``width`` x ``height`` pixels at (``left``, ``top``), as a frame of its own: the same
+        camera with its principal point moved (the images are views, not copies)."""
+        k = self.intrinsics
+        if not (0 <= left < left + width <= k.width and 0 <= top < top + height <= k.height):
+            raise ValueError(
+                f"crop {width} x {height} at ({left}, {top}) is not inside the {k.width} x {k.height} image"
+            )
+        window = CameraIntrinsics(width, height, k.fx, k.fy, k.cx - left, k.cy - top)
+        rows, cols = slice(top, top + height), slice(left, left + width)
+        return RgbdFrame(self.color[rows, cols], self.depth[rows, cols], window, self.X_WC, self.time)
+
     @property
     def camera_position_W(self) -> np.ndarray:
         """The lens centre in W."""

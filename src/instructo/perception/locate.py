@@ -40,6 +40,7 @@ from instructo.robot.interface import PerceivedObject
 __all__ = ["Estimate", "LocateParams", "locate", "outline"]
 
 _CROSS = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+_PAD = 3  # pixels around the color's pixels in the working window (so the erosion sees their border)
 
 
 @dataclass(frozen=True)
@@ -101,14 +102,21 @@ def locate(
     mask = color_mask(frame.color, model.color, p.window)
     for other, X_WO in exclude:
         mask &= ~outline(frame, other, X_WO)
-    found = regions(mask, p.min_region_area)
+    # Everything up to the fit works in the window around the pixels of its color (cheaper than the
+    # whole image); the checks against the fitted box's outline look at the whole image again.
+    left, top, width, height = cv2.boundingRect(mask.astype(np.uint8))
+    H, W = mask.shape
+    left, top = max(left - _PAD, 0), max(top - _PAD, 0)
+    right, bottom = min(left + width + 2 * _PAD, W), min(top + height + 2 * _PAD, H)
+    window = frame.crop(left, top, right - left, bottom - top)
+    found = regions(np.ascontiguousarray(mask[top:bottom, left:right]), p.min_region_area) if width else []
     if not found:
         raise PerceptionError(
             f"{name!r} is not visible: no region of its color in the camera image "
             f"({int(mask.sum())} pixels of it, regions need {p.min_region_area})",
             kind="not_visible",
         )
-    groups = _group(frame, found, model.diagonal)
+    groups = _group(window, found, model.diagonal)
     if len(groups) > 1:
         where = "; ".join(f"({c[0]:.2f}, {c[1]:.2f}, {c[2]:.2f})" for _, _, c in groups[:4])
         raise PerceptionError(
@@ -116,11 +124,13 @@ def locate(
             "more than one object looks like it",
             kind="ambiguous",
         )
-    group_mask = groups[0][0]
+    window_mask = groups[0][0]
     # The outermost ring of pixels mixes the object's color with what lies behind it, while their depth is
     # either's: fit the points inside it (the ring still counts for how much of the outline is seen).
-    inner = cv2.erode(group_mask.astype(np.uint8), _CROSS).astype(bool)
-    points, rim = back_project(frame, inner), back_project(frame, group_mask & ~inner)
+    inner = cv2.erode(window_mask.astype(np.uint8), _CROSS).astype(bool)
+    points, rim = back_project(window, inner), back_project(window, window_mask & ~inner)
+    group_mask = np.zeros_like(mask)
+    group_mask[top:bottom, left:right] = window_mask
     if len(points) < p.min_points:
         points, rim = groups[0][1], rim[:0]
     if len(points) < p.min_points:
