@@ -10,6 +10,8 @@ images (``perception="camera"``), against the simulator's ground truth:
                         symmetry (quarter turns about its axis): its yaw error, bricks being upright
     key_point_error_mm  distance of the estimated key point (top-face centre) from the true one
     locate_ms           wall time of a perception goal, rendering the frame (color + depth) included
+                        (each figure gives min, p50, p95, max; on a busy machine the min is the
+                        nearest to a quiet one)
     locate_cpu_ms       CPU time the process spent on it (all threads: less sensitive to a busy machine)
     estimate_ms         the estimator alone on an already rendered frame
     render_ms           rendering one 640 x 480 color + depth frame
@@ -74,9 +76,10 @@ def rotation_error_deg(q_true: tuple[float, ...], q_est: tuple[float, ...], mode
 
 def percentiles(values: list[float], digits: int = 2) -> dict[str, float | None]:
     if not values:
-        return {"p50": None, "p95": None, "max": None}
+        return {"min": None, "p50": None, "p95": None, "max": None}
     a = np.asarray(values)
     return {
+        "min": round(float(a.min()), digits),
         "p50": round(float(np.percentile(a, 50)), digits),
         "p95": round(float(np.percentile(a, 95)), digits),
         "max": round(float(a.max()), digits),
