@@ -1,5 +1,5 @@
-"""The ``instructo`` command: ``demo`` (the paper's experiment), ``serve`` (the remote service) and
-``graph`` (Cypher from the shell).
+"""The ``instructo`` command: ``demo`` (the paper's experiment), ``serve`` (the remote service),
+``graph`` (Cypher from the shell) and ``ros2-twin`` (the twin as a ROS 2 node).
 
 Only instructo's own errors are caught, and printed plainly with exit code 2.
 """
@@ -76,8 +76,29 @@ def build_parser() -> argparse.ArgumentParser:
         "--meshcat", action="store_true", help="start the 3-D Meshcat view (on localhost) and link it from the page"
     )
     serve.add_argument("--scene", help="a scene YAML file for the twin (default: the paper's scene)")
+    serve.add_argument(
+        "--robot", default="twin", help="'twin' (default: started here) or 'ros2:NS', a ROS 2 robot, e.g. ros2:/panda"
+    )
     _graph_location_arguments(serve)
     serve.set_defaults(run=_run_serve)
+
+    ros2_twin = commands.add_parser(
+        "ros2-twin",
+        help="run the Drake twin as a ROS 2 node (actions, topics, camera, snapshot and restore services)",
+        description="Serve the twin under a ROS 2 namespace: actions NS/move_tip, NS/suction, NS/locate; topics "
+        "NS/joint_states, NS/tip_pose, NS/vacuum, NS/objects and NS/camera/...; services NS/describe, NS/snapshot, "
+        "NS/restore, NS/stop. Drive it with Session(robot='ros2:NS') or `instructo serve --robot ros2:NS`. "
+        "Discovery stays on this machine unless ROS_AUTOMATIC_DISCOVERY_RANGE says otherwise. Ctrl-C stops it.",
+    )
+    ros2_twin.add_argument("--namespace", default="/panda", help="the ROS 2 namespace (default /panda)")
+    ros2_twin.add_argument("--scene", help="a scene YAML file (default: the paper's scene)")
+    ros2_twin.add_argument("--meshcat", action="store_true", help="open a live 3-D view on localhost")
+    ros2_twin.add_argument("--realtime", type=float, metavar="RATE", help="pace the twin (1.0: real time)")
+    ros2_twin.add_argument(
+        "--camera-rate", type=float, default=5.0, metavar="HZ", help="most camera images per second (default 5)"
+    )
+    ros2_twin.add_argument("--data-dir", help="data folder for the model cache (default ./.instructo)")
+    ros2_twin.set_defaults(run=_run_ros2_twin)
     return parser
 
 
@@ -143,6 +164,26 @@ def _run_serve(args: argparse.Namespace) -> int:
         realtime=args.realtime,
         meshcat=args.meshcat,
         scene=args.scene,
+        robot=args.robot,
+    )
+    return 0
+
+
+def _run_ros2_twin(args: argparse.Namespace) -> int:
+    import logging
+
+    from instructo.robot.ros2 import serve_twin
+
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    print("Starting the twin (the first run converts the Panda model) ...", flush=True)
+    serve_twin(
+        args.namespace,
+        scene=args.scene,
+        meshcat=args.meshcat,
+        data_dir=args.data_dir,
+        realtime=args.realtime,
+        camera_rate=args.camera_rate,
+        ready=lambda ns: print(f"Serving the twin on ROS 2 under {ns} (Ctrl-C stops)", flush=True),
     )
     return 0
 

@@ -72,7 +72,7 @@ class LocalBackend:
         self.source = source
         self._translator = translator
         self.robot: Robot | None = None
-        self._owns_robot = robot == "twin"  # a Robot object passed in is the caller's to close
+        self._owns_robot = isinstance(robot, str)  # a Robot object passed in is the caller's to close
         self.controller: Any = None
         self.store = open_store(graph, data_dir=self.data_dir)
         try:
@@ -351,8 +351,12 @@ def _make_robot(
         cache = os.environ.get("INSTRUCTO_CACHE") or data_dir / "cache"
         twin: Robot = DrakeTwin(TwinConfig(scene=scene, cache_dir=cache, realtime_rate=realtime, meshcat=meshcat))
         return twin
+    if isinstance(robot, str) and robot.startswith("ros2:"):
+        from instructo.robot.ros2 import robot_from_spec
+
+        return robot_from_spec(robot)
     if isinstance(robot, str):
-        raise ValidationError(f"robot must be 'twin', a Robot object or None, not {robot!r}")
+        raise ValidationError(f"robot must be 'twin', 'ros2:NAMESPACE', a Robot object or None, not {robot!r}")
     return robot
 
 

@@ -42,8 +42,9 @@ class Session:
 
     ``data_dir``: where the embedded graph, model caches and camera frames live (default
     ``./.instructo/``). ``graph``: an external graph URL instead of the embedded one.
-    ``robot``: ``"twin"`` (the Drake digital twin, started here), a ``Robot`` object (yours to
-    close), or None (run nothing here; a controller elsewhere serves the graph).
+    ``robot``: ``"twin"`` (the Drake digital twin, started here), ``"ros2:NS"`` (a robot behind
+    ROS 2, e.g. ``instructo ros2-twin``), a ``Robot`` object (yours to close), or None (run
+    nothing here; a controller elsewhere serves the graph).
     ``translator``: what ``translate`` and ``say`` use (default: instructo.nl's offline one).
     ``frame_bound``: how many camera frames the data folder keeps (``storage.frames.FrameBound``).
     ``backend``: a ready backend instead (``instructo.connect`` passes the service's).

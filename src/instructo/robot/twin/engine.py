@@ -172,6 +172,11 @@ class Engine:
         image = self.station.camera.color_image_output_port().Eval(self._camera_context)
         return np.array(image.data[:, :, :3], dtype=np.uint8, copy=True)  # type: ignore[attr-defined]
 
+    def render_depth(self) -> np.ndarray:
+        """A depth image (H x W float32, m along the camera's z; inf out of range), rendered now."""
+        image = self.station.camera.depth_image_32F_output_port().Eval(self._camera_context)
+        return np.array(image.data[:, :, 0], dtype=np.float32, copy=True)
+
     # --- writing -------------------------------------------------------------------------
 
     def start_path(self, path: MinimumJerkPose) -> None:

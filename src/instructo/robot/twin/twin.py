@@ -237,6 +237,10 @@ class DrakeTwin:
         engine = getattr(self, "_engine", None)
         return self._final_time if engine is None else engine.time
 
+    def depth_frame(self) -> CameraFrame:
+        """A fresh depth image from the workspace camera (H x W float32, m; inf out of range)."""
+        return self._call(lambda: CameraFrame(self._engine.time, self._engine.render_depth()))
+
     @property
     def meshcat_url(self) -> str | None:
         """The live 3-D view (``TwinConfig(meshcat=True)``), on localhost only; None when off or closed."""
