@@ -9,6 +9,7 @@ import importlib
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 from instructo.errors import RobotError, ValidationError
@@ -73,13 +74,51 @@ def namespace_from_spec(spec: str) -> str:
     return normalize_namespace(namespace)
 
 
-def clean_shared_memory(timeout: float = 20.0) -> bool:
-    """Remove Fast DDS shared-memory segments no live process uses (``fastdds shm clean``); a process
-    killed without shutdown leaves about 0.5 MB in /dev/shm. False if the tool is not installed."""
+def clean_shared_memory(timeout: float = 20.0, shm: Path = Path("/dev/shm")) -> list[str]:
+    """Remove the Fast DDS shared memory that no live process uses; the names removed.
+
+    A process that dies without shutting down (SIGKILL) leaves about 0.5 MB in /dev/shm. Fast DDS's
+    own ``fastdds shm clean`` removes dead segments and ports that still have a listener lock file;
+    a port left with no lock file at all (no listener) is removed here, when it is more than 10 s old
+    and no process maps it."""
     tool = Path(sys.prefix) / "tools" / "fastdds" / "fastdds.py"
-    if not tool.is_file():
-        return False
-    completed = subprocess.run(
-        [sys.executable, str(tool), "shm", "clean"], capture_output=True, timeout=timeout, check=False
-    )
-    return completed.returncode == 0
+    if tool.is_file():
+        subprocess.run([sys.executable, str(tool), "shm", "clean"], capture_output=True, timeout=timeout, check=False)
+    removed: list[str] = []
+    if not shm.is_dir():
+        return removed
+    names = {entry.name for entry in shm.iterdir()}
+    ports = [n for n in names if n.startswith("fastdds_port") and n[len("fastdds_port") :].isdigit()]
+    orphans = [p for p in ports if f"{p}_el" not in names and f"{p}_sl" not in names]
+    if not orphans:
+        return removed
+    mapped = _mapped_shm_names()
+    now = time.time()
+    for port in orphans:
+        files = [shm / port, shm / f"sem.{port}_mutex"]
+        if any(f.name in mapped for f in files):
+            continue
+        try:
+            if now - (shm / port).stat().st_mtime < 10.0:
+                continue
+            for file in files:
+                file.unlink(missing_ok=True)
+                removed.append(file.name)
+        except OSError:
+            continue
+    return removed
+
+
+def _mapped_shm_names() -> set[str]:
+    """Names of /dev/shm files any process maps now."""
+    names: set[str] = set()
+    for maps in Path("/proc").glob("[0-9]*/maps"):
+        try:
+            text = maps.read_text()
+        except OSError:
+            continue
+        for line in text.splitlines():
+            path = line.rsplit(" ", 1)[-1]
+            if path.startswith("/dev/shm/"):
+                names.add(path[len("/dev/shm/") :])
+    return names
