@@ -95,7 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
     ros2_twin.add_argument("--meshcat", action="store_true", help="open a live 3-D view on localhost")
     ros2_twin.add_argument("--realtime", type=float, metavar="RATE", help="pace the twin (1.0: real time)")
     ros2_twin.add_argument(
-        "--camera-rate", type=float, default=5.0, metavar="HZ", help="most camera images per second (default 5)"
+        "--camera-rate", type=float, default=1.0, metavar="HZ", help="most camera images per second (default 1)"
     )
     ros2_twin.add_argument("--data-dir", help="data folder for the model cache (default ./.instructo)")
     ros2_twin.set_defaults(run=_run_ros2_twin)

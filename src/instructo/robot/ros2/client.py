@@ -358,6 +358,7 @@ class Ros2Robot:
         self._snapshot = node.create_client(Snapshot, f"{ns}/snapshot")
         self._restore = node.create_client(Restore, f"{ns}/restore")
         self._stop = node.create_client(Trigger, f"{ns}/stop")
+        self._capture = node.create_client(Trigger, f"{ns}/camera/capture")
         self._watchdog = node.create_timer(_WATCH_PERIOD, self._watch)
         self._convert = convert
 
@@ -472,12 +473,22 @@ class Ros2Robot:
 
     def camera_frame(self, timeout: float = 2.0) -> CameraFrame:
         """A frame that shows the state at the time of the call: the latest image if it was taken at or
-        after the latest observation, else the next one (up to ``timeout``; then the latest there is)."""
+        after the latest observation, else the next one (up to ``timeout``; then the latest there is).
+        A node with NS/camera/capture is asked for that image at once."""
+        from std_srvs.srv import Trigger
+
         deadline = time.monotonic() + timeout
         with self._lock:
             generation = self._assembler.generation
             since = self._assembler.stamps.get("objects", 0) * 1e-9
             count = self._images
+            fresh = self._image is not None and self._image[2] == generation and self._image[1] >= since - 1e-9
+        if not fresh and self._capture.service_is_ready():
+            try:
+                self._call(self._capture, Trigger.Request(), timeout)
+            except RobotError as exc:
+                log.warning("camera capture: %s", exc)
+        with self._lock:
             while True:
                 image = self._image
                 # taken at or after the state of the call; an image of a later stamp but from an

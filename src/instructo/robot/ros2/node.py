@@ -10,7 +10,9 @@ Under the node's namespace NS:
               NS/camera/color/{image_raw,camera_info}, NS/camera/depth/{image_raw,camera_info}
               (rgb8, 32FC1 in m; optical frame ``workspace_camera``: z out of the lens, x right, y down)
               and NS/camera/pose (X_W,camera), at most ``camera_rate`` Hz and only when the scene changed
-    services  NS/describe (Describe), NS/snapshot (Snapshot), NS/restore (Restore), NS/stop (std_srvs/Trigger)
+              (the twin renders on the CPU: each image slows its simulation), and at once on request
+    services  NS/describe (Describe), NS/snapshot (Snapshot), NS/restore (Restore), NS/stop and
+              NS/camera/capture (std_srvs/Trigger: publish the camera's images now)
 
 Goals: ROS accepts every goal (its goal response has no room for a reason); a goal the robot refuses
 ends ABORTED with ``status = REJECTED`` and the reason in the result. A goal cancelled by its client
@@ -102,7 +104,7 @@ class RobotNode:
         context: Context,
         *,
         name: str = "instructo_robot",
-        camera_rate: float = 5.0,
+        camera_rate: float = 1.0,
         heartbeat_rate: float = 5.0,
         keep_snapshots: int = 64,
     ) -> None:
@@ -120,6 +122,7 @@ class RobotNode:
         self._latest: Observation | None = None
         self._generation = 0  # observations published (not counting heartbeats)
         self._rendered = [-1, -1]  # the generation the last color and depth images showed
+        self._render_lock = threading.Lock()
         self._agent = robot.agent
 
         self._woken: list[bytes] = []  # goals the robot ended, for the executor to finish
@@ -150,6 +153,7 @@ class RobotNode:
             self.node.create_service(Snapshot, "snapshot", self._snapshot),
             self.node.create_service(Restore, "restore", self._restore),
             self.node.create_service(Trigger, "stop", self._stop),
+            self.node.create_service(Trigger, "camera/capture", self._capture),
         ]
         self._camera = _camera_model(robot)
         self._publish_camera_pose()
@@ -352,19 +356,28 @@ class RobotNode:
         while not self._closing.wait(self._camera_period):
             self._render()
 
-    def _render(self) -> None:
-        """Publish the camera's images of a state not shown yet, to the topics someone listens to."""
+    def _render(self, force: bool = False) -> None:
+        """Publish the camera's images of a state not shown yet (``force``: now, whatever was shown),
+        to the topics someone listens to."""
+        with self._render_lock:
+            self._render_once(force)
+
+    def _render_once(self, force: bool) -> None:
         generation = self._generation
         if self._closing.is_set():
             return
         try:
-            if generation != self._rendered[0] and self._color.get_subscription_count() > 0:
+            if (force or generation != self._rendered[0]) and self._color.get_subscription_count() > 0:
                 self._rendered[0] = generation
                 frame = self.robot.camera_frame()
                 self._color.publish(convert.image_msg(frame, CAMERA_FRAME))
                 self._publish_info(self._color_info, frame.time, frame.image.shape)
             depth_frame = getattr(self.robot, "depth_frame", None)
-            if generation != self._rendered[1] and callable(depth_frame) and self._depth.get_subscription_count() > 0:
+            if (
+                (force or generation != self._rendered[1])
+                and callable(depth_frame)
+                and self._depth.get_subscription_count() > 0
+            ):
                 self._rendered[1] = generation
                 depth = depth_frame()
                 self._depth.publish(convert.depth_image_msg(depth.time, depth.image, CAMERA_FRAME))
@@ -427,6 +440,12 @@ class RobotNode:
             return response
         response.success = True
         response.stamp = convert.stamp(self._robot_time())
+        return response
+
+    def _capture(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        """Render and publish the camera's images now (a client that wants a fresh frame asks)."""
+        self._render(force=True)
+        response.success, response.message = True, "published"
         return response
 
     def _stop(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:

@@ -27,7 +27,7 @@ def serve_robot(
     robot: Robot,
     namespace: str,
     *,
-    camera_rate: float = 5.0,
+    camera_rate: float = 1.0,
     domain_id: int | None = None,
     ready: Callable[[str], None] | None = None,
     stop: threading.Event | None = None,
@@ -75,7 +75,7 @@ def serve_twin(
     meshcat: bool = False,
     data_dir: str | Path | None = None,
     realtime: float | None = None,
-    camera_rate: float = 5.0,
+    camera_rate: float = 1.0,
     ready: Callable[[str], None] | None = None,
 ) -> None:
     """Start the Drake twin and serve it under ``namespace`` until SIGINT/SIGTERM."""
