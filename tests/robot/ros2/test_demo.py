@@ -17,7 +17,7 @@ from tests.robot.ros2.nodes import TwinNode
 @pytest.mark.slow
 def test_align_brick_over_ros2(twin_node: TwinNode, tmp_path: Path) -> None:
     with Session(data_dir=tmp_path, robot=f"ros2:{twin_node.namespace}", echo=False) as session:
-        assert type(session.robot).__name__ == "Ros2Robot"
+        assert type(session.local.robot).__name__ == "Ros2Robot"
         run = run_align_brick(session, progress=lambda _line: None)
         undone = session.undo()
     assert [step.status for step in run.steps] == ["succeeded"] * len(run.steps), [

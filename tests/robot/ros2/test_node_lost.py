@@ -24,7 +24,7 @@ def test_node_killed_mid_goal_then_back(namespace: str, tmp_path: Path) -> None:
     node = TwinNode(namespace)
     try:
         with Session(data_dir=tmp_path, robot=f"ros2:{namespace}", echo=False) as session:
-            robot = session.robot
+            robot = session.local.robot
             assert isinstance(robot, Ros2Robot)
             task = session.move_by_object("red", translation=[0, 0, 20], wait=False)
             deadline = time.monotonic() + 30

@@ -29,7 +29,7 @@ from typing import Any, Generic, TypeVar
 
 from instructo.errors import RobotError
 from instructo.geometry import Pose
-from instructo.robot.actions import GoalHandle
+from instructo.robot.actions import ThreadedGoalHandle
 from instructo.robot.interface import (
     ActionResult,
     AgentSpec,
@@ -76,7 +76,7 @@ class RemoteScene:
     targets: dict[str, tuple[float, float]] = field(default_factory=dict)
 
 
-class Ros2GoalHandle(GoalHandle[FeedbackT, ValueT]):
+class Ros2GoalHandle(ThreadedGoalHandle[FeedbackT, ValueT]):
     """A goal sent over ROS 2; ``cancel()`` sends the ROS cancel request."""
 
     def __init__(self, goal: Any, server: str, channel: _Channel[Any, Any, Any]) -> None:
@@ -103,7 +103,7 @@ class _Channel(Generic[GoalT, FeedbackT, ValueT]):
         feedback_from_msg: Callable[[Any], FeedbackT] | None,
         result_from_msg: Callable[[Any, GoalT], ActionResult[ValueT]],
     ) -> None:
-        from rclpy.action import ActionClient
+        from rclpy.action.client import ActionClient
 
         self._robot = robot
         self.server = server
@@ -111,7 +111,7 @@ class _Channel(Generic[GoalT, FeedbackT, ValueT]):
         self._goal_to_msg = goal_to_msg
         self._feedback_from_msg = feedback_from_msg
         self._result_from_msg = result_from_msg
-        self.client = ActionClient(robot._node, action_type, self.ros_name)
+        self.client: Any = ActionClient(robot._node, action_type, self.ros_name)
         self._lock = threading.Lock()
         self.active: set[Ros2GoalHandle[FeedbackT, ValueT]] = set()
 
@@ -354,11 +354,11 @@ class Ros2Robot:
         ):
             node.create_subscription(message_type, f"{ns}/{topic}", self._on_state(kind), state)
         node.create_subscription(Image, f"{ns}/camera/color/image_raw", self._on_image, QoSProfile(depth=1))
-        self._describe = node.create_client(Describe, f"{ns}/describe")
-        self._snapshot = node.create_client(Snapshot, f"{ns}/snapshot")
-        self._restore = node.create_client(Restore, f"{ns}/restore")
-        self._stop = node.create_client(Trigger, f"{ns}/stop")
-        self._capture = node.create_client(Trigger, f"{ns}/camera/capture")
+        self._describe: Any = node.create_client(Describe, f"{ns}/describe")
+        self._snapshot: Any = node.create_client(Snapshot, f"{ns}/snapshot")
+        self._restore: Any = node.create_client(Restore, f"{ns}/restore")
+        self._stop: Any = node.create_client(Trigger, f"{ns}/stop")
+        self._capture: Any = node.create_client(Trigger, f"{ns}/camera/capture")
         self._watchdog = node.create_timer(_WATCH_PERIOD, self._watch)
         self._convert = convert
 
@@ -606,7 +606,7 @@ class Ros2Robot:
         with self._lock:
             if self._assembler.ready(now):
                 self._deliver_ready()
-            keep = []
+            keep: list[_Fresh] = []
             for fresh in self._fresh:
                 (done if self._assembler.caught_up(fresh.stamp) or now >= fresh.deadline else keep).append(fresh)
             self._fresh = keep

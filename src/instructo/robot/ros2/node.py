@@ -36,7 +36,7 @@ from geometry_msgs.msg import PoseStamped
 from instructo_interfaces.action import Locate, MoveTip, Suction
 from instructo_interfaces.msg import ObjectStates, Vacuum
 from instructo_interfaces.srv import Describe, Restore, Snapshot
-from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.action.server import ActionServer, CancelResponse, GoalResponse
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -77,7 +77,7 @@ class _Run:
     action: _Action
     ros_goal: Any
     handle: Any  # the robot's goal handle
-    done: Future
+    done: Future[bool]
     sent: Any = None  # the last feedback forwarded
     ended_at: float | None = None  # robot clock when the robot ended it
 

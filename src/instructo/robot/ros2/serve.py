@@ -14,6 +14,7 @@ import threading
 from collections.abc import Callable
 from pathlib import Path
 from types import FrameType
+from typing import Any
 
 from instructo.robot.interface import Robot
 from instructo.robot.ros2.env import normalize_namespace, prepare_environment, require_ros2
@@ -48,7 +49,7 @@ def serve_robot(
     sys.setswitchinterval(min(sys.getswitchinterval(), 0.0005))
     context = Context()
     rclpy.init(context=context, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
-    previous: dict[int, object] = {}
+    previous: dict[signal.Signals, Any] = {}
     try:
         node = RobotNode(robot, normalize_namespace(namespace), context, camera_rate=camera_rate)
 
@@ -64,7 +65,7 @@ def serve_robot(
         node.spin(stop)
     finally:
         for signum, handler in previous.items():
-            signal.signal(signum, handler)  # type: ignore[arg-type]
+            signal.signal(signum, handler)
         context.try_shutdown()
 
 

@@ -175,7 +175,7 @@ class Engine:
     def render_depth(self) -> np.ndarray:
         """A depth image (H x W float32, m along the camera's z; inf out of range), rendered now."""
         image = self.station.camera.depth_image_32F_output_port().Eval(self._camera_context)
-        return np.array(image.data[:, :, 0], dtype=np.float32, copy=True)
+        return np.array(image.data[:, :, 0], dtype=np.float32, copy=True)  # type: ignore[attr-defined]
 
     # --- writing -------------------------------------------------------------------------
 
