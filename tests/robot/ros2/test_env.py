@@ -47,3 +47,19 @@ def test_without_ros2_the_error_names_the_fix(monkeypatch: pytest.MonkeyPatch) -
     monkeypatch.setattr(builtins, "__import__", no_rclpy)
     with pytest.raises(RobotError, match="make ros2"):
         env.require_ros2()
+
+
+def test_the_cli_has_ros2_twin_and_serve_robot() -> None:
+    from instructo.cli import build_parser
+
+    args = build_parser().parse_args(["ros2-twin", "--namespace", "/arm", "--meshcat", "--camera-rate", "2"])
+    assert (args.namespace, args.meshcat, args.camera_rate, args.scene) == ("/arm", True, 2.0, None)
+    assert build_parser().parse_args(["serve", "--robot", "ros2:/arm"]).robot == "ros2:/arm"
+    assert build_parser().parse_args(["serve"]).robot == "twin"
+
+
+def test_a_session_names_the_robot_spec_it_cannot_use(tmp_path: Any) -> None:
+    from instructo.api.session import Session
+
+    with pytest.raises(ValidationError, match="ros2:NAMESPACE"):
+        Session(data_dir=tmp_path, robot="ros3:/arm")
