@@ -171,8 +171,13 @@ def _run_serve(args: argparse.Namespace) -> int:
 
 def _run_ros2_twin(args: argparse.Namespace) -> int:
     import logging
+    import os
+    from pathlib import Path
 
+    from instructo.kg.connect import default_data_dir
     from instructo.robot.ros2 import serve_twin
+
+    data_dir = Path(args.data_dir) if args.data_dir else default_data_dir()
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     print("Starting the twin (the first run converts the Panda model) ...", flush=True)
@@ -180,7 +185,7 @@ def _run_ros2_twin(args: argparse.Namespace) -> int:
         args.namespace,
         scene=args.scene,
         meshcat=args.meshcat,
-        data_dir=args.data_dir,
+        cache_dir=os.environ.get("INSTRUCTO_CACHE") or data_dir / "cache",  # as a Session's twin
         realtime=args.realtime,
         camera_rate=args.camera_rate,
         ready=lambda ns: print(f"Serving the twin on ROS 2 under {ns} (Ctrl-C stops)", flush=True),

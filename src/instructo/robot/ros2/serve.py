@@ -74,21 +74,17 @@ def serve_twin(
     *,
     scene: str | Path | None = None,
     meshcat: bool = False,
-    data_dir: str | Path | None = None,
+    cache_dir: str | Path | None = None,
     realtime: float | None = None,
     camera_rate: float = 1.0,
     ready: Callable[[str], None] | None = None,
 ) -> None:
-    """Start the Drake twin and serve it under ``namespace`` until SIGINT/SIGTERM."""
-    import os
-
+    """Start the Drake twin and serve it under ``namespace`` until SIGINT/SIGTERM. ``cache_dir``: the
+    converted Panda model (default ``$INSTRUCTO_CACHE`` or ``~/.cache/instructo``)."""
     require_ros2()
-    from instructo.kg.connect import default_data_dir
     from instructo.robot.twin import DrakeTwin, TwinConfig
 
-    data = Path(data_dir) if data_dir is not None else default_data_dir()
-    cache = os.environ.get("INSTRUCTO_CACHE") or data / "cache"
-    with DrakeTwin(TwinConfig(scene=scene, cache_dir=cache, realtime_rate=realtime, meshcat=meshcat)) as twin:
+    with DrakeTwin(TwinConfig(scene=scene, cache_dir=cache_dir, realtime_rate=realtime, meshcat=meshcat)) as twin:
         if twin.meshcat_url:
             print(f"3-D view: {twin.meshcat_url}", flush=True)
         serve_robot(twin, namespace, camera_rate=camera_rate, ready=ready)
