@@ -10,7 +10,7 @@ Frames and units (SI throughout: m, rad, kg, s): world W with the robot base
 at the origin, x forward, y left, z up, table top at z = 0. A brick's frame O
 sits at its centre with its axes along the box's edges; ``size`` is the box's
 extent along O's x, y, z. A brick in a scene file rests upright on the table:
-its initial pose is (x, y, size_z / 2) with yaw about W's z.
+its initial pose is (x, y, size_z / 2) with yaw about W's z (``yaw_deg`` in degrees, or ``yaw`` in rad).
 """
 
 from __future__ import annotations
@@ -215,7 +215,7 @@ def _scene_from_dict(data: Mapping[str, Any], default_name: str) -> Scene:
                 rgba=_rgba(b["rgba"]),
                 size=as_vector3(b["size"]),
                 position_xy=_xy(b["position_xy"]),
-                yaw=float(b.get("yaw", 0.0)),
+                yaw=_yaw(b),
                 mass=float(b.get("mass", 0.1)),
             )
             for b in data["bricks"]
@@ -242,6 +242,15 @@ def _dataclass_from(cls: type, values: Mapping[str, Any]) -> Any:
         raise ValueError(f"unknown {cls.__name__} keys {sorted(unknown)}; known: {sorted(known)}")
     converted = {k: as_vector3(v) if isinstance(v, list) else float(v) for k, v in values.items()}
     return cls(**converted)
+
+
+def _yaw(brick: Mapping[str, Any]) -> float:
+    """A brick's yaw about W's z, rad: ``yaw_deg`` (degrees) or ``yaw`` (rad), not both."""
+    if "yaw_deg" in brick and "yaw" in brick:
+        raise ValueError(f"brick {brick.get('name')!r}: give yaw_deg (degrees) or yaw (rad), not both")
+    if "yaw_deg" in brick:
+        return math.radians(float(brick["yaw_deg"]))
+    return float(brick.get("yaw", 0.0))
 
 
 def _xy(values: Sequence[float]) -> tuple[float, float]:
