@@ -226,11 +226,13 @@ class LocalBackend:
                 "signature": s.signature,
                 "description": s.description,
                 "roles": list(s.roles),
+                "success_rate": s.evaluation.get("success_rate") if s.evaluation else None,
+                "evaluated_scenes": s.evaluation.get("scenes") if s.evaluation else None,
             }
             for s in self.library.values()
             if s.kind is not SkillKind.BASE
         ]
-        return Table(rows, ["name", "kind", "signature", "description"])
+        return Table(rows, ["name", "kind", "signature", "description", "success_rate"])
 
     # --- the answers to meta instructions and queries
 

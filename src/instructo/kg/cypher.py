@@ -126,6 +126,13 @@ LOAD_LIBRARY = "MATCH (s:Skill)" + _SKILL_TREE_RETURN
 
 GET_SKILL = "MATCH (s:Skill {name: $name})" + _SKILL_TREE_RETURN
 
+# The summary of the skill's last evaluation (a JSON string) and its success rate.
+RECORD_EVALUATION = """
+MATCH (s:Skill {name: $name})
+SET s.evaluation_json = $evaluation_json, s.last_success_rate = $success_rate, s.evaluated = $now
+RETURN s.name
+"""
+
 # --- tasks -------------------------------------------------------------------------------------
 
 # Idempotent on $request_id: a retried insert returns the task it already made.
@@ -240,6 +247,15 @@ WHERE o.timestamp >= $since
 RETURN properties(o)
 ORDER BY o.element_id
 LIMIT $limit
+"""
+
+# The entity's newest observation at or before $at (epoch s).
+OBSERVATION_AT = """
+MATCH (e:Entity {name: $entity})<-[:OF]-(o:Observed)
+WHERE o.timestamp <= $at
+RETURN properties(o)
+ORDER BY o.timestamp DESC, o.element_id DESC
+LIMIT 1
 """
 
 COUNT_OBSERVATIONS = "MATCH (o:Observed) RETURN count(o)"

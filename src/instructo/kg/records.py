@@ -99,6 +99,7 @@ class SkillRecord:
     learned_from: tuple[int, ...] = ()  # element ids of the tasks it was saved from
     element_id: int | None = None
     timestamp: float | None = None
+    evaluation: Mapping[str, Any] | None = None  # the last `instructo evaluate` summary (success_rate, ...)
 
 
 @dataclass(frozen=True)

@@ -186,6 +186,20 @@ class GraphStore:
         skills = [_skill(row[0], row[1]) for row in self._backend.query(cypher.LOAD_LIBRARY).rows]
         return sorted(skills, key=lambda s: s.element_id or 0)
 
+    def record_evaluation(self, name: str, summary: Mapping[str, Any]) -> None:
+        """Keep an evaluation's summary on the skill (``success_rate`` in it, 0-1); the last one wins."""
+        rate = summary.get("success_rate")
+        if isinstance(rate, bool) or not isinstance(rate, int | float) or not 0.0 <= rate <= 1.0:
+            raise ValidationError(f"an evaluation needs a success_rate from 0 to 1, got {rate!r}")
+        params = {
+            "name": _name(name, "skill name"),
+            "evaluation_json": _json(summary, "evaluation"),
+            "success_rate": float(rate),
+            "now": time.time(),
+        }
+        if not self._backend.query(cypher.RECORD_EVALUATION, params).rows:
+            raise ValidationError(f"no skill {name!r}; the library has {[s.name for s in self.library()]}")
+
     # --- tasks -----------------------------------------------------------------------------
 
     def insert_task(self, request: TaskRequest, *, request_id: str | None = None) -> TaskRecord:
@@ -410,6 +424,12 @@ class GraphStore:
         rows = self._backend.query(cypher.OBSERVATION_HISTORY, params).rows
         return [_observation(row[0]) for row in rows]
 
+    def observation_at(self, entity: str, at: float) -> ObservationRecord | None:
+        """The newest observation of ``entity`` taken at or before ``at`` (epoch s), if any."""
+        params = {"entity": _name(entity, "entity name"), "at": float(at)}
+        rows = self._backend.query(cypher.OBSERVATION_AT, params).rows
+        return _observation(rows[0][0]) if rows else None
+
     def count_observations(self) -> int:
         return int(self._backend.query(cypher.COUNT_OBSERVATIONS).rows[0][0])
 
@@ -552,6 +572,7 @@ def _skill(p: Mapping[str, Any], node_rows: Sequence[Sequence[Any]]) -> SkillRec
         learned_from=tuple(p.get("learned_from", ())),
         element_id=p["element_id"],
         timestamp=p.get("timestamp"),
+        evaluation=json.loads(p["evaluation_json"]) if p.get("evaluation_json") else None,
     )
 
 

@@ -410,6 +410,14 @@ async function loadSkills() {
       const kind = Object.assign(document.createElement("span"), { className: `kind ${skill.kind}`, textContent: skill.kind });
       const desc = Object.assign(document.createElement("div"), { className: "desc", textContent: skill.description });
       item.append(sig, kind, desc);
+      if (typeof skill.success_rate === "number") {
+        const rate = Object.assign(document.createElement("span"), {
+          className: "rate",
+          textContent: `${Math.round(skill.success_rate * 100)}% of ${skill.evaluated_scenes} scenes`,
+          title: "success rate of the last `instructo evaluate`",
+        });
+        kind.after(rate);
+      }
       item.dataset.name = skill.name;
       item.addEventListener("click", () => insert(skill.signature));
       list.appendChild(item);
