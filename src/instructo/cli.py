@@ -1,5 +1,5 @@
-"""The ``instructo`` command: ``demo`` (the paper's experiment), ``serve`` (the remote service) and
-``graph`` (Cypher from the shell).
+"""The ``instructo`` command: ``demo`` (the paper's experiment), ``evaluate`` (a skill over many
+randomized scenes), ``serve`` (the remote service) and ``graph`` (Cypher from the shell).
 
 Only instructo's own errors are caught, and printed plainly with exit code 2.
 """
@@ -47,6 +47,30 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--meshcat", action="store_true", help="open a live 3-D view on localhost")
     demo.add_argument("--realtime", type=float, metavar="RATE", help="pace the twin (1.0: real time)")
     demo.set_defaults(run=_run_demo)
+
+    evaluate = commands.add_parser(
+        "evaluate",
+        help="run a saved skill in many seeded, randomized scenes in parallel and report its success rate",
+        description="Evaluate a saved skill: make N scenes from the default scene (or --scene), every brick "
+        "moved by up to --jitter-cm and turned by up to --jitter-deg (seeded, no overlaps), run the skill in "
+        "each on its own twin, in worker processes or on Ray, and write DIR/evaluation.json and DIR/report.html. "
+        "The success rate is also recorded on the skill in the graph.",
+    )
+    evaluate.add_argument("skill", help="a skill saved with save_last_n_tasks, e.g. AlignBrick")
+    evaluate.add_argument(
+        "--mapping", default="{}", metavar="JSON", help='objects to substitute, e.g. \'{"yellow": "orange"}\''
+    )
+    evaluate.add_argument("--scenes", type=int, default=10, metavar="N", help="how many scenes (default 10)")
+    evaluate.add_argument("--workers", type=int, metavar="K", help="scenes at a time (default: the number of cores)")
+    evaluate.add_argument("--seed", type=int, default=0, metavar="S", help="scene i is the same for the same seed")
+    evaluate.add_argument("--jitter-cm", type=float, default=2.0, metavar="C", help="largest brick move (default 2)")
+    evaluate.add_argument("--jitter-deg", type=float, default=10.0, metavar="D", help="largest brick turn (default 10)")
+    evaluate.add_argument("--scene", help="the scene YAML file to perturb (default: the paper's scene)")
+    evaluate.add_argument("--out", default="evaluation-output", metavar="DIR", help="where to write the report")
+    evaluate.add_argument("--backend", choices=("processes", "ray"), default="processes", help="where scenes run")
+    evaluate.add_argument("--ray-address", metavar="ADDR", help="a Ray cluster (default: a Ray started here)")
+    _graph_location_arguments(evaluate)
+    evaluate.set_defaults(run=_run_evaluate)
 
     graph = commands.add_parser(
         "graph",
@@ -104,6 +128,46 @@ def _run_demo(args: argparse.Namespace) -> int:
     verdict = "Done" if run.ok else "FAILED"
     print(f"{verdict}: {run.wall_time:.0f} s wall time, real-time factor {run.real_time_factor:.2f}")
     return 0 if run.ok else 1
+
+
+def _run_evaluate(args: argparse.Namespace) -> int:
+    from instructo.evaluate import evaluate
+
+    try:
+        mapping = json.loads(args.mapping)
+    except json.JSONDecodeError as exc:
+        raise _usage(f"--mapping takes a JSON object, {{old: new}}: {exc}") from None
+    if not isinstance(mapping, dict):
+        raise _usage(f"--mapping takes a JSON object, {{old: new}}, got {args.mapping!r}")
+    print(f"Evaluating {args.skill} {json.dumps(mapping)} in {args.scenes} scenes on {args.backend} ...")
+    result = evaluate(
+        args.skill,
+        mapping,
+        scenes=args.scenes,
+        workers=args.workers,
+        seed=args.seed,
+        jitter=args.jitter_cm / 100.0,
+        turn=math.radians(args.jitter_deg),
+        data_dir=args.data_dir,
+        graph=args.graph,
+        scene=args.scene,
+        out=args.out,
+        backend=args.backend,
+        ray_address=args.ray_address,
+    )
+    for scene in result["per_scene"]:
+        errors = scene.get("errors", {})
+        detail = ""
+        if errors.get("position_cm") is not None:
+            detail = f"{errors['position_cm']:.2f} cm, {errors['angle_deg']:.1f} deg"
+        print(f"  scene {scene['index']:3d}: {scene['status']:9s} {detail} {scene['reason']}".rstrip())
+    print(
+        f"{args.skill}: {result['succeeded']}/{result['scenes']} scenes succeeded "
+        f"(success rate {result['success_rate']:.2f}); {result['scenes_per_minute']:.2f} scenes per minute "
+        f"with {result['workers']} workers on {result['backend']}"
+    )
+    print(f"Report: {result['report']} (and evaluation.json)")
+    return 0
 
 
 def _run_graph(args: argparse.Namespace) -> int:

@@ -1,0 +1,163 @@
+"""``evaluate``: a saved skill run in many seeded, randomized scenes, in parallel, judged and reported.
+
+    evaluate("AlignBrick", {"yellow": "orange", "red": "green"}, scenes=6, workers=2, seed=3,
+             jitter=0.02, turn=math.radians(10), data_dir=".instructo", out="evaluation-output")
+
+Reads the skill and the relation it produced when taught from the graph (``data_dir`` or
+``graph``), makes the scenes (``scenes.py``), runs each on its own twin (``runner.py``) on a
+backend (``backends.py``), writes ``evaluation.json`` and ``report.html`` (``report.py``) and
+records the summary on the skill in the graph (``skills()`` shows its last success rate).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+from instructo.errors import ValidationError
+from instructo.evaluate.backends import default_workers, run_scenes
+from instructo.evaluate.relation import taught_relation
+from instructo.evaluate.report import write_report
+from instructo.evaluate.runner import BYSTANDER_LIMIT, SceneJob
+from instructo.evaluate.scenes import scene_variants
+from instructo.kg import open_store
+from instructo.robot.twin.scene import load_scene
+
+__all__ = ["LineProgress", "evaluate"]
+
+
+class LineProgress:
+    """A one-line progress bar on stderr: ``[####------] 4/10 scenes, 3 ok, 1 failed, 52 s``."""
+
+    def __init__(self, total: int, *, stream: Any = None, width: int = 24) -> None:
+        self.total, self.width, self.done, self.ok = total, width, 0, 0
+        self.stream = stream if stream is not None else sys.stderr
+        self.started = time.perf_counter()
+        self._show()
+
+    def update(self, outcome: Mapping[str, Any]) -> None:
+        self.done += 1
+        self.ok += outcome.get("status") == "succeeded"
+        self._show()
+        if self.done == self.total:
+            self.stream.write("\n")
+            self.stream.flush()
+
+    def _show(self) -> None:
+        filled = round(self.width * self.done / self.total) if self.total else self.width
+        elapsed = time.perf_counter() - self.started
+        bar = "#" * filled + "-" * (self.width - filled)
+        failed = self.done - self.ok
+        self.stream.write(f"\r[{bar}] {self.done}/{self.total} scenes, {self.ok} ok, {failed} failed, {elapsed:.0f} s")
+        self.stream.flush()
+
+
+def evaluate(
+    skill: str,
+    mapping: Mapping[str, str] | None = None,
+    *,
+    scenes: int = 10,
+    workers: int | None = None,
+    seed: int = 0,
+    jitter: float = 0.02,
+    turn: float = math.radians(10.0),
+    data_dir: str | Path | None = None,
+    graph: str | None = None,
+    scene: str | Path | None = None,
+    out: str | Path = "evaluation-output",
+    backend: str = "processes",
+    ray_address: str | None = None,
+    twin_options: Mapping[str, Any] | None = None,
+    skill_options: Mapping[str, Any] | None = None,
+    progress: Callable[[int], Any] | None = LineProgress,
+    record: bool = True,
+) -> dict[str, Any]:
+    """Evaluate ``skill`` (with ``mapping``, {old: new}) over ``scenes`` seeded scenes; returns the
+    figures ``evaluation.json`` holds. ``jitter`` in m, ``turn`` in rad (each brick's largest move and turn).
+    ``progress``: made with the number of scenes, then ``update``d with each outcome (None: quiet)."""
+    count = workers if workers is not None else default_workers()
+    with open_store(graph, data_dir=data_dir) as store:
+        record_skill = store.skill(skill)
+        if record_skill is None:
+            known = [s.name for s in store.library() if s.kind.value == "custom"]
+            raise ValidationError(f"no skill {skill!r} in the graph at {store.location}; saved skills: {known}")
+        relation = taught_relation(store, skill)
+    mapping = dict(mapping or {})
+    _check_mapping(record_skill.roles, record_skill.params.get("role_colors", {}), mapping, scene)
+    variants = scene_variants(scenes, seed=seed, jitter=jitter, turn=turn, base=scene)
+    jobs = [
+        SceneJob(
+            variant,
+            record_skill,
+            mapping,
+            relation,
+            twin_options=dict(twin_options or {}),
+            skill_options=dict(skill_options or {}),
+        )
+        for variant in variants
+    ]
+    bar = progress(len(jobs)) if progress is not None else None
+    started = time.perf_counter()
+    outcomes = []
+    for outcome in run_scenes(jobs, backend=backend, workers=count, ray_address=ray_address):
+        outcomes.append(outcome)
+        if bar is not None:
+            bar.update(outcome)
+    wall = time.perf_counter() - started
+    outcomes.sort(key=lambda o: o["index"])
+    frames = {o["index"]: o.pop("frame_png") for o in outcomes if "frame_png" in o}
+    succeeded = sum(o["status"] == "succeeded" for o in outcomes)
+    failures: dict[str, list[int]] = {}
+    for o in outcomes:
+        if o["status"] != "succeeded":
+            failures.setdefault(o.get("category") or o["reason"].split(":")[0], []).append(o["index"])
+    evaluation: dict[str, Any] = {
+        "skill": skill,
+        "mapping": mapping,
+        "seed": seed,
+        "scenes": len(outcomes),
+        "succeeded": succeeded,
+        "success_rate": round(succeeded / len(outcomes), 4),
+        "jitter_cm": round(jitter * 100, 4),
+        "jitter_deg": round(math.degrees(turn), 4),
+        "relation": relation.as_dict(),
+        "tolerances": {
+            "position_cm": relation.position_tolerance * 100,
+            "angle_deg": round(math.degrees(relation.angle_tolerance), 4),
+            "bystander_mm": BYSTANDER_LIMIT * 1000,
+        },
+        "per_scene": outcomes,
+        "failures": failures,
+        "backend": backend,
+        "workers": count,
+        "wall_s": round(wall, 3),
+        "scenes_per_minute": round(60.0 * len(outcomes) / wall, 3) if wall > 0 else 0.0,
+        "twin_options": dict(twin_options or {}),
+    }
+    paths = write_report(evaluation, frames, out)
+    evaluation["report"] = str(paths["html"])
+    if record:
+        summary = {k: evaluation[k] for k in ("mapping", "seed", "scenes", "succeeded", "success_rate", "backend")}
+        summary |= {"jitter_cm": evaluation["jitter_cm"], "jitter_deg": evaluation["jitter_deg"], "when": time.time()}
+        with open_store(graph, data_dir=data_dir) as store:
+            store.record_evaluation(skill, summary)
+    return evaluation
+
+
+def _check_mapping(
+    roles: tuple[str, ...], colors: Mapping[str, str], mapping: Mapping[str, str], scene: str | Path | None
+) -> None:
+    """Refuse a mapping that names no role or an object the scene lacks, before any twin starts."""
+    names = set(load_scene(scene).brick_names)
+    keys = set(roles) | set(colors.values())
+    for old, new in mapping.items():
+        if not isinstance(old, str) or not isinstance(new, str):
+            raise ValidationError(f"the mapping takes object names, {{old: new}}; got {old!r}: {new!r}")
+        if old not in keys:
+            raise ValidationError(f"{old!r} plays no role in the skill; its roles: {', '.join(roles)}")
+        if new not in names:
+            raise ValidationError(f"unknown object {new!r}; the scene has {', '.join(sorted(names))}")
