@@ -20,7 +20,7 @@ import yaml
 from instructo.errors import ValidationError
 from instructo.robot.twin.scene import Scene, default_scene_path, load_scene
 
-__all__ = ["BrickPerturbation", "ScenePerturbation", "overlapping", "perturb", "scene_variants"]
+__all__ = ["BrickPerturbation", "ScenePerturbation", "off_table", "overlapping", "perturb", "scene_variants"]
 
 MAX_TRIES = 1000  # draws per scene before giving up on finding one without overlaps
 CLEARANCE = 0.005  # m between the footprints' circumscribed circles
@@ -115,10 +115,11 @@ def perturb(
             dyaw = float(rng.uniform(-turn, turn))
             bricks.append(BrickPerturbation(brick.name, radius * math.cos(angle), radius * math.sin(angle), dyaw))
         candidate = ScenePerturbation(index, seed, base_path, tuple(bricks))
-        if not overlapping(scene, candidate):
+        if not overlapping(scene, candidate) and not off_table(scene, candidate):
             return candidate
     raise ValidationError(
-        f"no scene without overlapping bricks in {MAX_TRIES} draws at jitter {jitter * 100:.1f} cm; use a smaller one"
+        f"no scene with every brick on the table and none overlapping in {MAX_TRIES} draws at jitter "
+        f"{jitter * 100:.1f} cm; use a smaller one"
     )
 
 
@@ -131,8 +132,8 @@ def scene_variants(
     return [perturb(i, seed=seed, jitter=jitter, turn=turn, base=base) for i in range(n)]
 
 
-def overlapping(scene: Scene, perturbation: ScenePerturbation) -> list[tuple[str, str]]:
-    """Pairs of bricks whose footprints' circumscribed circles (any yaw) come within ``CLEARANCE``."""
+def _placed(scene: Scene, perturbation: ScenePerturbation) -> list[tuple[str, tuple[float, float], float]]:
+    """(name, centre xy, circumscribed radius of the footprint) of every brick after the perturbation."""
     moves: Mapping[str, BrickPerturbation] = {b.name: b for b in perturbation.bricks}
     placed = []
     for brick in scene.bricks:
@@ -141,6 +142,22 @@ def overlapping(scene: Scene, perturbation: ScenePerturbation) -> list[tuple[str
         if move is not None:
             x, y = x + move.dx, y + move.dy
         placed.append((brick.name, (x, y), math.hypot(brick.size[0], brick.size[1]) / 2.0))
+    return placed
+
+
+def off_table(scene: Scene, perturbation: ScenePerturbation) -> list[str]:
+    """Bricks whose footprint (any yaw) is not wholly on the table top."""
+    (cx, cy), (sx, sy) = scene.table.center_xy, scene.table.size[:2]
+    return [
+        name
+        for name, (x, y), r in _placed(scene, perturbation)
+        if abs(x - cx) > sx / 2.0 - r or abs(y - cy) > sy / 2.0 - r
+    ]
+
+
+def overlapping(scene: Scene, perturbation: ScenePerturbation) -> list[tuple[str, str]]:
+    """Pairs of bricks whose footprints' circumscribed circles (any yaw) come within ``CLEARANCE``."""
+    placed = _placed(scene, perturbation)
     return [
         (a, b)
         for (a, pa, ra), (b, pb, rb) in itertools.combinations(placed, 2)
