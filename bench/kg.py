@@ -1,17 +1,20 @@
 """Knowledge-graph benchmark: latency of the controller's and the user's queries as the graph grows.
 
-Prints one JSON object. For each scale (1k observations + 100 tasks, then 10k observations +
-1,000 tasks, as the issue asks) it times single task inserts, polls for new tasks, the last 10
-tasks and a task's full context, as p50/p95 in ms; and batched observation writes in rows/s.
-Runs on a fresh embedded server in a temporary folder.
+Prints one JSON object. For each scale (1k observations + 100 tasks, 10k + 1,000, 100k + 10k,
+and with ``--scales 1k,10k,100k,1M`` 1M + 100k: a day of robot work) it times single task
+inserts, polls for new tasks, the last 10 tasks and a task's full context, as p50/p95 in ms
+(keys like ``100k.insert_ms.p50``); and batched observation writes in rows/s. The targets: insert
+p50 < 1.5 ms, context and poll p95 < 5 ms at every scale. Runs on a fresh embedded server in a
+temporary folder.
 
-    python bench/kg.py [--fsync always|everysec] [--samples 200]
+    python bench/kg.py [--fsync always|everysec] [--samples 200] [--scales 1k,10k,100k]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import random
 import statistics
 import sys
@@ -32,6 +35,7 @@ from instructo.kg import (
 
 COLORS = ("red", "green", "blue", "yellow", "orange", "purple")
 ENTITIES = ("panda", *COLORS)
+SCALES = {"1k": (1_000, 100), "10k": (10_000, 1_000), "100k": (100_000, 10_000), "1M": (1_000_000, 100_000)}
 BATCH_SNAPSHOTS = 10  # a batch: 10 readings of the robot and 6 bricks (70 rows), as the controller writes
 
 
@@ -110,7 +114,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--fsync", choices=("always", "everysec"), default="everysec")
     parser.add_argument("--samples", type=int, default=200)
+    parser.add_argument("--scales", default="1k,10k,100k", help=f"comma-separated, of {', '.join(SCALES)}")
     args = parser.parse_args()
+    scales = [scale.strip() for scale in args.scales.split(",")]
+    unknown = [scale for scale in scales if scale not in SCALES]
+    if unknown:
+        parser.error(f"unknown scales {unknown}; known: {', '.join(SCALES)}")
     random.seed(7)
     with tempfile.TemporaryDirectory(prefix="instructo-bench-") as data_dir:
         store = open_store(data_dir=data_dir, fsync=args.fsync)
@@ -118,10 +127,14 @@ def main() -> None:
             setup(store)
             grower = Grower(store)
             report: dict[str, object] = {"fsync": args.fsync, "samples": args.samples}
-            for label, observations, tasks in (("1k", 1_000, 100), ("10k", 10_000, 1_000)):
+            for label in scales:
+                observations, tasks = SCALES[label]
                 print(f"growing the graph to {observations} observations, {tasks} tasks ...", file=sys.stderr)
+                started = time.perf_counter()
                 grower.grow_to(observations, tasks)
                 report[label] = measure(store, grower, args.samples)
+                report[label]["grow_s"] = round(time.perf_counter() - started, 1)
+                report[label]["load_average"] = round(os.getloadavg()[0], 2)
             report["observation_rows_per_s"] = round(grower.observations / grower.write_seconds)
         finally:
             store.close()

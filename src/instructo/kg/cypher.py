@@ -138,21 +138,36 @@ RETURN s.name
 # Idempotent on $request_id: a retried insert returns the task it already made.
 FIND_TASK_BY_REQUEST = "MATCH (t:Tasked {request_id: $request_id}) RETURN properties(t)"
 
-INSERT_TASK = """
-OPTIONAL MATCH (x:Tasked {request_id: $request_id})
+# The properties a Tasked event is created with (from $props; a missing one is not stored). They are
+# written in the CREATE itself, not by a `SET t += $props` after it: in FalkorDB 4.16 a map merge
+# costs about 2 ms of server time per node once the graph holds 100k observations (0.2 ms for the
+# same node created with its properties), which made inserts grow with the graph (bench/kg.py).
+TASK_PROPERTIES = (
+    "skill", "signature", "agent", "params_json", "objects", "roles", "status", "reason", "source",
+    "timestamp", "time_iso", "updated", "request_id", "started", "finished",
+)
+
+
+def _inline(properties: tuple[str, ...], source: str) -> str:
+    """A map literal taking each property from the map ``source``: ``skill: $props.skill, ...``."""
+    return ", ".join(f"{name}: {source}.{name}" for name in properties)
+
+
+_TASK_MAP = _inline(TASK_PROPERTIES, "$props")
+
+INSERT_TASK = f"""
+OPTIONAL MATCH (x:Tasked {{request_id: $request_id}})
 WITH count(x) AS taken WHERE taken = 0
-MATCH (a:Agent {name: $agent}), (s:Skill {name: $skill})
+MATCH (a:Agent {{name: $agent}}), (s:Skill {{name: $skill}})
 OPTIONAL MATCH (o:Object) WHERE o.name IN $object_names
 WITH a, s, collect(o) AS objs
 WHERE size(objs) = size($object_names)
-MATCH (c:Counter {name: 'element'}), (q:Counter {name: 'task'})
+MATCH (c:Counter {{name: 'element'}}), (q:Counter {{name: 'task'}})
 SET c.value = c.value + 1, q.value = q.value + 1
-CREATE (t:Tasked {element_id: c.value, seq: q.value, name: 'Tasked'})
-SET t += $props
-SET t.kind = s.kind
+CREATE (t:Tasked {{element_id: c.value, seq: q.value, name: 'Tasked', kind: s.kind, {_TASK_MAP}}})
 CREATE (t)-[:ASSIGNED_TO]->(a)
 CREATE (t)-[:USES]->(s)
-FOREACH (o IN objs | CREATE (t)-[:ACTS_ON {role: $roles[o.name]}]->(o))
+FOREACH (o IN objs | CREATE (t)-[:ACTS_ON {{role: $roles[o.name]}}]->(o))
 RETURN t.element_id, t.seq, t.kind
 """
 
@@ -213,20 +228,27 @@ COUNT_TASKS = "MATCH (t:Tasked) RETURN count(t)"
 
 # $chains: one entry per entity, [{entity, rows: [{index, props}] in time order, entity_props}].
 # Each entity's new observations are chained after its previous latest one.
-WRITE_OBSERVATIONS = """
-MATCH (c:Counter {name: 'element'})
+# The properties an Observed event is created with (from row.props), in the CREATE (see TASK_PROPERTIES).
+OBSERVATION_PROPERTIES = (
+    "entity", "timestamp", "time_iso", "robot_time", "translation", "orientation", "joint_positions", "suction",
+    "held", "held_object",
+)
+
+_OBSERVATION_MAP = _inline(OBSERVATION_PROPERTIES, "row.props")
+
+WRITE_OBSERVATIONS = f"""
+MATCH (c:Counter {{name: 'element'}})
 SET c.value = c.value + $count
 WITH c.value - $count AS base
 UNWIND $chains AS ch
-MATCH (e:Entity {name: ch.entity})
+MATCH (e:Entity {{name: ch.entity}})
 SET e += ch.entity_props
 WITH base, e, ch
 OPTIONAL MATCH (e)-[l:LATEST]->(prev:Observed)
 DELETE l
 WITH base, e, ch, prev
 UNWIND ch.rows AS row
-CREATE (o:Observed {element_id: base + row.index, name: 'Observed'})-[:OF]->(e)
-SET o += row.props
+CREATE (o:Observed {{element_id: base + row.index, name: 'Observed', {_OBSERVATION_MAP}}})-[:OF]->(e)
 WITH e, prev, collect(o) AS obs
 WITH e, prev, obs, obs[0] AS first, obs[size(obs) - 1] AS last
 CREATE (e)-[:LATEST]->(last)

@@ -243,6 +243,7 @@ class GraphStore:
             "roles": roles,
             "props": props,
         }
+        _check_keys(props, cypher.TASK_PROPERTIES)
         rows = self._backend.query(cypher.INSERT_TASK, params).rows
         if rows:  # the reply is kept short: the rest of the record is what we sent
             element_id, seq, kind = rows[0]
@@ -489,6 +490,13 @@ def _json(value: Any, what: str) -> str:
         raise ValidationError(f"{what} must hold plain JSON values (finite numbers): {exc}") from None
 
 
+def _check_keys(props: Mapping[str, Any], known: tuple[str, ...]) -> None:
+    """The queries create nodes with the properties they name; a property they do not name would be lost."""
+    unknown = set(props) - set(known)
+    if unknown:
+        raise GraphError(f"the graph's queries do not write the properties {sorted(unknown)} (cypher.py)")
+
+
 def _flatten_tree(children: Sequence[SkillNode]) -> list[dict[str, Any]]:
     """Tree nodes in pre-order (parents before children); parent 0 is the skill itself."""
     out: list[dict[str, Any]] = []
@@ -614,6 +622,7 @@ def _observation_props(r: ObservationRecord) -> dict[str, Any]:
         props["held"] = bool(r.held)
     if r.held_object is not None:
         props["held_object"] = r.held_object
+    _check_keys(props, cypher.OBSERVATION_PROPERTIES)
     return props
 
 
