@@ -1,6 +1,8 @@
 """Benchmark of the Drake twin; prints one JSON object.
 
     real_time_factor       robot seconds per wall second during a 5 s arm move, all bricks resting
+    real_time_factor_cpu   robot seconds per CPU second of this process during that move (steadier than
+                           the wall clock on a shared machine: other processes' load hardly moves it)
     camera_frame_seconds   wall seconds per 640 x 480 color frame (after the first), and the first
     tracking_error_m       tool position error at the end of that move
     startup_seconds        DrakeTwin() with an empty model cache (converts the Panda) and cached
@@ -29,6 +31,11 @@ IMPORT_SECONDS = time.perf_counter() - started
 MOVE_SECONDS = 5.0
 
 
+def _cpu_seconds() -> float:
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
+
+
 def main() -> None:
     load_before = os.getloadavg()[0]
     with tempfile.TemporaryDirectory(prefix="instructo-bench-") as cache:
@@ -41,9 +48,9 @@ def main() -> None:
         target = Pose((0.45, 0.25, 0.40))
         start = twin.observe()
         speed = start.tip.distance_to(target) / MOVE_SECONDS
-        t0, wall0 = twin.time(), time.perf_counter()
+        t0, wall0, cpu0 = twin.time(), time.perf_counter(), _cpu_seconds()
         result = twin.cartesian.send_goal(CartesianGoal(target, speed=speed)).result()
-        wall, robot = time.perf_counter() - wall0, twin.time() - t0
+        wall, robot, cpu = time.perf_counter() - wall0, twin.time() - t0, _cpu_seconds() - cpu0
         assert result is not None and result.succeeded, result
         moved = max(twin.observe().object(s.name).pose.distance_to(s.pose) for s in start.objects)
         first_frame = time.perf_counter()
@@ -57,6 +64,7 @@ def main() -> None:
         config = twin.config
         figures = {
             "real_time_factor": round(robot / wall, 2),
+            "real_time_factor_cpu": round(robot / cpu, 2),
             "move_robot_seconds": round(robot, 3),
             "move_wall_seconds": round(wall, 3),
             "tracking_error_m": float(f"{result.value.distance_to(target):.3g}"),

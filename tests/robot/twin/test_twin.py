@@ -217,9 +217,13 @@ def test_observations_come_at_a_fixed_rate_and_at_the_end_of_every_goal(twin):
     unsubscribe = twin.subscribe(seen.append)
     try:
         t0 = twin.observe().time
-        result = move(twin, (0.45, 0.0, 0.25))
-        assert result.succeeded
-        end_time = twin.time()
+        ended: list[float] = []  # the clock when the move ended, read on the simulation thread (the
+        # done callback runs there before time advances again; this thread may wake later)
+        move_handle = twin.cartesian.send_goal(CartesianGoal(Pose((0.45, 0.0, 0.25))))
+        move_handle.add_done_callback(lambda _: ended.append(twin.time()))
+        result = move_handle.result(TIMEOUT)
+        assert result is not None and result.succeeded
+        end_time = ended[0]
         handle = twin.perception.send_goal(PerceptionGoal("red"))
         handle.add_done_callback(lambda _: done.set())
         assert done.wait(TIMEOUT) and twin.wait_until_idle(TIMEOUT)

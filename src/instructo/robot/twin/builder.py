@@ -11,6 +11,7 @@ off for the Panda: ideal gravity compensation, as on the real robot.
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,6 +21,7 @@ from pydrake.geometry import (
     AddContactMaterial,
     AddRigidHydroelasticProperties,
     Box,
+    HalfSpace,
     Meshcat,
     MeshcatParams,
     ProximityProperties,
@@ -58,6 +60,17 @@ _EFFECTIVE_INERTIA = 0.5
 _BRICK_MODULUS = 1e6  # Pa, hydroelastic modulus of the (compliant) bricks; see config.py
 _DISSIPATION = 3.0  # s/m, Hunt-Crossley
 _FRICTION = CoulombFriction(static_friction=0.8, dynamic_friction=0.6)
+
+
+class _NoDeformableHalfSpaceNote(logging.Filter):
+    """Drake notes at every build that a rigid half-space takes no part in deformable contact: the
+    twin has no deformable bodies, so the note (the table's half-space) says nothing here."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return "half spaces are not currently supported for deformable contact" not in record.getMessage()
+
+
+logging.getLogger("drake").addFilter(_NoDeformableHalfSpaceNote())
 
 
 @dataclass(frozen=True)
@@ -189,9 +202,14 @@ def _add_table(plant: MultibodyPlant, table: TableSpec) -> None:
     x, y = table.center_xy
     plant.WeldFrames(plant.world_frame(), body.body_frame(), RigidTransform([x, y, -table.size[2] / 2.0]))  # type: ignore[call-overload]
     rigid = ProximityProperties()
-    AddRigidHydroelasticProperties(0.05, rigid)
+    AddRigidHydroelasticProperties(rigid)
     AddContactMaterial(dissipation=_DISSIPATION, friction=_FRICTION, properties=rigid)
-    plant.RegisterCollisionGeometry(body, RigidTransform(), Box(*table.size), "table", rigid)
+    # The table's collision geometry is its top face as a rigid half-space (z <= 0): the same plane a
+    # box's top face is, wherever a brick can be (the workspace lies within the table top), but its
+    # contact with a brick's soft mesh is found analytically instead of against a triangulated box of
+    # some thousand triangles (measured: about 15% of the twin's time; see config.py).
+    X_BTop = RigidTransform([0.0, 0.0, table.size[2] / 2.0])  # type: ignore[call-overload]
+    plant.RegisterCollisionGeometry(body, X_BTop, HalfSpace(), "table", rigid)
     plant.RegisterVisualGeometry(body, RigidTransform(), Box(*table.size), "table", np.array(table.rgba))  # type: ignore[arg-type]
 
 

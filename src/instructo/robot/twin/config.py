@@ -27,6 +27,15 @@ approximation; differential IK and the vacuum at 10 ms. The arm links have
 no collision geometry (only the hand, rod and cup do): the paper's
 controller does no collision avoidance, and arm meshes would cost speed for
 contacts a pick and place never makes.
+
+Profiled (cProfile and perf on bench/twin.py's move, second round): about three quarters of
+the time is Drake's own step (SAP and the hydroelastic queries, a fifth of it malloc/free),
+the rest Python (the goal's checks every control period, the pose source, the vacuum). Two
+changes that leave the physics as it was: the table collides as a rigid half-space at its top
+face instead of a rigid box meshed at 5 cm (the same plane wherever a brick can be, found
+analytically instead of against some thousand triangles; about 15% of the CPU time of a move
+with six bricks resting), and the contact-force check reads the force of only the contacts that
+touch the tool or its brick. The figures in the table above predate both.
 """
 
 from __future__ import annotations

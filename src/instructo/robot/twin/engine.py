@@ -111,14 +111,21 @@ class Engine:
         inside = {hand, brick}
         on_tool, on_brick = np.zeros(3), np.zeros(3)
         results = self.station.plant.get_contact_results_output_port().Eval(self._plant_context)
+        body_of = self._body_of
+        # Only contacts touching the tool or its brick count; the others (bricks resting on the table,
+        # most of them, every tick) are passed over before their force is read.
         pairs = []
         for i in range(results.num_point_pair_contacts()):  # type: ignore[attr-defined]
             info = results.point_pair_contact_info(i)  # type: ignore[attr-defined]  # force on B
-            pairs.append((info.bodyB_index(), info.bodyA_index(), info.contact_force()))
+            a, b = info.bodyB_index(), info.bodyA_index()
+            if a in inside or b in inside:
+                pairs.append((a, b, info.contact_force()))
         for i in range(results.num_hydroelastic_contacts()):  # type: ignore[attr-defined]
             info = results.hydroelastic_contact_info(i)  # type: ignore[attr-defined]  # force on A, the body of geometry M
             surface = info.contact_surface()
-            pairs.append((self._body_of[surface.id_M()], self._body_of[surface.id_N()], info.F_Ac_W().translational()))
+            a, b = body_of[surface.id_M()], body_of[surface.id_N()]
+            if a in inside or b in inside:
+                pairs.append((a, b, info.F_Ac_W().translational()))
         for a, b, force_on_a in pairs:
             for body, other, force in ((a, b, force_on_a), (b, a, -force_on_a)):
                 if other in inside:
