@@ -1,4 +1,4 @@
-"""The dependencies point one way: api -> controller -> skills -> robot; nothing in api imports nl."""
+"""The dependencies point one way: (evaluate ->) api -> controller -> skills -> robot; nothing in api imports nl."""
 
 from __future__ import annotations
 
@@ -12,11 +12,12 @@ import pytest
 SRC = Path(__file__).parents[1] / "src" / "instructo"
 #: part -> the parts it must not import (directly or by a relative import).
 FORBIDDEN = {
-    "api": {"nl", "server"},
-    "controller": {"api", "server", "nl"},
-    "skills": {"api", "controller", "server", "nl"},
-    "robot": {"api", "controller", "skills", "server", "nl", "kg"},
-    "kg": {"api", "controller", "skills", "robot", "server", "nl"},
+    "api": {"nl", "server", "evaluate"},
+    "controller": {"api", "server", "nl", "evaluate"},
+    "skills": {"api", "controller", "server", "nl", "evaluate"},
+    "robot": {"api", "controller", "skills", "server", "nl", "kg", "evaluate"},
+    "kg": {"api", "controller", "skills", "robot", "server", "nl", "evaluate"},
+    "evaluate": {"controller", "skills", "server", "nl"},  # it drives a Session on a twin, like a user
 }
 
 
