@@ -64,7 +64,8 @@ def _plots(evaluation: Mapping[str, Any], folder: Path) -> dict[str, Path]:
         (right, "angle_deg", "deg", tolerance.get("angle_deg")),
     ):
         values = [s["errors"][key] for s in scenes if s.get("errors", {}).get(key) is not None]
-        axes.hist(values, bins=max(5, min(30, len(values))), color="tab:blue", alpha=0.8)
+        top = max([limit or 0.0, *values]) * 1.05 or 1.0  # bins from 0 to past the tolerance
+        axes.hist(values, bins=20, range=(0.0, top), color="tab:blue", alpha=0.8)
         if limit is not None:
             axes.axvline(limit, color="tab:red", linestyle="--", label=f"tolerance {limit:g} {unit}")
             axes.legend(loc="best")
