@@ -142,6 +142,8 @@ FIND_TASK_BY_REQUEST = "MATCH (t:Tasked {request_id: $request_id}) RETURN proper
 # written in the CREATE itself, not by a `SET t += $props` after it: in FalkorDB 4.16 a map merge
 # costs about 2 ms of server time per node once the graph holds 100k observations (0.2 ms for the
 # same node created with its properties), which made inserts grow with the graph (bench/kg.py).
+# The node and its two edges are one CREATE: at 1M observations each write step of a query costs
+# FalkorDB about 0.7 ms whatever it writes, so the insert has three (counters, CREATE, FOREACH).
 TASK_PROPERTIES = (
     "skill", "signature", "agent", "params_json", "objects", "roles", "status", "reason", "source",
     "timestamp", "time_iso", "updated", "request_id", "started", "finished",
@@ -164,9 +166,8 @@ WITH a, s, collect(o) AS objs
 WHERE size(objs) = size($object_names)
 MATCH (c:Counter {{name: 'element'}}), (q:Counter {{name: 'task'}})
 SET c.value = c.value + 1, q.value = q.value + 1
-CREATE (t:Tasked {{element_id: c.value, seq: q.value, name: 'Tasked', kind: s.kind, {_TASK_MAP}}})
-CREATE (t)-[:ASSIGNED_TO]->(a)
-CREATE (t)-[:USES]->(s)
+CREATE (t:Tasked {{element_id: c.value, seq: q.value, name: 'Tasked', kind: s.kind, {_TASK_MAP}}}),
+       (t)-[:ASSIGNED_TO]->(a), (t)-[:USES]->(s)
 FOREACH (o IN objs | CREATE (t)-[:ACTS_ON {{role: $roles[o.name]}}]->(o))
 RETURN t.element_id, t.seq, t.kind
 """
