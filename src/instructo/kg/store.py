@@ -203,6 +203,20 @@ class GraphStore:
         skills = [_skill(row[0], row[1]) for row in self._backend.query(cypher.LOAD_LIBRARY).rows]
         return sorted(skills, key=lambda s: s.element_id or 0)
 
+    def record_evaluation(self, name: str, summary: Mapping[str, Any]) -> None:
+        """Keep an evaluation's summary on the skill (``success_rate`` in it, 0-1); the last one wins."""
+        rate = summary.get("success_rate")
+        if isinstance(rate, bool) or not isinstance(rate, int | float) or not 0.0 <= rate <= 1.0:
+            raise ValidationError(f"an evaluation needs a success_rate from 0 to 1, got {rate!r}")
+        params = {
+            "name": _name(name, "skill name"),
+            "evaluation_json": _json(summary, "evaluation"),
+            "success_rate": float(rate),
+            "now": time.time(),
+        }
+        if not self._backend.query(cypher.RECORD_EVALUATION, params).rows:
+            raise ValidationError(f"no skill {name!r}; the library has {[s.name for s in self.library()]}")
+
     # --- tasks -----------------------------------------------------------------------------
 
     def insert_task(self, request: TaskRequest, *, request_id: str | None = None) -> TaskRecord:
@@ -247,6 +261,7 @@ class GraphStore:
             "roles": roles,
             "props": props,
         }
+        _check_keys(props, cypher.TASK_PROPERTIES)
         rows = self._backend.query(cypher.INSERT_TASK, params).rows
         if rows:  # the reply is kept short: the rest of the record is what we sent
             element_id, seq, kind = rows[0]
@@ -493,6 +508,12 @@ class GraphStore:
         rows = self._backend.query(cypher.OBSERVATION_HISTORY, params).rows
         return [_observation(row[0]) for row in rows]
 
+    def observation_at(self, entity: str, at: float) -> ObservationRecord | None:
+        """The newest observation of ``entity`` taken at or before ``at`` (epoch s), if any."""
+        params = {"entity": _name(entity, "entity name"), "at": float(at)}
+        rows = self._backend.query(cypher.OBSERVATION_AT, params).rows
+        return _observation(rows[0][0]) if rows else None
+
     def count_observations(self) -> int:
         return int(self._backend.query(cypher.COUNT_OBSERVATIONS).rows[0][0])
 
@@ -559,6 +580,13 @@ def _json(value: Any, what: str) -> str:
         return json.dumps(value, sort_keys=True, allow_nan=False)
     except (TypeError, ValueError) as exc:
         raise ValidationError(f"{what} must hold plain JSON values (finite numbers): {exc}") from None
+
+
+def _check_keys(props: Mapping[str, Any], known: tuple[str, ...]) -> None:
+    """The queries create nodes with the properties they name; a property they do not name would be lost."""
+    unknown = set(props) - set(known)
+    if unknown:
+        raise GraphError(f"the graph's queries do not write the properties {sorted(unknown)} (cypher.py)")
 
 
 def _flatten_tree(children: Sequence[SkillNode]) -> list[dict[str, Any]]:
@@ -644,6 +672,7 @@ def _skill(p: Mapping[str, Any], node_rows: Sequence[Sequence[Any]]) -> SkillRec
         learned_from=tuple(p.get("learned_from", ())),
         element_id=p["element_id"],
         timestamp=p.get("timestamp"),
+        evaluation=json.loads(p["evaluation_json"]) if p.get("evaluation_json") else None,
     )
 
 
@@ -691,6 +720,7 @@ def _observation_props(r: ObservationRecord) -> dict[str, Any]:
         props["held_object"] = r.held_object
     if r.source is not None:
         props["source"] = _name(r.source, "observation source")
+    _check_keys(props, cypher.OBSERVATION_PROPERTIES)
     return props
 
 
