@@ -175,7 +175,7 @@ def test_a_new_spec_appears_in_the_session_the_parser_the_service_and_the_nl_che
                 "height": 0.07
             }
             document = (
-                TestClient(create_app(s, token="t" * 32))
+                TestClient(create_app(s, token="t" * 32), base_url="http://localhost")
                 .get("/openapi.json", headers={"Authorization": "Bearer " + "t" * 32})
                 .json()
             )
