@@ -49,13 +49,13 @@ def test_the_token_form_and_refusals_carry_the_headers_too(fake_service: ThreadS
 )
 def test_a_foreign_host_is_refused_and_runs_nothing(fake_service: ThreadService, host: str):
     port = fake_service.url.rsplit(":", 1)[1]
-    before = fake_service.session.store.count_tasks()
+    before = fake_service.session.local.store.count_tasks()
     with fake_service.client() as client:  # with the token: the Host alone is wrong (DNS rebinding)
         response = client.post("/api/commands/move_hand", json={}, headers={"Host": host.format(port=port)})
         page = client.get("/", headers={"Host": host.format(port=port)})
     assert response.status_code == 421 and page.status_code == 421
     assert response.json()["error"] == "MisdirectedRequest" and "--allow-host" in response.json()["message"]
-    assert fake_service.session.store.count_tasks() == before
+    assert fake_service.session.local.store.count_tasks() == before
 
 
 @pytest.mark.parametrize("host", ["127.0.0.1:{port}", "localhost:{port}", "LOCALHOST:{port}", "[::1]:{port}"])

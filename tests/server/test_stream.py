@@ -119,7 +119,7 @@ def test_many_clients_replaying_a_long_history_get_it_all_once_in_pages_read_onc
 
     while api.get("/api/tasks", params={"n": 1}).json()[-1]["seq"] < 450:  # more than two pages
         api.post("/api/execute", json={"text": "; ".join(["show_last_n_tasks(1)"] * 50)}).raise_for_status()
-    total = fake_service.session.store.count_tasks()
+    total = fake_service.session.local.store.count_tasks()
     replayer = fake_service.app.state.service.replayer
     reads = replayer.reads
 

@@ -61,7 +61,7 @@ def test_history_becomes_an_object_centric_skill_with_roles():
         "Cartesian",  # drop
     ]
     assert steps[7].data["target"] == {
-        "frame": "clear", "object": "red", "offset": [0.0, -0.1, 0.08], "clearance": 0.03
+        "frame": "clear", "object": "red", "offset": [0.0, -0.1, 0.08], "clearance": 0.03, "travel": "clear"
     }
     move = steps[8].data["target"]
     # an object-relative target, not the absolute pose of the day it was recorded

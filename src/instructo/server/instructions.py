@@ -104,8 +104,11 @@ def table_out(table: Table) -> schemas.TableOut:
 async def arguments_of(request: Request, spec: CommandSpec) -> dict[str, Any]:
     """The request body: a JSON object of the command's arguments by name (instructo validates them)."""
     raw = await request.body()
-    if not raw.strip():
-        return {}
+    if not raw.strip() and not any(p.required for p in spec.params):
+        return {}  # stop(), undo(), ... and commands whose arguments all have defaults: no body needed
+    kind = request.headers.get("content-type", "").split(";")[0].strip().lower()
+    if kind != "application/json":
+        raise HTTPException(422, f"send {spec.name}'s arguments as a JSON object (Content-Type: application/json)")
     try:
         body = json.loads(raw)
     except (ValueError, RecursionError):

@@ -141,6 +141,7 @@ COMPOSITE_SKILLS = (
                     "object": "reference",
                     "offset": {"param": "translation"},
                     "clearance": {"param": "clearance"},
+                    "travel": {"param": "travel"},  # travel='direct' is the paper's straight line: no rise
                 },
             ),
             _step(

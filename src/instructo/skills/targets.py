@@ -77,18 +77,23 @@ def target_pose(target: Mapping[str, Any], *, tip: Pose, perceived: Mapping[str,
 
 
 def clear_pose(target: Mapping[str, Any], *, tip: Pose, perceived: Mapping[str, PerceivedObject]) -> Pose:
-    """Straight up from the tip to ``clearance`` above the object target it is about to move to
-    (key point + offset), if it is not that high already: a straight move at the height of a brick's
-    top from one brick to another would sweep the cup across them. No move when the target is
-    (nearly) straight above or below the tip."""
+    """Straight up from the tip, by up to ``clearance``, while it is lower than ``clearance`` above the
+    object target it is about to move to (key point + offset): a straight move at the height of a
+    brick's top from one brick to another would sweep the cup across them. No move when the target
+    is (nearly) straight above or below the tip, or with ``travel='direct'`` (the straight line)."""
     role = target["object"]
     if role not in perceived:
         raise SkillError(f"no perception of {role!r} before this move; perceive it first")
     x, y, z = tip.translation
+    if target.get("travel") == "direct":  # the paper's straight line, as taught: no rise first
+        return tip
     goal = np.asarray(perceived[role].key_point) + np.asarray(target.get("offset", (0, 0, 0)), dtype=float)
     if math.hypot(goal[0] - x, goal[1] - y) < VERTICAL_ONLY:
         return tip
-    return Pose((x, y, max(z, float(goal[2]) + float(target.get("clearance", 0.0)))), tip.orientation)
+    clearance = float(target.get("clearance", 0.0))
+    # up by at most ``clearance``: off the brick it stands on, without lifting the path over obstacles
+    # on the way by chance (whether to go over them is the path check's decision: travel='clear')
+    return Pose((x, y, max(z, min(float(goal[2]) + clearance, z + clearance))), tip.orientation)
 
 
 def normal_orientation(X_WO: Pose, R_WT_now: RotationMatrix) -> RotationMatrix:

@@ -58,7 +58,7 @@ def trouble_twin(tmp_path_factory: pytest.TempPathFactory) -> Iterator[DrakeTwin
         "green": blue,
     }
     path = scene_file(tmp_path_factory.mktemp("scenes"), "trouble", changes)
-    with DrakeTwin(TwinConfig(scene=path)) as twin:  # camera perception is the default
+    with DrakeTwin(TwinConfig(scene=path, perception="camera")) as twin:
         yield twin
 
 
@@ -117,7 +117,12 @@ def test_the_skill_ends_with_the_estimators_reason(trouble_twin: DrakeTwin, tmp_
         assert session.state()["robot"]["tip_translation"] == pytest.approx([0.45, 0.0, 0.30], abs=0.003)  # not moved
 
 
-def test_the_held_brick_is_known_from_the_grasp_and_cut_out_of_the_image(twin: DrakeTwin):
+def test_the_held_brick_is_known_from_the_grasp_and_cut_out_of_the_image():
+    with DrakeTwin(TwinConfig(perception="camera")) as twin:
+        held_brick_is_known_from_the_grasp(twin)
+
+
+def held_brick_is_known_from_the_grasp(twin: DrakeTwin) -> None:
     red = twin.perception.send_goal(PerceptionGoal("red")).result().value
     assert red is not None
     from instructo.geometry import Pose
@@ -139,6 +144,6 @@ def test_the_held_brick_is_known_from_the_grasp_and_cut_out_of_the_image(twin: D
 
 
 def test_perception_is_camera_or_simulator():
-    assert TwinConfig().perception == "camera"
+    assert TwinConfig().perception == "simulator"  # camera is asked for (see TwinConfig.perception)
     with pytest.raises(ValidationError, match="unknown perception 'lidar'; known: camera"):
         TwinConfig(perception="lidar")  # type: ignore[arg-type]
