@@ -55,9 +55,12 @@ def marked_processes(run: str, folder: Path | None = None, proc: Path = Path("/p
                 marked = cwd == inside or cwd.startswith(inside + os.sep) or inside in command
             if not marked:
                 continue
-            state = (entry / "stat").read_text().rsplit(")", 1)[1].split()[0]
-        except (FileNotFoundError, PermissionError, ProcessLookupError, IndexError):
+            fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            state, parent = fields[0], int(fields[1])
+        except (FileNotFoundError, PermissionError, ProcessLookupError, IndexError, ValueError):
             continue  # gone meanwhile, or another user's
+        if parent == os.getpid() and "multiprocessing.resource_tracker" in command:
+            continue  # this process's own multiprocessing helper: it exits with this process, by design
         if state != "Z":
             found.append(Leftover(int(entry.name), command or f"[{entry.name}]"))
     return sorted(found, key=lambda p: p.pid)
