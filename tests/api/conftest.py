@@ -45,8 +45,3 @@ def session(request: pytest.FixtureRequest, tmp_path: Path, graph_server: Embedd
 def world(session: Session) -> LocalBackend:
     """The graph and robot behind ``session``, wherever the session runs."""
     return _WORLDS[id(session)]
-
-
-@pytest.fixture
-def remote(session: Session) -> bool:
-    return not isinstance(session.backend, LocalBackend)

@@ -102,10 +102,7 @@ class Session:
         ``wait`` and ``strict`` go to the commands that take them. With ``request_id`` a retry is
         safe: if a task with that id exists, its result is returned and nothing new is written.
         ``session_id``: the session the command is from, if not this one (a service's client)."""
-        spec = command(name)
-        if arguments is not None and not isinstance(arguments, Mapping):
-            raise ValidationError(f"the arguments of {name} must be a mapping by name, got {type(arguments).__name__}")
-        bound = spec.complete(spec.bind((), arguments or {}))
+        spec, bound = _by_name(name, arguments)
         return self._run(spec, bound, wait=wait, strict=strict, request_id=request_id, session_id=session_id)
 
     def check(self, name: str, arguments: Mapping[str, Any] | None = None) -> None:
@@ -114,10 +111,7 @@ class Session:
 
         save_last_n_tasks checks its name here; whether the history holds n tasks, when it runs.
         A local session's (the graph is here)."""
-        spec = command(name)
-        if arguments is not None and not isinstance(arguments, Mapping):
-            raise ValidationError(f"the arguments of {name} must be a mapping by name, got {type(arguments).__name__}")
-        self.local.check(spec, spec.complete(spec.bind((), arguments or {})))
+        self.local.check(*_by_name(name, arguments))
 
     def execute(self, text: str, *, wait: bool = True, strict: bool = False) -> list[Any]:
         """Run instructions given as text (parsed, never executed as Python); one result per call.
@@ -269,6 +263,14 @@ class Session:
                 raise TaskFailedError(message, status=result.status, reason="; ".join(result.warnings))
             log.warning("%s", result)
         return result
+
+
+def _by_name(name: str, arguments: Mapping[str, Any] | None) -> tuple[CommandSpec, dict[str, Any]]:
+    """Command ``name``'s spec and its arguments by name, every one of them (what submit and check take)."""
+    spec = command(name)
+    if arguments is not None and not isinstance(arguments, Mapping):
+        raise ValidationError(f"the arguments of {name} must be a mapping by name, got {type(arguments).__name__}")
+    return spec, spec.complete(spec.bind((), arguments or {}))
 
 
 def _plain(value: Any) -> Any:

@@ -205,11 +205,15 @@ class SavedSkillName:
         if skill is None:
             raise ValidationError(f"no saved skill named {value!r}; saved skills: {', '.join(saved) or 'none yet'}")
         if skill.kind is not SkillKind.CUSTOM:
-            raise ValidationError(
-                f"{value} is a built-in {skill.kind.value} skill: call it directly, e.g. {skill.signature}; "
-                f"do_skill_from_library runs saved skills ({', '.join(saved) or 'none yet'})"
-            )
+            raise ValidationError(self.built_in(skill, ", ".join(saved) or "none yet"))
         return skill
+
+    def built_in(self, skill: SkillRecord, saved: str) -> str:
+        """Why a built-in skill is refused here, naming the saved ones."""
+        return (
+            f"{skill.name} is a built-in {skill.kind.value} skill: call it directly, e.g. {skill.signature}; "
+            f"do_skill_from_library runs saved skills ({saved})"
+        )
 
     def schema(self) -> dict[str, Any]:
         return {"type": "string", "minLength": 1}
@@ -219,18 +223,11 @@ class SavedSkillName:
 class RemovableSkillName(SavedSkillName):
     """The name of a saved (custom) skill to remove; built-in skills cannot be removed."""
 
-    def convert(self, value: Any, name: str, world: World) -> SkillRecord:
-        library = world.library
-        skill = library.get(value) if isinstance(value, str) else None
-        saved = sorted(s.name for s in library.values() if s.kind is SkillKind.CUSTOM)
-        if skill is None:
-            raise ValidationError(f"no saved skill named {value!r}; saved skills: {', '.join(saved) or 'none yet'}")
-        if skill.kind is not SkillKind.CUSTOM:
-            raise ValidationError(
-                f"{value} is a built-in {skill.kind.value} skill and cannot be removed; "
-                f"forget_skill removes saved skills ({', '.join(saved) or 'none yet'})"
-            )
-        return skill
+    def built_in(self, skill: SkillRecord, saved: str) -> str:
+        return (
+            f"{skill.name} is a built-in {skill.kind.value} skill and cannot be removed; "
+            f"forget_skill removes saved skills ({saved})"
+        )
 
 
 @dataclass(frozen=True)
