@@ -127,21 +127,24 @@ class LiveView:
             if self._wake.is_set():
                 self._wake.clear()
                 wanted = True
-            began = time.monotonic()
+            began, rendered = time.monotonic(), False
             try:
                 status = self.session.local.controller.status()
                 moving = status.running_task is not None
                 if moving or wanted:
+                    rendered = True
                     self._render(moving, status.running_signature)
                     wanted = moving  # one more after the move ends: the scene at rest
             except Exception as exc:  # a failed render must not end the live view
                 log.warning("live view: no camera frame: %r", exc)
                 moving = False
             spent = time.monotonic() - began
-            if moving or wanted:
+            if rendered or moving or wanted:
                 # A frame waits for the twin's thread (between simulation steps), then renders in
-                # 10-50 ms; never back to back, so the simulation always gets the thread too.
-                self._stop.wait(max(1.0 / self.rate - spent, 0.05))  # a viewer joining waits its turn
+                # 10-50 ms; never back to back, so the simulation always gets the thread too. At
+                # most ``rate`` renders a second, however many viewers join meanwhile (each joining
+                # viewer gets the latest frame at once and waits its turn for a fresh one).
+                self._stop.wait(max(1.0 / self.rate - spent, 0.05))
             else:
                 self._wake.wait(max(0.0, 0.1 - spent))  # idle: look for a task 10 times a second
 
