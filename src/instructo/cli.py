@@ -102,6 +102,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     serve.add_argument("--scene", help="a scene YAML file for the twin (default: the paper's scene)")
     serve.add_argument(
+        "--fresh",
+        action="store_true",
+        help="start the twin from the scene file (recorded in the graph as a reset) instead of resuming the world "
+        "the graph last recorded",
+    )
+    serve.add_argument(
         "--allow-host",
         action="append",
         default=[],
@@ -145,7 +151,8 @@ def _run_demo(args: argparse.Namespace) -> int:
     from instructo.demo import run_align_brick, write_report
 
     print("Starting the twin and the knowledge graph (the first run converts the Panda model) ...")
-    with Session(data_dir=args.data_dir, meshcat=args.meshcat, realtime=args.realtime) as session:
+    # The demo starts from the paper's scene whatever the graph last recorded (a reset, recorded).
+    with Session(data_dir=args.data_dir, meshcat=args.meshcat, realtime=args.realtime, fresh=True) as session:
         if session.meshcat_url:
             print(f"3-D view: {session.meshcat_url}")
         run = run_align_brick(session)
@@ -239,6 +246,7 @@ def _run_serve(args: argparse.Namespace) -> int:
         scene=args.scene,
         allow_hosts=args.allow_host,
         robot=args.robot,
+        fresh=args.fresh,
     )
     return 0
 

@@ -151,10 +151,10 @@ def test_locate_gives_the_pose_as_state_does_and_writes_the_sighting_to_the_grap
     assert value["orientation"] == pytest.approx(seen["orientation"], abs=1e-6)
     assert value["held"] is False and value["key_point"][2] == pytest.approx(0.05, abs=0.001)  # the top centre
     assert len(value["affordances"]) > 1 and value["key_point"] in value["affordances"]
-    rows = session.local.store.cypher(
-        "MATCH (o:Observed {source: 'perception'})-[:OF]->(:Object {name: 'red'}) RETURN o.translation"
-    ).rows
-    assert len(rows) == 1 and rows[0][0] == pytest.approx(value["centroid"])
+    assert value["source"] in ("camera", "simulator")  # how the pose is known
+    session.local.controller.world.flush()
+    sighting = session.local.store.latest_sighting("red", [value["source"]])
+    assert sighting is not None and sighting.translation == pytest.approx(value["centroid"])
     assert session.result(located).value == value  # read back from the graph
 
 
@@ -224,6 +224,7 @@ def test_a_saved_skill_replays_the_goals_it_was_taught_with(tmp_path, twin):
     recorder = RecordingRobot(twin)
     start = twin.snapshot()
     with Session(data_dir=tmp_path, robot=recorder) as s:
+        recorder.goals.clear()  # the controller's survey at start
         assert s.pickup_brick("yellow", offset=3).ok
         assert s.move_by_object("red", translation=[0, -10, 8]).ok
         assert s.drop_brick(offset=3).ok

@@ -170,7 +170,7 @@ def test_a_graph_only_session_sees_the_same_history(tmp_path: Path):
 def test_grasp_release_locate_and_forget_skill_the_same_here_and_remote(session: Session, world: LocalBackend):
     located = session.locate("red")
     assert located.ok and located.value["centroid"] == session.state()["objects"]["red"]["centroid"]
-    assert set(located.value) == {"name", "centroid", "orientation", "held", "key_point", "affordances"}
+    assert set(located.value) == {"name", "centroid", "orientation", "held", "key_point", "affordances", "source"}
     assert located.to_dict()["value"] == located.value
     assert session.move_by_object("red").ok
     assert session.grasp().ok and session.state()["robot"]["held_object"] is not None

@@ -1,6 +1,6 @@
 """A controller in a process of its own, to be killed by the restart test.
 
-python controller_process.py DATA_DIR
+python controller_process.py DATA_DIR [REALTIME]   (REALTIME: pace the twin, 1.0 is real time)
 """
 
 from __future__ import annotations
@@ -12,7 +12,8 @@ from instructo import Session
 
 
 def main() -> None:
-    with Session(data_dir=sys.argv[1], robot="twin"):
+    realtime = float(sys.argv[2]) if len(sys.argv) > 2 else None
+    with Session(data_dir=sys.argv[1], robot="twin", realtime=realtime):
         print("ready", flush=True)
         while True:
             time.sleep(1)

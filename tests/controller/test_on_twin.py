@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import signal
 import subprocess
 import sys
@@ -156,3 +157,52 @@ def test_a_controller_killed_mid_task_is_recovered_by_the_next(tmp_path: Path, t
             process.kill()
             process.communicate()
         stop_graph_server(tmp_path)  # the killed controller's graph server outlives it (by design)
+
+
+def test_a_restarted_twin_resumes_the_world_the_graph_recorded(tmp_path: Path):
+    """Killed while it carries red across the table, the controller's twin comes back with red in
+    the vacuum where the graph last saw it; the queued drop then runs on that world."""
+    process = subprocess.Popen(
+        [sys.executable, str(CONTROLLER_PROCESS), str(tmp_path), "1.0"],  # real time: a 3 s carry
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert process.stdout.readline().strip() == "ready", process.stderr.read()
+        with Session(data_dir=tmp_path, robot=None) as client:
+            store = client.local.store
+            assert client.pickup_brick("red", offset=3).ok
+            scene_red = store.observation_history("red", limit=1)[0].translation
+            carry = client.move_hand(translation=[15, -15, 0], wait=False)  # forward, where the table is free
+            drop = client.drop_brick(offset=3, wait=False)
+            wait_for(store, carry.element_id, (TaskStatus.RUNNING,))
+            lifted = store.latest_observations()["red"].translation
+            deadline = time.monotonic() + 30
+            while math.dist(store.latest_observations()["red"].translation[:2], lifted[:2]) < 0.03:
+                assert time.monotonic() < deadline, "red never got on its way"
+                time.sleep(0.02)
+            process.send_signal(signal.SIGKILL)  # on its way: the graph has it 3 cm along
+            process.communicate()
+            recorded = store.latest_observations()
+            assert recorded["panda"].held_object == "red" and recorded["red"].held
+            with Session(data_dir=tmp_path, robot="twin") as restarted:
+                assert restarted.local.resumed is not None
+                assert store.task(carry.element_id).status is TaskStatus.FAILED  # interrupted
+                assert client.wait(drop).ok  # it needed something held: red, as recorded
+                red = restarted.state()["objects"]["red"]
+        # red went down where the arm was when it died, on its way from the scene's place
+        x, y = red["centroid"][0], red["centroid"][1]
+        assert abs(x - recorded["red"].translation[0]) < 0.01 and abs(y - recorded["red"].translation[1]) < 0.01
+        assert math.dist((x, y), scene_red[:2]) > 0.02
+        assert red["centroid"][2] < 0.06 and not red["held"]  # on the table, released
+        with Session(data_dir=tmp_path, robot="twin", fresh=True) as fresh:  # an explicit reset ...
+            again = fresh.state()["objects"]["red"]["centroid"]
+            assert fresh.local.resumed is None and again[:2] == pytest.approx(scene_red[:2], abs=1e-3)
+            reset = fresh.local.store.observation_history("red", limit=100000)
+            assert any(r.source == "reset" for r in reset)  # ... recorded in the graph
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.communicate()
+        stop_graph_server(tmp_path)

@@ -25,7 +25,7 @@ def session(tmp_path: Path, default_is_shared: None):
 
 
 def test_translate_runs_nothing(session: Session):
-    before = session.local.store.count_tasks()
+    before, looked = session.local.store.count_tasks(), len(session.local.robot.perception.goals)
     calls = session.translate("pick up the red brick and put it on the blue one")
     assert calls == [
         "pickup_brick('red', offset=3)",
@@ -33,7 +33,7 @@ def test_translate_runs_nothing(session: Session):
         "drop_brick(offset=3)",
     ]
     assert session.local.store.count_tasks() == before
-    assert session.local.robot.perception.goals == []
+    assert len(session.local.robot.perception.goals) == looked  # no goal since the controller's survey
 
 
 def test_say_shows_and_runs_the_calls(session: Session, capsys: pytest.CaptureFixture[str]):

@@ -71,9 +71,7 @@ TRAVEL = Param(
 )
 
 
-def _run_saved_skill(
-    spec: CommandSpec, world: World, values: Mapping[str, Any], raw: Mapping[str, Any]
-) -> Instruction:
+def _run_saved_skill(spec: CommandSpec, world: World, values: Mapping[str, Any], raw: Mapping[str, Any]) -> Instruction:
     """do_skill_from_library: the saved skill's roles filled by the mapped objects (by name or color)."""
     skill: SkillRecord = values["name"]
     mapping: dict[Any, Any] = values["mapping"]
@@ -162,8 +160,9 @@ PAPER_COMMANDS = (
     CommandSpec(
         "locate",
         "The Perception base skill: the result's ``value`` is the object's pose as ``state()`` gives it\n"
-        "(metres: ``centroid``, ``orientation`` x y z w, ``held``) plus its ``key_point`` and\n"
-        "``affordances``; the sighting is written to the graph as an observation.",
+        "(metres: ``centroid``, ``orientation`` x y z w, ``held``) plus its ``key_point``,\n"
+        "``affordances`` and ``source`` (camera, simulator or grasp); the sighting is written to the\n"
+        "graph as an observation.",
         (Param("obj", ObjectRef("target"), shown=Shown.POSITIONAL, doc="the object's name or color"),),
     ),
     CommandSpec(
@@ -212,7 +211,9 @@ CONTROL_COMMANDS = (
 LOOKING_COMMANDS = (
     CommandSpec("skills", "The skill library with signatures.", kind=CommandKind.QUERY, returns="table"),
     CommandSpec(
-        "state", "The robot and every object, as plain data in metres, world frame.", kind=CommandKind.QUERY,
+        "state",
+        "The robot and every object, as plain data in metres, world frame.",
+        kind=CommandKind.QUERY,
         returns="state",
     ),
 )

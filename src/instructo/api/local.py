@@ -8,6 +8,7 @@ elsewhere (``instructo serve``, another process) runs the tasks.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import os
 import time
@@ -22,7 +23,8 @@ from instructo.api.results import Table, TaskResult
 from instructo.api.spec import CommandKind, CommandSpec, Instruction
 from instructo.api.translation import Translation, Translator, default_translator
 from instructo.errors import RobotError, ValidationError
-from instructo.kg import open_store
+from instructo.geometry import Pose
+from instructo.kg import GraphStore, open_store
 from instructo.kg.connect import default_data_dir
 from instructo.kg.records import (
     AgentRecord,
@@ -33,9 +35,11 @@ from instructo.kg.records import (
     TaskRequest,
     TaskStatus,
 )
+from instructo.kg.store import iso_time
 from instructo.robot.interface import ObjectSpec, Robot
 from instructo.skills.custom import skill_from_tasks
 from instructo.skills.library import ensure_library
+from instructo.skills.world import RESET, observation_records
 from instructo.storage.frames import FrameBound
 
 log = logging.getLogger("instructo")
@@ -55,6 +59,11 @@ class LocalBackend:
     ``session_id``: who this backend's tasks are from, written on each Tasked event (default: a new
     uuid); ``submit`` takes another for a service's client. The history commands read the caller's
     own tasks unless asked for everyone's.
+
+    A twin started here resumes the world the graph last recorded (the bricks and the arm where
+    the latest observations put them, a held brick held), so that after a crash the queued tasks
+    run on the same world; ``fresh=True`` starts from the scene file instead, and records that
+    reset in the graph (an Observed event of every entity, source "reset").
     """
 
     def __init__(
@@ -71,6 +80,7 @@ class LocalBackend:
         translator: Translator | None = None,
         frame_bound: FrameBound | None = None,
         session_id: str | None = None,
+        fresh: bool = False,
     ) -> None:
         self.session_id = session_id or uuid.uuid4().hex
         self.data_dir = Path(data_dir) if data_dir is not None else default_data_dir()
@@ -80,6 +90,7 @@ class LocalBackend:
         self.robot: Robot | None = None
         self._owns_robot = isinstance(robot, str)  # a Robot object passed in is the caller's to close
         self.controller: Any = None
+        self.resumed: str | None = None  # when the world a twin resumed was recorded (ISO time)
         self.store = open_store(graph, data_dir=self.data_dir)
         try:
             self.robot = _make_robot(robot, self.data_dir, scene, realtime, meshcat)
@@ -91,6 +102,10 @@ class LocalBackend:
                     [_object_record(o) for o in self.robot.objects()],
                 )
                 self._agent = spec.name
+                if fresh:
+                    record_reset(self.store, self.robot)
+                elif robot == "twin":
+                    self.resumed = resume_recorded_world(self.store, self.robot)
             else:
                 self._agent = agent or self._only_agent()
             self._library: dict[str, SkillRecord] = {s.name: s for s in ensure_library(self.store)}
@@ -394,6 +409,30 @@ def _make_robot(
     if isinstance(robot, str):
         raise ValidationError(f"robot must be 'twin', 'ros2:NAMESPACE', a Robot object or None, not {robot!r}")
     return robot
+
+
+def resume_recorded_world(store: GraphStore, twin: Any) -> str | None:
+    """Put ``twin``'s world where the graph's latest observations put it; when they were taken
+    (ISO time), or None if the graph has no record of this robot yet (the scene file's world)."""
+    latest = store.latest_observations()
+    robot = latest.get(twin.agent.name)
+    if robot is None:
+        return None
+    names = {spec.name for spec in twin.objects()}
+    objects = {name: Pose(r.translation, r.orientation) for name, r in latest.items() if name in names}
+    held = robot.held_object if robot.suction and robot.held_object in names else None
+    twin.resume(objects, robot.joint_positions or None, held)
+    when = iso_time(max(r.timestamp for r in latest.values()))
+    log.info("resumed the world the graph recorded at %s%s", when, f" (holding {held})" if held else "")
+    return when
+
+
+def record_reset(store: GraphStore, robot: Robot) -> None:
+    """Record in the graph that the world starts afresh: every entity as the robot reads it now."""
+    reading = robot.observe()
+    store.write_observations(
+        [dataclasses.replace(r, source=RESET) for r in observation_records(robot.agent.name, reading)]
+    )
 
 
 def _object_record(spec: ObjectSpec) -> ObjectRecord:

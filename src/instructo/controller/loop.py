@@ -14,7 +14,7 @@ How the parts fit; ``cycle()`` runs on the loop's thread at ``rate_hz``::
       │               ▼                                        │
       ├── ending ◄─── FrameRecorder's thread: render, save ◄───┘
       │               (the next task starts once it is recorded)
-      └── batches ◄── ObservationWriter ◄── robot.subscribe
+      └── batches ◄── WorldModel ◄── robot.subscribe, the tree's readings and sightings
 
 ``MainTree`` holds its own lock (a tick against a display of the tree from another
 thread). The camera render and the graph write of a task's ending happen on the frame
@@ -35,17 +35,17 @@ from typing import Any
 
 from instructo.controller.bystanders import Bystanders
 from instructo.controller.frames import FrameRecorder
-from instructo.controller.observations import ObservationWriter
 from instructo.controller.queue import STOP, TaskQueue
 from instructo.controller.tree import MainTree
 from instructo.controller.undo import UndoHistory
 from instructo.errors import InstructoError, ValidationError
-from instructo.kg.records import ObservationRecord, SkillKind, SkillRecord, TaskRecord, TaskStatus
+from instructo.kg.records import SkillKind, SkillRecord, TaskRecord, TaskStatus
 from instructo.kg.store import GraphStore
-from instructo.robot.interface import Robot
+from instructo.robot.interface import PerceivedObject, PerceptionGoal, Robot
 from instructo.skills.clearance import GraphSurroundings
-from instructo.skills.execution import Execution, StepResult
-from instructo.skills.steps import PERCEPTION, Step, flatten, validate_step
+from instructo.skills.execution import Execution
+from instructo.skills.steps import Step, flatten, validate_step
+from instructo.skills.world import WorldModel
 from instructo.storage.frames import FrameBound, prune
 
 log = logging.getLogger(__name__)
@@ -114,10 +114,8 @@ class TaskController:
         self.frames_dir = Path(frames_dir) if frames_dir is not None else None
         self.frame_bound = frame_bound or FrameBound.from_env()  # frames_dir keeps the newest frames only
         self.on_finish = on_finish
-        self._observations = ObservationWriter(store, agent, observation_flush_s)
-        self.tree = MainTree(
-            robot, GraphSurroundings(store, before_read=self._observations.flush), on_step=self._step_ended
-        )
+        self.world = WorldModel(store, agent, observation_flush_s)
+        self.tree = MainTree(robot, GraphSurroundings(store, before_read=self.world.flush), world=self.world)
         self.queue = TaskQueue(store, agent)
         self.history = UndoHistory(robot, undo_depth, undo_dir)
         self.frames = FrameRecorder(robot, self.frames_dir, self._note)
@@ -135,10 +133,11 @@ class TaskController:
     # --- life -------------------------------------------------------------------------------
 
     def start(self) -> TaskController:
-        """Recover from an earlier crash, then run the loop on its own thread."""
+        """Recover from an earlier crash, look at the workspace, then run the loop on its own thread."""
         self.reload_library()
         self.recover()
-        self._unsubscribe = self.robot.subscribe(self._observations)
+        self.survey()
+        self._unsubscribe = self.robot.subscribe(self.world)
         self._thread = threading.Thread(target=self._loop, name=f"controller-{self.agent}", daemon=True)
         self._thread.start()
         return self
@@ -157,11 +156,27 @@ class TaskController:
         if self._unsubscribe is not None:
             self._unsubscribe()
             self._unsubscribe = None
-        self._observations.flush()
+        self.world.flush()
 
     @property
     def alive(self) -> bool:
         return self._thread is not None and self._thread.is_alive()
+
+    def survey(self, timeout: float = 5.0) -> dict[str, str]:
+        """Locate every object once, before any task moves the arm in front of one: each sighting
+        goes to the world model (and the graph), so a brick the arm hides later is still known
+        where the camera last saw it. Returns the objects it could not locate, with why."""
+        missed = {}
+        for spec in self.robot.objects():
+            result = self.robot.perception.send_goal(PerceptionGoal(spec.name)).result(timeout)
+            if result is not None and result.succeeded and isinstance(result.value, PerceivedObject):
+                self.world.sighted(result.value, self.robot.observe())
+            else:
+                missed[spec.name] = result.reason if result is not None else f"no answer within {timeout} s"
+        for name, why in missed.items():
+            log.info("survey: %s not located: %s", name, why)
+        self.world.flush()  # in the graph before the first task
+        return missed
 
     def recover(self) -> list[TaskRecord]:
         """Fail the tasks a dead controller left running; queue what is queued; set the cursor."""
@@ -229,7 +244,7 @@ class TaskController:
             self._start_next()
             if self._running:
                 self._tick()
-            self._observations.flush_due()
+            self.world.flush_due()
 
     @property
     def _running(self) -> bool:
@@ -279,9 +294,10 @@ class TaskController:
         self.history.before(task)
         params = {**context.skill.params, **task.params}
         roles = {c.role: c.record.name for c in context.objects}
+        objects = {c.role: c.record for c in context.objects}
         assert self._run is not None
         self._run.bystanders = Bystanders.watch(self.robot.observe(), roles.values())
-        self.tree.begin(Execution(task.element_id, task.signature, steps, roles, params))
+        self.tree.begin(Execution(task.element_id, task.signature, steps, roles, params, objects=objects))
 
     def _steps(self, task: TaskRecord, skill: SkillRecord) -> list[Step]:
         if skill.kind is SkillKind.BASE:
@@ -339,7 +355,7 @@ class TaskController:
         if run.first_tick_latency is not None:
             result["first_tick_latency_s"] = round(run.first_tick_latency, 4)
         try:
-            self._observations.flush()
+            self.world.flush()
         except InstructoError as exc:  # they stay pending; the task's ending must not wait for them
             self._note(f"observations not written at the end of task {run.task.seq}: {exc}")
         task = run.task
@@ -347,24 +363,6 @@ class TaskController:
             task.seq, lambda frame: self._record(task, status, reason, result, frame, warnings)
         )
         run.ending.add_done_callback(lambda _: self._wake.set())
-
-    def _step_ended(self, step: StepResult) -> None:
-        """A Perception step's sighting becomes an Observed event of its object (source
-        "perception"), queued with the robot's readings so the graph keeps them in time order."""
-        if step.base_skill != PERCEPTION or step.value is None:
-            return
-        seen, reading = step.value, self.tree.view.observation  # taken after the step's result
-        self._observations.add(
-            ObservationRecord(
-                entity=str(seen["name"]),
-                timestamp=reading.wall_time,
-                robot_time=reading.time,
-                translation=tuple(seen["centroid"]),
-                orientation=tuple(seen["orientation"]),
-                held=bool(seen["held"]),
-                source="perception",
-            )
-        )
 
     def _bystanders(self, run: _Run) -> tuple[str, ...]:
         """The objects the task moved without acting on them, in sentences (none if it never started)."""

@@ -24,6 +24,7 @@ from instructo.skills.base import BaseSkillClient, base_skill_tree
 from instructo.skills.clearance import Surroundings
 from instructo.skills.execution import Execution, RobotView, SkillSlot, StepResult
 from instructo.skills.steps import CARTESIAN, GRIPPER, PERCEPTION
+from instructo.skills.world import WorldModel
 
 NOTHING_TO_RUN = "the task controller found nothing to run (steps left unrun)"
 
@@ -54,11 +55,13 @@ class MainTree:
         robot: Robot,
         surroundings: Callable[[], Surroundings] | None = None,
         on_step: Callable[[StepResult], None] | None = None,
+        world: WorldModel | None = None,
     ) -> None:
         """``surroundings``: the scene as last known, against which every Cartesian goal's path is
         checked before it is sent (None: paths go unchecked). ``on_step`` is told each step's result
-        as it ends, during the tick (it must not block)."""
-        self.view = RobotView(robot, surroundings)
+        as it ends, during the tick (it must not block). ``world``: the world model the skills read
+        (None: one of this process only)."""
+        self.view = RobotView(robot, surroundings, world)
         self.current = CurrentExecution()
         self.slots = {name: SkillSlot(name, on_step) for name in (CARTESIAN, GRIPPER, PERCEPTION)}
         clients: dict[str, BaseSkillClient] = {

@@ -290,7 +290,7 @@ ORDER BY t.seq
 # The properties an Observed event is created with (from row.props), in the CREATE (see TASK_PROPERTIES).
 OBSERVATION_PROPERTIES = (
     "entity", "timestamp", "time_iso", "robot_time", "translation", "orientation", "joint_positions", "suction",
-    "held", "held_object", "source",
+    "held", "held_object", "source", "residual",
 )
 
 _OBSERVATION_MAP = _inline(OBSERVATION_PROPERTIES, "row.props")
@@ -331,6 +331,14 @@ LIMIT $limit
 """
 
 # The entity's newest observation at or before $at (epoch s).
+LATEST_SIGHTING = """
+MATCH (e:Entity {name: $entity})<-[:OF]-(o:Observed)
+WHERE o.source IN $sources
+RETURN properties(o)
+ORDER BY o.element_id DESC
+LIMIT 1
+"""
+
 OBSERVATION_AT = """
 MATCH (e:Entity {name: $entity})<-[:OF]-(o:Observed)
 WHERE o.timestamp <= $at

@@ -149,6 +149,7 @@ class TaskRecord:
     @property
     def undone(self) -> bool:
         return self.undone_by is not None
+
     warnings: tuple[str, ...] = ()  # what the task did beyond its instruction (bystanders it moved)
 
     @property
@@ -172,7 +173,9 @@ class ObservationRecord:
     held: bool | None = None
     held_object: str | None = None
     element_id: int | None = None
-    source: str | None = None  # "perception": what a Perception step saw; None: the robot's own reading
+    # "robot": the robot's own reading; "camera", "simulator", "grasp": what a Perception step saw, and how
+    source: str | None = None
+    residual: float | None = None  # m: the camera's fit (RMS distance of its points to the box)
 
 
 @dataclass(frozen=True)

@@ -503,6 +503,12 @@ class GraphStore:
         rows = self._backend.query(cypher.LATEST_OBSERVATIONS).rows
         return {name: _observation(props) for name, props in rows}
 
+    def latest_sighting(self, entity: str, sources: Sequence[str]) -> ObservationRecord | None:
+        """The newest Observed event of ``entity`` written by perception (its ``source`` one of ``sources``)."""
+        params = {"entity": _name(entity, "entity name"), "sources": [_name(s, "source") for s in sources]}
+        rows = self._backend.query(cypher.LATEST_SIGHTING, params).rows
+        return _observation(rows[0][0]) if rows else None
+
     def observation_history(self, entity: str, *, since: float = 0.0, limit: int = 1000) -> list[ObservationRecord]:
         params = {"entity": entity, "since": float(since), "limit": _int(limit, "limit")}
         rows = self._backend.query(cypher.OBSERVATION_HISTORY, params).rows
@@ -560,6 +566,10 @@ def _vector(values: Any, n: int, what: str) -> list[float]:
     if len(floats) != n or not all(math.isfinite(v) for v in floats):
         raise ValidationError(f"{what} must be {n} finite numbers, got {values!r}")
     return floats
+
+
+def _finite(value: Any, what: str) -> float:
+    return _vector([value], 1, what)[0]
 
 
 def _flat_points(points: Any, what: str) -> list[float]:
@@ -720,6 +730,8 @@ def _observation_props(r: ObservationRecord) -> dict[str, Any]:
         props["held_object"] = r.held_object
     if r.source is not None:
         props["source"] = _name(r.source, "observation source")
+    if r.residual is not None:
+        props["residual"] = _finite(r.residual, "observation residual")
     _check_keys(props, cypher.OBSERVATION_PROPERTIES)
     return props
 
@@ -737,4 +749,5 @@ def _observation(p: Mapping[str, Any]) -> ObservationRecord:
         held_object=p.get("held_object"),
         element_id=p["element_id"],
         source=p.get("source"),
+        residual=p.get("residual"),
     )

@@ -80,7 +80,9 @@ class Estimate:
 
     def perceived(self, held: bool = False) -> PerceivedObject:
         """As the robot interface reports it."""
-        return PerceivedObject(self.name, self.pose, self.affordances, self.key_point, held)
+        return PerceivedObject(
+            self.name, self.pose, self.affordances, self.key_point, held, source="camera", residual=self.residual
+        )
 
     def summary(self) -> str:
         return (

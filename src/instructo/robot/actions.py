@@ -89,8 +89,8 @@ class ThreadedGoalHandle(Generic[FeedbackT, ValueT]):
     def succeed(self, value: ValueT | None = None, reason: str = "") -> None:
         self._finish(ActionResult(GoalStatus.SUCCEEDED, reason, value))
 
-    def abort(self, reason: str, value: ValueT | None = None) -> None:
-        self._finish(ActionResult(GoalStatus.ABORTED, reason, value))
+    def abort(self, reason: str, value: ValueT | None = None, code: str = "") -> None:
+        self._finish(ActionResult(GoalStatus.ABORTED, reason, value, code))
 
     def preempt(self, reason: str = "cancelled", value: ValueT | None = None) -> None:
         self._finish(ActionResult(GoalStatus.PREEMPTED, reason, value))

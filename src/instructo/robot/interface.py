@@ -114,6 +114,8 @@ class PerceivedObject:
     affordances: tuple[Vector3, ...]
     key_point: Vector3  # the affordance farthest from the table along the vertical
     held: bool
+    source: str = "perception"  # "camera" (estimated from images), "simulator" (ground truth), "grasp" (held)
+    residual: float | None = None  # m: how far the camera's points lie from the fitted box (camera only)
 
 
 ValueT_co = TypeVar("ValueT_co", covariant=True)
@@ -129,6 +131,9 @@ class ActionResult(Generic[ValueT_co]):
     status: GoalStatus
     reason: str = ""
     value: ValueT_co | None = None
+    # why an aborted goal ended, for the skills to act on; perception: "not_visible", "occluded",
+    # "ambiguous" or "bad_fit" (``instructo.errors.PerceptionError.kind``); "" when not said
+    code: str = ""
 
     @property
     def succeeded(self) -> bool:

@@ -37,6 +37,7 @@ def serve(
     meshcat: bool = False,
     scene: str | Path | None = None,
     allow_hosts: Sequence[str] = (),
+    fresh: bool = False,
     out: TextIO | None = None,
 ) -> None:
     """Run the service until interrupted (Ctrl-C or SIGTERM), then close the session.
@@ -56,7 +57,15 @@ def serve(
     listener = bind_listener(host, port)
     try:
         session = Session(
-            data, graph, robot=robot, realtime=realtime, meshcat=meshcat, scene=scene, source="service", echo=False
+            data,
+            graph,
+            robot=robot,
+            realtime=realtime,
+            meshcat=meshcat,
+            scene=scene,
+            source="service",
+            echo=False,
+            fresh=fresh,
         )
     except BaseException:
         listener.close()

@@ -8,7 +8,7 @@
          └─ <Skill> verified?  post-condition again: the step succeeds only if it now holds
 
 Every leaf's ``update()`` returns at once: robot work runs as an action, polled each tick,
-and the conditions read the observation taken for the tick (``RobotView``). A leaf that fails
+and the conditions read the robot's record taken for the tick from the world model (``RobotView``). A leaf that fails
 writes why on the slot; the task's failure reason is that sentence.
 """
 
@@ -32,6 +32,9 @@ from instructo.skills.steps import CARTESIAN, CONDITIONS, GRIPPER, PERCEPTION, C
 POSITION_TOLERANCE = 0.0025  # m
 ANGLE_TOLERANCE = math.radians(1.5)
 
+# Why the camera may not see an object that is still there: something in front of it.
+HIDDEN = ("occluded", "not_visible")
+
 # The action server of one base skill; the slot's set-up step decides which goal it is sent.
 BaseSkillClient = ActionClient[Any, object, object]
 
@@ -40,7 +43,7 @@ def check_condition(condition: Condition, view: RobotView, roles: Mapping[str, s
     """None if ``condition`` holds now, else why not, in words (naming what is held).
 
     A condition about a role (Holding? the target) is about the object the task gives that role."""
-    held = view.observation.held_object
+    held = view.held_object
     wanted = None
     if condition.role is not None:
         wanted = roles.get(condition.role)
@@ -64,22 +67,21 @@ def post_condition_gap(slot: SkillSlot, view: RobotView) -> str | None:
     step = slot.step
     assert step is not None and slot.execution is not None
     goal = slot.goal(view)
-    observation = view.observation
     if slot.base_skill == CARTESIAN:
         assert isinstance(goal, CartesianGoal)
         grasped_early = goal.stop_on_grasp and view.holding
         if not grasped_early:
-            gap = _pose_gap(observation.tip, goal.target)
+            gap = _pose_gap(view.tip, goal.target)
             if gap:
                 return gap
     elif slot.base_skill == GRIPPER:
         assert isinstance(goal, GripperGoal)
-        if observation.suction != goal.suction:
-            return f"suction is {'on' if observation.suction else 'off'}"
+        if view.suction != goal.suction:
+            return f"suction is {'on' if view.suction else 'off'}"
         if goal.suction and goal.wait_for_grasp and not view.holding:
             return "nothing is grasped"
         if not goal.suction and view.holding:
-            return f"{observation.held_object} is still held"
+            return f"{view.held_object} is still held"
     elif slot.base_skill == PERCEPTION:
         role = step.data["object"]
         if not isinstance(slot.result_value, PerceivedObject) or role not in slot.execution.perceived:
@@ -101,9 +103,9 @@ def _pose_gap(tip: Pose, target: Pose) -> str | None:
 class PostCondition(py_trees.behaviour.Behaviour):
     """SUCCESS when the step's post-condition holds; in ``verify`` mode a failure is the step's failure.
 
-    It reads the tick's observation and never the robot. Verifying needs a reading taken after
-    the action's result: when the tick's reading is older, it stays RUNNING and asks the view
-    for a fresh one, which the tree's owner takes before ticking again.
+    It reads the tick's record of the robot (in the world model) and never the robot. Verifying
+    needs a reading taken after the action's result: when the tick's reading is older, it stays
+    RUNNING and asks the view for a fresh one, which the tree's owner takes before ticking again.
     """
 
     def __init__(self, name: str, slot: SkillSlot, view: RobotView, *, verify: bool = False) -> None:
@@ -180,13 +182,31 @@ class ActionController(py_trees.behaviour.Behaviour):
         if result.succeeded:
             self.slot.result_value, self.slot.result_stamp = result.value, self.view.stamp
             if isinstance(result.value, PerceivedObject) and self.slot.step is not None:
-                assert self.slot.execution is not None
+                assert self.slot.execution is not None  # what it saw: the object's latest sighting
+                self.view.world.sighted(result.value, self.view.observation)
                 self.slot.execution.perceived[self.slot.step.data["object"]] = result.value
             self.feedback_message = "succeeded"
+            return Status.SUCCESS
+        recalled = self._recall(result.code)
+        if recalled is not None:
+            self.slot.result_value, self.slot.result_stamp = recalled[0], self.view.stamp
+            self.slot.note = self.feedback_message = f"{result.reason.rstrip('.')}: {recalled[1]}"
             return Status.SUCCESS
         self.slot.failure_reason = f"{self.slot.base_skill} goal {result.status.value}: {result.reason}"
         self.feedback_message = self.slot.failure_reason
         return Status.FAILURE
+
+    def _recall(self, code: str) -> tuple[PerceivedObject, str] | None:
+        """A Perception goal that could not see its object because something is in front of it
+        takes the object's last camera sighting from the world model (``RobotView.recall``)."""
+        if self.slot.base_skill != PERCEPTION or code not in HIDDEN or self.slot.step is None:
+            return None
+        assert self.slot.execution is not None
+        role = self.slot.step.data["object"]
+        recalled = self.view.recall(self.slot.execution, role)
+        if recalled is not None:
+            self.slot.execution.perceived[role] = recalled[0]
+        return recalled
 
     def terminate(self, new_status: Status) -> None:
         if new_status == Status.INVALID and self.handle is not None and not self.handle.done():

@@ -1,11 +1,13 @@
 """The state a task's run shares between the controller and its skills (no global blackboard).
 
-``Execution`` is one task's run: its steps, Algorithm 1's step counter, what
-perception found per role, and how it ends. ``SkillSlot`` is where the
+``Execution`` is one task's run: its steps, Algorithm 1's step counter, the
+roles perception has located, and how it ends. ``SkillSlot`` is where the
 controller sets up the step a base skill runs next; its ``enabled`` flag is
-the chooser's flag for that base skill. ``RobotView`` holds the robot and the
-observation taken at the start of each tick, so every condition in one tick
-sees the same state and none of them waits for the robot.
+the chooser's flag for that base skill. ``RobotView`` holds the robot, the world
+model (``skills.world``) and the robot's record taken at the start of each tick,
+so every condition in one tick sees the same state and none of them waits for
+the robot. Targets are set up from the world model: where the object's latest
+sighting puts it, with the affordances of its Object node.
 """
 
 from __future__ import annotations
@@ -16,6 +18,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from instructo.errors import SkillError
+from instructo.geometry import Pose
+from instructo.kg.records import ObjectRecord, ObservationRecord
 from instructo.robot.interface import (
     CartesianGoal,
     GripperGoal,
@@ -26,6 +30,7 @@ from instructo.robot.interface import (
 )
 from instructo.skills import clearance, targets
 from instructo.skills.steps import CARTESIAN, GRIPPER, PERCEPTION, Step
+from instructo.skills.world import WorldModel
 
 
 @dataclass(frozen=True)
@@ -66,6 +71,8 @@ def perceived_value(seen: PerceivedObject) -> dict[str, Any]:
         "held": bool(seen.held),
         "key_point": [float(v) for v in seen.key_point],
         "affordances": [[float(v) for v in point] for point in seen.affordances],
+        "source": seen.source,
+        **({"residual": float(seen.residual)} if seen.residual is not None else {}),
     }
 
 
@@ -81,7 +88,10 @@ class Execution:
     step: int = 0  # Algorithm 1's counter: the next step to set up
     completed: int = 0
     failure: str | None = None
+    # role -> what a Perception step of this task returned; targets use the world model's sighting
+    # of it (the same record, read back) when the role's Object node is known (``objects``)
     perceived: dict[str, PerceivedObject] = field(default_factory=dict)
+    objects: Mapping[str, ObjectRecord] = field(default_factory=dict)  # role -> its Object node
     results: list[StepResult] = field(default_factory=list)
 
     @property
@@ -99,24 +109,39 @@ class Execution:
 
 
 class RobotView:
-    """The robot, and one observation per tick that every condition of that tick reads.
+    """The robot, the world model, and one record of the robot per tick that every condition of
+    that tick reads.
 
     Only the tree's owner calls ``refresh`` (between ticks), so no behaviour's ``update()``
-    waits for the robot. ``stamp`` counts the readings: a condition that needs a reading
-    taken after some event (an action's result) compares stamps and, when the reading is
-    older, asks with ``want_fresh()`` for the tree to be ticked again on a new one.
+    waits for the robot. The reading goes into the world model, and the conditions read the
+    robot's record back from it (``reading``: tip, suction, what is held). ``stamp`` counts the
+    readings: a condition that needs a reading taken after some event (an action's result)
+    compares stamps and, when the reading is older, asks with ``want_fresh()`` for the tree to be
+    ticked again on a new one.
     """
 
-    def __init__(self, robot: Robot, surroundings: Callable[[], clearance.Surroundings] | None = None) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        surroundings: Callable[[], clearance.Surroundings] | None = None,
+        world: WorldModel | None = None,
+    ) -> None:
+        """``world`` None: a world model of this process only (a tree driven without a graph)."""
         self.robot = robot
         self.surroundings = surroundings  # the scene as last known, for checking paths (None: unchecked)
-        self.observation: Observation = robot.observe()
+        self.world = world if world is not None else WorldModel(None, robot.agent.name)
         self.stamp = 0
         self.fresh_wanted = False
+        self.refresh()
+        self.stamp = 0
 
     def refresh(self) -> Observation:
         """Read the robot (this waits for it: call it between ticks, never from a behaviour)."""
         self.observation = self.robot.observe()
+        self.world.note(self.observation)
+        reading = self.world.robot
+        assert reading is not None  # just noted
+        self.reading: ObservationRecord = reading
         self.stamp += 1
         self.fresh_wanted = False
         return self.observation
@@ -126,8 +151,49 @@ class RobotView:
         self.fresh_wanted = True
 
     @property
+    def tip(self) -> Pose:
+        """X_WT, as the robot's record of this tick has it."""
+        return Pose(self.reading.translation, self.reading.orientation)
+
+    @property
+    def suction(self) -> bool:
+        return bool(self.reading.suction)
+
+    @property
+    def held_object(self) -> str | None:
+        return self.reading.held_object
+
+    @property
     def holding(self) -> bool:
-        return self.observation.held_object is not None
+        return self.held_object is not None
+
+    def recall(self, execution: Execution, role: str) -> tuple[PerceivedObject, str] | None:
+        """The role's object as the camera last saw it, when the camera cannot see it now because
+        something is in front of it (the arm, a held brick): only if that sighting came from the
+        camera and the robot has not held the object since. With a sentence saying so."""
+        name, model = execution.roles.get(role), execution.objects.get(role)
+        if name is None or model is None or not model.affordances:
+            return None
+        sighting = self.world.sighting(name)
+        if sighting is None or sighting.source != "camera" or self.world.held_since(name, sighting.timestamp):
+            return None
+        located = self.world.located(name, model)
+        if located is None:
+            return None
+        age = max(0.0, self.observation.wall_time - sighting.timestamp)
+        return located, f"hidden from the camera now; where the camera saw it {age:.1f} s ago, untouched since"
+
+    def located(self, execution: Execution) -> dict[str, PerceivedObject]:
+        """Each role this task has located, where the world model's latest sighting of its object
+        puts it (with its Object node's affordances); what perception returned when the role's
+        Object node is not known or lists no affordances (a tree driven without a graph)."""
+        located = {}
+        for role, seen in execution.perceived.items():
+            model, from_world = execution.objects.get(role), None
+            if model is not None and model.affordances:
+                from_world = self.world.located(execution.roles.get(role, seen.name), model)
+            located[role] = from_world if from_world is not None else seen
+        return located
 
 
 class SkillSlot:
@@ -143,6 +209,7 @@ class SkillSlot:
         self.step: Step | None = None
         self.execution: Execution | None = None
         self.failure_reason: str | None = None
+        self.note = ""  # what a succeeded step wants said (a brick recalled from its last sighting)
         self.result_value: Any = None
         self.result_stamp: int | None = None  # RobotView.stamp of the tick that saw the goal's result
         self._goal: CartesianGoal | GripperGoal | PerceptionGoal | None = None
@@ -156,7 +223,7 @@ class SkillSlot:
     def set_up(self, step: Step, execution: Execution) -> None:
         self.step, self.execution = step, execution
         self.failure_reason, self.result_value, self.result_stamp, self._goal = None, None, None, None
-        self.checked = None
+        self.checked, self.note = None, ""
         self._started = time.monotonic()
 
     def clear(self) -> None:
@@ -173,9 +240,7 @@ class SkillSlot:
                 self._goal = targets.gripper_goal(step.data)
             elif self.base_skill == CARTESIAN:
                 speed = float(execution.params.get("velocity", targets.DEFAULT_SPEED))
-                goal = targets.cartesian_goal(
-                    step.data, tip=view.observation.tip, perceived=execution.perceived, speed=speed
-                )
+                goal = targets.cartesian_goal(step.data, tip=view.tip, perceived=view.located(execution), speed=speed)
                 self._goal = self._checked(goal, step, execution, view)
             else:
                 raise SkillError(f"no base skill {self.base_skill!r}")
@@ -193,7 +258,7 @@ class SkillSlot:
         exclude = {held.name} if held is not None else set()
         self.checked = clearance.check_goal(
             goal,
-            tip=view.observation.tip,
+            tip=view.tip,
             tool=view.robot.agent.tool,
             held=held,
             obstacles=surroundings.obstacles(exclude),
@@ -204,7 +269,7 @@ class SkillSlot:
     def finish(self, succeeded: bool) -> None:
         """Record the step's end on its execution and lower the flag."""
         step, execution = self._require()
-        reason = "" if succeeded else (self.failure_reason or f"{step.name} failed")
+        reason = self.note if succeeded else (self.failure_reason or f"{step.name} failed")
         seen = self.result_value if succeeded and isinstance(self.result_value, PerceivedObject) else None
         result = StepResult(
             execution.step - 1,

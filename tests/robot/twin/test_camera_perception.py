@@ -144,6 +144,37 @@ def held_brick_is_known_from_the_grasp(twin: DrakeTwin) -> None:
 
 
 def test_perception_is_camera_or_simulator():
-    assert TwinConfig().perception == "simulator"  # camera is asked for (see TwinConfig.perception)
+    assert TwinConfig().perception == "camera"  # the default; the simulator's ground truth for comparison
     with pytest.raises(ValidationError, match="unknown perception 'lidar'; known: camera"):
         TwinConfig(perception="lidar")  # type: ignore[arg-type]
+
+
+def test_a_brick_the_arm_hides_later_is_recalled_where_the_camera_saw_it(tmp_path: Path):
+    """The survey at start sees every brick; green held between yellow and the camera hides yellow from the
+    camera, and the skill goes on from yellow's last camera sighting (it was never touched), saying so."""
+    with DrakeTwin(TwinConfig(perception="camera")) as twin, Session(data_dir=tmp_path, robot=twin) as session:
+        store = session.local.store
+        session.local.controller.world.flush()
+        for name in ("red", "green", "blue", "yellow", "orange", "purple"):
+            sighting = store.latest_sighting(name, ("camera",))  # the survey's, in the graph
+            assert sighting is not None and sighting.residual is not None and sighting.residual < 0.002
+        assert session.pickup_brick("green", offset=3).ok
+        assert session.move_by_object("yellow", translation=[16, -12, 11]).ok  # green between it and the camera
+        hidden = twin.perception.send_goal(PerceptionGoal("yellow")).result()
+        assert hidden.status.value == "aborted" and hidden.code in ("occluded", "not_visible"), hidden.reason
+        located = session.locate("yellow")
+        assert located.ok and located.value["source"] == "camera"
+        truth = twin.observe().object("yellow").pose.translation
+        assert located.value["centroid"] == pytest.approx(truth, abs=0.003)
+        step = store.task(located.element_id).result["steps"][0]
+        assert "hidden from the camera now; where the camera saw it" in step["reason"]
+        above = session.move_by_object("yellow", translation=[0, 0, 8])  # its Locate recalls yellow too
+        assert above.ok and "hidden from the camera now" in store.task(above.element_id).result["steps"][0]["reason"]
+        tip = session.state()["robot"]["tip_translation"]
+        assert tip[:2] == pytest.approx(truth[:2], abs=0.003)  # right above it
+
+
+def test_a_brick_hidden_since_the_start_fails_with_the_cameras_reason(trouble_twin: DrakeTwin, tmp_path: Path):
+    with Session(data_dir=tmp_path, robot=trouble_twin) as session:
+        result = session.locate("red")  # behind yellow from the start: no sighting to recall
+        assert result.status == "failed" and "'red' is partly hidden" in result.reason, result.reason

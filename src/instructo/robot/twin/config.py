@@ -63,10 +63,10 @@ class TwinConfig:
     realtime_rate: float | None = None  # None: as fast as possible; 1.0: real time
     meshcat: bool = False  # a live 3-D view on http://localhost:<port>
     # where the perception server's poses come from: "camera" estimates them from the workspace camera's
-    # color and depth images (instructo.perception); "simulator" reads the simulator's ground truth. Not
-    # yet "camera" by default: the arm and a held brick hide bricks behind them from the fixed camera in
-    # the README's own sequences (a brick is then "partly hidden" or "not visible", and the skill fails)
-    perception: Literal["camera", "simulator"] = "simulator"
+    # color and depth images (instructo.perception); "simulator" reads the simulator's ground truth (for
+    # comparison and tests). A brick the arm hides from the fixed camera is failed "partly hidden" or
+    # "not visible" here; the skills then recall its last camera sighting (instructo.skills.world)
+    perception: Literal["camera", "simulator"] = "camera"
     observation_rate: float = 10.0  # Hz of robot time, while the simulation advances
     settle_time: float = 0.3  # keep simulating this long after every goal ...
     max_settle_time: float = 3.0  # ... or longer while something still moves, up to this

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import Role, SceneGraph
+from pydrake.multibody.math import SpatialVelocity
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, Parameters, System
 from pydrake.systems.sensors import RgbdSensor
@@ -241,6 +242,27 @@ class Engine:
             self.station.grasp_lock.release(self._plant_context)
         else:
             self.station.grasp_lock.attach(self._plant_context, wanted)
+
+    def place(self, brick_poses: Mapping[int, Pose], arm_positions: np.ndarray | None, held: int | None) -> None:
+        """Put the world where a record says it was: these bricks at these poses (the others where
+        they are), the arm at ``arm_positions``, everything at rest, and brick ``held`` (if any)
+        locked to the tool with the suction on. The controllers hold the arm there."""
+        plant, context, arm = self.station.plant, self._plant_context, self.station.panda.instance
+        if arm_positions is not None:
+            plant.SetPositions(context, arm, arm_positions)  # type: ignore[arg-type]
+        plant.SetVelocities(context, arm, np.zeros(plant.num_velocities(arm)))  # type: ignore[arg-type]
+        for index, pose in brick_poses.items():
+            body = self.station.bricks[index]
+            plant.SetFreeBodyPose(context, body, pose.to_rigid_transform())
+            plant.SetFreeBodySpatialVelocity(context, body, SpatialVelocity.Zero())
+        self.station.grasp_lock.release(context)
+        vacuum = self.station.vacuum
+        vacuum.set_suction(self._vacuum_context, held is not None)
+        vacuum.set_held(self._vacuum_context, held)
+        if held is not None:
+            self.station.grasp_lock.attach(context, held)
+        self.simulator.Initialize()
+        self.hold_here()
 
     # --- snapshots -----------------------------------------------------------------------
 

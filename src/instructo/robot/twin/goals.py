@@ -270,7 +270,7 @@ def run_perception(engine: Engine, handle: ThreadedGoalHandle[None, PerceivedObj
         handle.succeed(perceive(spec, engine.brick_pose(index), held == index), "simulator: ground truth")
         return
     if held == index:  # the vacuum holds it: its pose follows from the tool's and the grasp's, not the camera
-        handle.succeed(perceive(spec, engine.brick_pose(index), True), "held: pose from the grasp")
+        handle.succeed(perceive(spec, engine.brick_pose(index), True, "grasp"), "held: pose from the grasp")
         return
     exclude = []
     if held is not None:
@@ -278,7 +278,7 @@ def run_perception(engine: Engine, handle: ThreadedGoalHandle[None, PerceivedObj
     try:
         estimate = locate(engine.rgbd(), ObjectModel.from_attributes(spec), exclude=exclude)
     except PerceptionError as exc:
-        handle.abort(str(exc))
+        handle.abort(str(exc), code=exc.kind)
         return
     handle.succeed(estimate.perceived(held=False), estimate.summary())
 

@@ -16,9 +16,14 @@ from instructo.robot.interface import ObjectSpec, PerceivedObject
 __all__ = ["key_point", "perceive"]
 
 
-def perceive(spec: ObjectSpec, X_WO: Pose, held: bool) -> PerceivedObject:
-    """What perception reports of ``spec`` at pose ``X_WO``."""
+def perceive(spec: ObjectSpec, X_WO: Pose, held: bool, source: str = "simulator") -> PerceivedObject:
+    """What perception reports of ``spec`` at pose ``X_WO`` (``source``: how that pose is known)."""
     affordances = tuple(X_WO.transform_point(p_O) for p_O in spec.affordances)
     return PerceivedObject(
-        name=spec.name, pose=X_WO, affordances=affordances, key_point=key_point(affordances), held=held
+        name=spec.name,
+        pose=X_WO,
+        affordances=affordances,
+        key_point=key_point(affordances),
+        held=held,
+        source=source,
     )

@@ -37,7 +37,7 @@ import queue
 import threading
 import time
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import Future
 from pathlib import Path
 from typing import Any, Generic, TypeVar
@@ -236,6 +236,38 @@ class DrakeTwin:
 
         self._call(restore)
 
+    def resume(
+        self,
+        objects: Mapping[str, Pose],
+        joint_positions: Sequence[float] | None = None,
+        held_object: str | None = None,
+    ) -> None:
+        """Put the world back where a record says it was (beyond ``Robot``: what a restarted twin
+        does with the graph's latest observations): each named brick at its pose, the arm at
+        ``joint_positions``, and ``held_object`` held by the vacuum. Running goals end PREEMPTED."""
+        names = self.scene.brick_names
+        unknown = sorted(set(objects) - set(names))
+        if held_object is not None and held_object not in names:
+            unknown.append(held_object)
+        if unknown:
+            raise RobotError(f"the scene has no brick {', '.join(map(repr, unknown))}; it has {', '.join(names)}")
+        q = None
+        if joint_positions is not None:
+            q = np.asarray([float(v) for v in joint_positions])
+            if q.shape != (len(self.agent.joint_names),) or not np.all(np.isfinite(q)):
+                raise RobotError(f"joint_positions must be {len(self.agent.joint_names)} finite numbers, got {q}")
+        poses = {names.index(name): pose for name, pose in objects.items()}
+        held = names.index(held_object) if held_object is not None else None
+
+        def place() -> None:
+            self._preempt_all("the world was put back as recorded")
+            self._engine.place(poses, q, held)
+            self._settle_until = self._settle_limit = self._engine.time
+            self._publish_observation()
+            self._schedule_observation()
+
+        self._call(place)
+
     def camera_frame(self) -> CameraFrame:
         return self._call(lambda: CameraFrame(self._engine.time, self._engine.render()))
 
@@ -431,8 +463,9 @@ class DrakeTwin:
                 "cancel it or wait for its result"
             )
             return
-        if handle.server == "perception":
+        if handle.server == "perception":  # answered at once, and nothing moved: nothing to settle
             run_perception(self._engine, handle)
+            return
         else:
             run: Run = CartesianRun(handle) if handle.server == "cartesian" else GripperRun(handle)
             run.start(self._engine)

@@ -94,6 +94,13 @@ class VacuumGripper(LeafSystem):
             values[_CANDIDATE] = _NONE
         state.set_value(values)
 
+    def set_held(self, context: Context, held: int | None) -> None:
+        """Set which brick is held (a world put back as recorded; the plant's lock follows)."""
+        state = context.get_mutable_discrete_state(self._state_index)  # type: ignore[call-overload]
+        values = state.get_value().copy()
+        values[_HELD], values[_CANDIDATE] = (_NONE if held is None else float(held)), _NONE
+        state.set_value(values)
+
     def distances(self, context: Context) -> np.ndarray:
         """Tip-to-surface distance of every brick (m), from the current body poses."""
         poses = self._poses_port.Eval(context)
