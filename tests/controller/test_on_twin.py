@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 import signal
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -131,45 +133,45 @@ def test_stop_interrupts_a_move_within_a_tick_and_the_arm_holds_still(graph, con
     assert wait_for(graph, after.element_id, DONE).status is TaskStatus.SUCCEEDED
 
 
-def test_a_controller_killed_mid_task_is_recovered_by_the_next(tmp_path: Path, twin):
+@contextlib.contextmanager
+def controller_process(data_dir: Path, *arguments: str) -> Iterator[subprocess.Popen[str]]:
+    """A controller with its twin in a process of its own, ready; killed and its graph server
+    stopped at the end (a killed controller's graph server outlives it, by design)."""
     process = subprocess.Popen(
-        [sys.executable, str(CONTROLLER_PROCESS), str(tmp_path)],
+        [sys.executable, str(CONTROLLER_PROCESS), str(data_dir), *arguments],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
     try:
-        assert process.stdout.readline().strip() == "ready", process.stderr.read()
-        with Session(data_dir=tmp_path, robot=None) as client:
-            long = client.move_hand(translation=[0, 30, 0], wait=False)
-            waiting = client.move_hand(translation=[0, 0, 3], wait=False)
-            wait_for(client.local.store, long.element_id, (TaskStatus.RUNNING,))
-            process.send_signal(signal.SIGKILL)
-            process.communicate()
-            assert client.local.store.task(long.element_id).status is TaskStatus.RUNNING  # nobody finished it
-            with Session(data_dir=tmp_path, robot=twin):  # a new controller on the same graph
-                interrupted = client.local.store.task(long.element_id)
-                assert interrupted.status is TaskStatus.FAILED
-                assert interrupted.reason.startswith("interrupted: the controller stopped")
-                assert client.wait(waiting).ok
+        assert process.stdout is not None and process.stdout.readline().strip() == "ready", process.communicate()
+        yield process
     finally:
         if process.poll() is None:
             process.kill()
             process.communicate()
-        stop_graph_server(tmp_path)  # the killed controller's graph server outlives it (by design)
+        stop_graph_server(data_dir)
+
+
+def test_a_controller_killed_mid_task_is_recovered_by_the_next(tmp_path: Path, twin):
+    with controller_process(tmp_path) as process, Session(data_dir=tmp_path, robot=None) as client:
+        long = client.move_hand(translation=[0, 30, 0], wait=False)
+        waiting = client.move_hand(translation=[0, 0, 3], wait=False)
+        wait_for(client.local.store, long.element_id, (TaskStatus.RUNNING,))
+        process.send_signal(signal.SIGKILL)
+        process.communicate()
+        assert client.local.store.task(long.element_id).status is TaskStatus.RUNNING  # nobody finished it
+        with Session(data_dir=tmp_path, robot=twin):  # a new controller on the same graph
+            interrupted = client.local.store.task(long.element_id)
+            assert interrupted.status is TaskStatus.FAILED
+            assert interrupted.reason.startswith("interrupted: the controller stopped")
+            assert client.wait(waiting).ok
 
 
 def test_a_restarted_twin_resumes_the_world_the_graph_recorded(tmp_path: Path):
     """Killed while it carries red across the table, the controller's twin comes back with red in
     the vacuum where the graph last saw it; the queued drop then runs on that world."""
-    process = subprocess.Popen(
-        [sys.executable, str(CONTROLLER_PROCESS), str(tmp_path), "1.0"],  # real time: a 3 s carry
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    try:
-        assert process.stdout.readline().strip() == "ready", process.stderr.read()
+    with controller_process(tmp_path, "1.0") as process:  # in real time: a carry of seconds
         with Session(data_dir=tmp_path, robot=None) as client:
             store = client.local.store
             assert client.pickup_brick("red", offset=3).ok
@@ -201,8 +203,3 @@ def test_a_restarted_twin_resumes_the_world_the_graph_recorded(tmp_path: Path):
             assert fresh.local.resumed is None and again[:2] == pytest.approx(scene_red[:2], abs=1e-3)
             reset = fresh.local.store.observation_history("red", limit=100000)
             assert any(r.source == "reset" for r in reset)  # ... recorded in the graph
-    finally:
-        if process.poll() is None:
-            process.kill()
-            process.communicate()
-        stop_graph_server(tmp_path)
