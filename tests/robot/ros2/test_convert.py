@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -70,6 +71,10 @@ def test_feedback_and_results_round_trip() -> None:
     perceived = PerceivedObject("red", POSE, ((0.5, -0.2, 0.15),), (0.5, -0.2, 0.15), False)
     located = ActionResult(GoalStatus.SUCCEEDED, "", perceived)
     assert convert.perception_result_from_msg(convert.perception_result_to_msg(located, 1.0), "red") == located
+    seen = ActionResult(GoalStatus.SUCCEEDED, "", dataclasses.replace(perceived, source="camera", residual=3e-4))
+    assert convert.perception_result_from_msg(convert.perception_result_to_msg(seen, 1.0), "red") == seen
+    hidden = ActionResult(GoalStatus.ABORTED, "'red' is partly hidden", None, "occluded")
+    assert convert.perception_result_from_msg(convert.perception_result_to_msg(hidden, 1.0), "red") == hidden
 
 
 def test_an_observation_round_trips_through_four_messages() -> None:

@@ -241,13 +241,15 @@ def perception_result_to_msg(result: ActionResult[PerceivedObject], time: float)
     fields = _result_fields(result, time)
     perceived = result.value
     if not isinstance(perceived, PerceivedObject):
-        return Locate.Result(**fields)
+        return Locate.Result(code=result.code, **fields)
     return Locate.Result(
         pose=pose_to_msg(perceived.pose),
         key_point=point(perceived.key_point),
         affordances=[point(a) for a in perceived.affordances],
         held=perceived.held,
-        residual=float(getattr(perceived, "residual", 0.0)),
+        residual=float(perceived.residual or 0.0),
+        source=perceived.source,
+        code=result.code,
         **fields,
     )
 
@@ -262,8 +264,10 @@ def perception_result_from_msg(msg: Locate.Result, name: str) -> ActionResult[Pe
             affordances=tuple(vec3_from(a) for a in msg.affordances),
             key_point=vec3_from(msg.key_point),
             held=bool(msg.held),
+            source=msg.source or "perception",
+            residual=float(msg.residual) if msg.residual > 0 else None,
         )
-    return ActionResult(status, msg.reason, value)
+    return ActionResult(status, msg.reason, value, msg.code)
 
 
 # --- observations ----------------------------------------------------------------------------
