@@ -102,10 +102,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     serve.add_argument("--scene", help="a scene YAML file for the twin (default: the paper's scene)")
     serve.add_argument(
-        "--fresh",
-        action="store_true",
-        help="start the twin from the scene file (recorded in the graph as a reset) instead of resuming the world "
-        "the graph last recorded",
+        "--world",
+        choices=("auto", "resume", "fresh"),
+        default="auto",
+        help="where the twin begins: the world the graph last recorded (resume), the scene file's (fresh, recorded "
+        "as a reset), or resume after a crash and fresh otherwise (auto, the default)",
     )
     serve.add_argument(
         "--allow-host",
@@ -152,7 +153,7 @@ def _run_demo(args: argparse.Namespace) -> int:
 
     print("Starting the twin and the knowledge graph (the first run converts the Panda model) ...")
     # The demo starts from the paper's scene whatever the graph last recorded (a reset, recorded).
-    with Session(data_dir=args.data_dir, meshcat=args.meshcat, realtime=args.realtime, fresh=True) as session:
+    with Session(data_dir=args.data_dir, meshcat=args.meshcat, realtime=args.realtime, world="fresh") as session:
         if session.meshcat_url:
             print(f"3-D view: {session.meshcat_url}")
         run = run_align_brick(session)
@@ -246,7 +247,7 @@ def _run_serve(args: argparse.Namespace) -> int:
         scene=args.scene,
         allow_hosts=args.allow_host,
         robot=args.robot,
-        fresh=args.fresh,
+        world=args.world,
     )
     return 0
 

@@ -198,8 +198,10 @@ def test_a_restarted_twin_resumes_the_world_the_graph_recorded(tmp_path: Path):
         assert abs(x - recorded["red"].translation[0]) < 0.01 and abs(y - recorded["red"].translation[1]) < 0.01
         assert math.dist((x, y), scene_red[:2]) > 0.02
         assert red["centroid"][2] < 0.06 and not red["held"]  # on the table, released
-        with Session(data_dir=tmp_path, robot="twin", fresh=True) as fresh:  # an explicit reset ...
+        with Session(data_dir=tmp_path, robot="twin") as fresh:  # the last one closed: a fresh start ...
             again = fresh.state()["objects"]["red"]["centroid"]
             assert fresh.local.resumed is None and again[:2] == pytest.approx(scene_red[:2], abs=1e-3)
-            reset = fresh.local.store.observation_history("red", limit=100000)
-            assert any(r.source == "reset" for r in reset)  # ... recorded in the graph
+            sources = [r.source for r in fresh.local.store.observation_history("red", limit=100000)]
+            assert "closed" in sources and sources.index("reset", sources.index("closed")) > 0  # ... recorded
+        with Session(data_dir=tmp_path, robot="twin", world="resume") as resumed:  # asked for
+            assert resumed.local.resumed is not None

@@ -8,6 +8,7 @@ elsewhere (``instructo serve``, another process) runs the tasks.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import logging
 import os
@@ -22,7 +23,7 @@ from instructo.api.catalog import ObjectCatalog
 from instructo.api.results import Table, TaskResult
 from instructo.api.spec import CommandKind, CommandSpec, Instruction
 from instructo.api.translation import Translation, Translator, default_translator
-from instructo.errors import RobotError, ValidationError
+from instructo.errors import InstructoError, RobotError, ValidationError
 from instructo.geometry import Pose
 from instructo.kg import GraphStore, open_store
 from instructo.kg.connect import default_data_dir
@@ -39,10 +40,12 @@ from instructo.kg.store import iso_time
 from instructo.robot.interface import ObjectSpec, Robot
 from instructo.skills.custom import skill_from_tasks
 from instructo.skills.library import ensure_library
-from instructo.skills.world import RESET, observation_records
+from instructo.skills.world import CLOSED, RESET, observation_records
 from instructo.storage.frames import FrameBound
 
 log = logging.getLogger("instructo")
+
+WORLDS = ("auto", "resume", "fresh")  # where a twin begins: see LocalBackend
 
 POLL_S = 0.02
 HISTORY_COLUMNS = ["seq", "time", "signature", "status", "undone", "duration", "reason"]
@@ -60,10 +63,11 @@ class LocalBackend:
     uuid); ``submit`` takes another for a service's client. The history commands read the caller's
     own tasks unless asked for everyone's.
 
-    A twin started here resumes the world the graph last recorded (the bricks and the arm where
-    the latest observations put them, a held brick held), so that after a crash the queued tasks
-    run on the same world; ``fresh=True`` starts from the scene file instead, and records that
-    reset in the graph (an Observed event of every entity, source "reset").
+    ``world``: where a twin started here begins. ``"resume"``: the world the graph last recorded
+    (the bricks and the arm where the latest observations put them, a held brick held), so that the
+    queued tasks run on the same world; ``"fresh"``: the scene file's world, recorded in the graph
+    as a reset (an Observed event of every entity, source "reset"); ``"auto"`` (the default):
+    resume after a crash (the last session on this graph never closed), else fresh.
     """
 
     def __init__(
@@ -80,8 +84,10 @@ class LocalBackend:
         translator: Translator | None = None,
         frame_bound: FrameBound | None = None,
         session_id: str | None = None,
-        fresh: bool = False,
+        world: str = "auto",
     ) -> None:
+        if world not in WORLDS:
+            raise ValidationError(f"world must be one of {', '.join(WORLDS)}, not {world!r}")
         self.session_id = session_id or uuid.uuid4().hex
         self.data_dir = Path(data_dir) if data_dir is not None else default_data_dir()
         self.frames_dir = self.data_dir / "frames"
@@ -102,10 +108,8 @@ class LocalBackend:
                     [_object_record(o) for o in self.robot.objects()],
                 )
                 self._agent = spec.name
-                if fresh:
-                    record_reset(self.store, self.robot)
-                elif robot == "twin":
-                    self.resumed = resume_recorded_world(self.store, self.robot)
+                if robot == "twin" or world != "auto":
+                    self.resumed = start_world(self.store, self.robot, world)
             else:
                 self._agent = agent or self._only_agent()
             self._library: dict[str, SkillRecord] = {s.name: s for s in ensure_library(self.store)}
@@ -206,6 +210,8 @@ class LocalBackend:
             self.controller.close()
             self.controller = None
         if self.robot is not None and self._owns_robot:
+            with contextlib.suppress(InstructoError):  # the next twin on this graph starts afresh
+                record_world(self.store, self.robot, CLOSED)
             self.robot.close()
         self.store.close()
 
@@ -411,9 +417,27 @@ def _make_robot(
     return robot
 
 
+def start_world(store: GraphStore, robot: Robot, world: str) -> str | None:
+    """Begin ``robot``'s world as ``world`` says (see ``LocalBackend``): the time (ISO) of the
+    record it resumed, or None when it starts from its scene (a reset, recorded if the graph knew
+    this robot before)."""
+    last = store.latest_observations().get(robot.agent.name)
+    crashed = last is not None and last.source not in (CLOSED, RESET)
+    if last is not None and (world == "resume" or (world == "auto" and crashed)):
+        return resume_recorded_world(store, robot)
+    if last is not None or world == "fresh":
+        record_world(store, robot, RESET)
+    return None
+
+
 def resume_recorded_world(store: GraphStore, twin: Any) -> str | None:
     """Put ``twin``'s world where the graph's latest observations put it; when they were taken
     (ISO time), or None if the graph has no record of this robot yet (the scene file's world)."""
+    if not callable(getattr(twin, "resume", None)):
+        raise ValidationError(
+            f"{type(twin).__name__} cannot be put where a record says (world='resume'): only a twin can; "
+            "a real robot's world is where it is"
+        )
     latest = store.latest_observations()
     robot = latest.get(twin.agent.name)
     if robot is None:
@@ -427,11 +451,12 @@ def resume_recorded_world(store: GraphStore, twin: Any) -> str | None:
     return when
 
 
-def record_reset(store: GraphStore, robot: Robot) -> None:
-    """Record in the graph that the world starts afresh: every entity as the robot reads it now."""
+def record_world(store: GraphStore, robot: Robot, source: str) -> None:
+    """Every entity as the robot reads it now, in the graph with ``source``: RESET (the world
+    starts afresh from its scene) or CLOSED (the session ended cleanly, nothing to resume)."""
     reading = robot.observe()
     store.write_observations(
-        [dataclasses.replace(r, source=RESET) for r in observation_records(robot.agent.name, reading)]
+        [dataclasses.replace(r, source=source) for r in observation_records(robot.agent.name, reading)]
     )
 
 

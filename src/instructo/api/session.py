@@ -64,7 +64,7 @@ class Session:
         echo: bool = True,
         translator: Translator | None = None,
         frame_bound: FrameBound | None = None,
-        fresh: bool = False,
+        world: str = "auto",
         backend: Backend | None = None,
     ) -> None:
         self.echo = echo  # show_last_n_tasks prints its table (a service turns this off)
@@ -80,7 +80,7 @@ class Session:
             source=source,
             translator=translator,
             frame_bound=frame_bound,
-            fresh=fresh,
+            world=world,
         )
 
     # The commands of the table are installed here as methods (see ``_install``); mypy sees them through this.

@@ -37,7 +37,7 @@ def serve(
     meshcat: bool = False,
     scene: str | Path | None = None,
     allow_hosts: Sequence[str] = (),
-    fresh: bool = False,
+    world: str = "auto",
     out: TextIO | None = None,
 ) -> None:
     """Run the service until interrupted (Ctrl-C or SIGTERM), then close the session.
@@ -65,7 +65,7 @@ def serve(
             scene=scene,
             source="service",
             echo=False,
-            fresh=fresh,
+            world=world,
         )
     except BaseException:
         listener.close()

@@ -29,10 +29,11 @@ from instructo.kg.store import GraphStore
 from instructo.perception.model import key_point
 from instructo.robot.interface import Observation, PerceivedObject
 
-__all__ = ["RESET", "ROBOT", "SIGHTING_SOURCES", "WorldModel", "observation_records", "sighting_record"]
+__all__ = ["CLOSED", "RESET", "ROBOT", "SIGHTING_SOURCES", "WorldModel", "observation_records", "sighting_record"]
 
 ROBOT = "robot"  # the source of the robot's own readings (joints, tip, suction; and the simulator's objects)
-RESET = "reset"  # the world as it starts afresh from its scene (``Session(fresh=True)``, ``instructo demo``)
+RESET = "reset"  # the world as it starts afresh from its scene (``Session(world="fresh")``, ``instructo demo``)
+CLOSED = "closed"  # the world as a session that closed cleanly left it (the next one starts afresh)
 #: The sources of sightings: perception from the camera's images, the simulator's ground truth, or a
 #: held object's pose known from the grasp (the tool's pose and the lock).
 SIGHTING_SOURCES = ("camera", "simulator", "grasp", "perception")
