@@ -5,7 +5,7 @@ import time
 
 import pytest
 
-from instructo.errors import ValidationError
+from instructo.errors import GraphError, ValidationError
 from instructo.kg import (
     AgentRecord,
     GraphStore,
@@ -187,12 +187,12 @@ def test_insert_links_the_task_to_agent_skill_and_objects(scene: GraphStore):
     ],
 )
 def test_bad_tasks_are_refused_and_write_nothing(scene: GraphStore, change, message):
-    counter = count(scene, "MATCH (c:Counter) RETURN c.value")
+    counter = count(scene, "MATCH (:Counter {name: 'element'})-[c:COUNT]->() RETURN c.value")
     request = pickup()
     with pytest.raises(ValidationError, match=message):
         scene.insert_task(request.__class__(**{**request.__dict__, **change}))
     assert scene.count_tasks() == 0
-    assert count(scene, "MATCH (c:Counter) RETURN c.value") == counter
+    assert count(scene, "MATCH (:Counter {name: 'element'})-[c:COUNT]->() RETURN c.value") == counter
 
 
 def test_retrying_an_insert_with_the_same_request_id_makes_no_duplicate(scene: GraphStore):
@@ -395,3 +395,43 @@ def test_a_pruned_frame_is_marked_once_and_the_record_stays(scene: GraphStore) -
     )
     assert second.frame_pruned is None
     assert first in store.tasks_changed(1234.5)  # watchers learn it
+
+
+# --- schema ----------------------------------------------------------------------------------
+
+
+def test_counters_count_on_their_edges_not_on_their_nodes(scene: GraphStore):
+    first, second = scene.insert_task(pickup()), scene.insert_task(pickup("green"))
+    rows = scene._backend.query(
+        "MATCH (c:Counter)-[e:COUNT]->(same) RETURN c.name, e.value, c.value, same = c ORDER BY c.name"
+    ).rows
+    assert rows == [["element", second.element_id, None, True], ["task", second.seq, None, True]]
+    assert (first.seq, second.seq) == (1, 2) and second.element_id == first.element_id + 1
+
+
+def test_a_version_1_graph_is_migrated_and_keeps_counting(store: GraphStore):
+    """Version 1 kept the counters' values on the Counter nodes; they move onto their edges."""
+    backend = store._backend
+    backend.drop_graph()
+    backend.query(
+        "CREATE (:Meta {name: 'schema', version: 1}), (:Counter {name: 'element', value: 40}), "
+        "(:Counter {name: 'task', value: 7})"
+    )
+    migrated = GraphStore(backend)
+    assert count(migrated, "MATCH (m:Meta) RETURN m.version") == 2
+    migrated.add_agent(AgentRecord("panda"))
+    migrated.add_object(brick("brick_red", "red"))
+    migrated.add_skill(PICKUP)
+    task = migrated.insert_task(pickup())
+    assert task.seq == 8 and task.element_id > 40
+    assert count(migrated, "MATCH (c:Counter) WHERE c.value IS NOT NULL RETURN count(c)") == 0
+    assert count(migrated, "MATCH (:Counter)-[e:COUNT]->() RETURN count(e)") == 2
+    GraphStore(backend)  # a second start changes nothing
+    assert count(migrated, "MATCH (:Counter)-[e:COUNT]->() RETURN count(e)") == 2
+    assert migrated.insert_task(pickup()).seq == 9
+
+
+def test_a_graph_of_an_unknown_schema_version_is_refused(store: GraphStore):
+    store._backend.query("MATCH (m:Meta {name: 'schema'}) SET m.version = 99")
+    with pytest.raises(GraphError, match="schema version 99"):
+        GraphStore(store._backend)

@@ -18,15 +18,18 @@ Graph shape:
     (:Tasked)-[:ASSIGNED_TO]->(:Agent)   (:Tasked)-[:USES]->(:Skill)   (:Tasked)-[:ACTS_ON {role}]->(:Object)
     (:Observed)-[:OF]->(:Entity)   (:Observed)-[:NEXT]->(:Observed)   (:Entity)-[:LATEST]->(:Observed)
     (:Tasked {skill: 'undo'})-[:UNDID]->(:Tasked)        (the undone task also carries undone_by: the undo's seq)
+    (:Counter {name})-[:COUNT {value}]->(the same Counter)   the 'element' and 'task' counters
 
 A Tasked event's ``session`` is the session (or service client) that sent it.
 
 Every node carries an ``element_id`` from one counter, so ids are unique across the graph and
 Tasked ids give the order in which the graph received the tasks; Tasked events also carry a
-dense ``seq`` (1, 2, 3, ...).
+dense ``seq`` (1, 2, 3, ...). A counter is a ``(:Counter {name})`` node whose value is on a
+self-loop edge, ``(:Counter)-[:COUNT {value}]->(itself)`` (schema version 2; version 1 kept it
+on the node): see ENSURE_COUNTERS for why.
 """
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 
 #: (label, property) pairs that get an index.
 INDEXES = (
@@ -46,12 +49,34 @@ INDEXES = (
 
 # 'element' numbers every node; 'task' numbers Tasked events densely (1, 2, 3, ...) so that the
 # last n tasks are an index range, not a sort of all of them.
+# The value lives on an edge, not on the Counter node: in FalkorDB 4.16 setting a property of an
+# existing node, once any node has been created since the last such update (every write here
+# creates nodes), costs server time in proportion to the graph's size, about 1.5 ms at 110k nodes
+# (0.2 ms at 11k), wherever the node and whatever the property; setting an edge's property costs
+# about 0.03 ms at any size. A task insert bumps two counters, so that was most of its time at
+# 100k observations (bench/kg.py: 2.4 ms p50 before, about 1 ms after).
 ENSURE_COUNTERS = """
 MERGE (c:Counter {name: 'element'})
-ON CREATE SET c.value = 0
+MERGE (c)-[e:COUNT]->(c)
+ON CREATE SET e.value = 0
 MERGE (t:Counter {name: 'task'})
-ON CREATE SET t.value = 0
-RETURN c.value, t.value
+MERGE (t)-[q:COUNT]->(t)
+ON CREATE SET q.value = 0
+RETURN e.value, q.value
+"""
+
+# Schema version 1 -> 2: the counters' values move from the Counter nodes onto their COUNT edges,
+# atomically with the version, so that a second process migrating at the same time does nothing.
+MIGRATE_1_TO_2 = """
+MATCH (m:Meta {name: 'schema'})
+WHERE m.version = 1
+SET m.version = 2
+WITH m
+MATCH (c:Counter)
+WHERE c.value IS NOT NULL
+CREATE (c)-[:COUNT {value: c.value}]->(c)
+REMOVE c.value
+RETURN count(c)
 """
 
 ENSURE_SCHEMA_VERSION = """
@@ -68,7 +93,7 @@ def _add_entity(label: str) -> str:
     return f"""
 OPTIONAL MATCH (x:Entity {{name: $name}})
 WITH count(x) AS taken WHERE taken = 0
-MATCH (c:Counter {{name: 'element'}})
+MATCH (:Counter {{name: 'element'}})-[c:COUNT]->()
 SET c.value = c.value + 1
 CREATE (n:{label}:Entity {{element_id: c.value}})
 SET n += $props
@@ -91,7 +116,7 @@ LIST_OBJECTS = "MATCH (o:Object) RETURN properties(o) ORDER BY o.element_id"
 ADD_SKILL = """
 OPTIONAL MATCH (x:Skill {name: $name})
 WITH count(x) AS taken WHERE taken = 0
-MATCH (c:Counter {name: 'element'})
+MATCH (:Counter {name: 'element'})-[c:COUNT]->()
 SET c.value = c.value + $size
 WITH c.value - $size + 1 AS sid
 CREATE (s:Skill:SkillPart {element_id: sid})
@@ -117,7 +142,7 @@ RETURN count(*)
 ADD_LEAF_SKILL = """
 OPTIONAL MATCH (x:Skill {name: $name})
 WITH count(x) AS taken WHERE taken = 0
-MATCH (c:Counter {name: 'element'})
+MATCH (:Counter {name: 'element'})-[c:COUNT]->()
 SET c.value = c.value + 1
 CREATE (s:Skill:SkillPart {element_id: c.value})
 SET s += $props
@@ -182,7 +207,7 @@ MATCH (a:Agent {{name: $agent}}), (s:Skill {{name: $skill}})
 OPTIONAL MATCH (o:Object) WHERE o.name IN $object_names
 WITH a, s, collect(o) AS objs
 WHERE size(objs) = size($object_names)
-MATCH (c:Counter {{name: 'element'}}), (q:Counter {{name: 'task'}})
+MATCH (:Counter {{name: 'element'}})-[c:COUNT]->(), (:Counter {{name: 'task'}})-[q:COUNT]->()
 SET c.value = c.value + 1, q.value = q.value + 1
 CREATE (t:Tasked {{element_id: c.value, seq: q.value, name: 'Tasked', kind: s.kind, {_TASK_MAP}}}),
        (t)-[:ASSIGNED_TO]->(a), (t)-[:USES]->(s)
@@ -220,7 +245,7 @@ RETURN properties(t)
 
 # The newest tasks among the last $window ones; the caller widens the window if it needs more.
 LAST_TASKS = """
-MATCH (q:Counter {name: 'task'})
+MATCH (:Counter {name: 'task'})-[q:COUNT]->()
 WITH q.value - $window AS floor
 MATCH (t:Tasked)
 WHERE t.seq > floor AND ($include_meta OR NOT t.kind IN ['meta', 'control'])
@@ -296,7 +321,7 @@ OBSERVATION_PROPERTIES = (
 _OBSERVATION_MAP = _inline(OBSERVATION_PROPERTIES, "row.props")
 
 WRITE_OBSERVATIONS = f"""
-MATCH (c:Counter {{name: 'element'}})
+MATCH (:Counter {{name: 'element'}})-[c:COUNT]->()
 SET c.value = c.value + $count
 WITH c.value - $count AS base
 UNWIND $chains AS ch

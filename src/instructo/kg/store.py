@@ -53,16 +53,19 @@ class GraphStore:
         return self._backend.location
 
     def ensure_schema(self) -> None:
-        """Indexes, the id counter and the schema version (idempotent)."""
+        """Indexes, the schema version (a version 1 graph is migrated) and the id counters (idempotent)."""
         for label, prop in cypher.INDEXES:
             self._backend.ensure_index(label, prop)
-        self._backend.query(cypher.ENSURE_COUNTERS)
         (version,), *_ = self._backend.query(cypher.ENSURE_SCHEMA_VERSION, {"version": cypher.SCHEMA_VERSION}).rows
+        if version == 1:  # counters on the nodes: moved onto their edges before anything counts
+            self._backend.query(cypher.MIGRATE_1_TO_2)
+            version = 2
         if version != cypher.SCHEMA_VERSION:
             raise GraphError(
                 f"the graph at {self.location} has schema version {version}; this instructo "
                 f"reads version {cypher.SCHEMA_VERSION}"
             )
+        self._backend.query(cypher.ENSURE_COUNTERS)
 
     def close(self) -> None:
         self._backend.close()
