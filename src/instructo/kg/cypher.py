@@ -51,10 +51,11 @@ INDEXES = (
 # last n tasks are an index range, not a sort of all of them.
 # The value lives on an edge, not on the Counter node: in FalkorDB 4.16 setting a property of an
 # existing node, once any node has been created since the last such update (every write here
-# creates nodes), costs server time in proportion to the graph's size, about 1.5 ms at 110k nodes
-# (0.2 ms at 11k), wherever the node and whatever the property; setting an edge's property costs
-# about 0.03 ms at any size. A task insert bumps two counters, so that was most of its time at
-# 100k observations (bench/kg.py: 2.4 ms p50 before, about 1 ms after).
+# creates nodes), costs server time that grows with the graph, though not in simple proportion:
+# 0.2 ms at 11k nodes, 1.5 ms at 110k, 0.3 ms at 1.1M (a graph grown in one go), wherever the
+# node and whatever the property; setting an edge's property costs about 0.03 ms at each of those
+# sizes. A task insert bumps two counters, so that was most of its time at 100k observations
+# (bench/kg.py: 2.4 ms p50 before, about 1 ms after, same server and graph).
 ENSURE_COUNTERS = """
 MERGE (c:Counter {name: 'element'})
 MERGE (c)-[e:COUNT]->(c)
