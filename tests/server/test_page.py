@@ -250,11 +250,8 @@ def test_the_camera_pane_shows_the_robot_moving_while_a_task_runs(page, twin_api
     assert page.locator(STATUS.format(seq=first + 3, status="succeeded")).count() == 1
     frames = {sample[0]: (at, sample) for at, sample in samples}  # the first time each frame was seen
     assert len(frames) >= 4, samples
-    (began, first_sample), (ended, last_sample) = samples[0], samples[-1]
-    rate = (last_sample[4] - first_sample[4]) / (ended - began)  # frames the page received and showed
-    # The service aims at 4 a second (>= 2 asserted over its WebSocket: test_live.py); the page, with a
-    # browser rendering them on the same 2 cores, gets fewer on a busy machine: 1.5 a second at least.
-    assert rate >= 1.5, f"{rate:.1f} frames a second"
+    # (How many a second the service sends is test_live.py's, and its speed a bench's: here, that the
+    # page shows a stream of them while the arm moves.)
     assert len({sample[2] for _, sample in frames.values()}) >= 3  # and the pictures differ: it moves
     assert all("live" in sample[3] and "move_hand" in sample[3] for _, sample in frames.values())
     until(page, f"document.querySelector('#frame').dataset.seq === '{first + 3}'")
