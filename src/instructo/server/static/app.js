@@ -214,8 +214,10 @@ function connectLive() {
     live.dataset.seq = String(frame.seq);
     live.dataset.moving = String(frame.moving);
     live.dataset.received = String(Number(live.dataset.received || 0) + 1);
-    const running = [...state.tasks.values()].some((t) => t.status === "running");
-    if ((frame.moving && running) || $("#frame").hidden) { // a late frame of a task that ended: not over its picture
+    // Over the picture after a task, only while a later task runs (a late frame of the task that
+    // ended, or of one the page has not yet seen end, must not hide its picture again).
+    const running = [...state.tasks.values()].some((t) => t.status === "running" && t.seq > state.frameSeq);
+    if ((frame.moving && running) || $("#frame").hidden) {
       live.hidden = false;
       $("#frame").hidden = true;
       $("#frame-empty").hidden = true;
