@@ -46,3 +46,18 @@ def test_serve_refuses_a_bad_port_or_token_plainly(tmp_path: Path, capsys: pytes
     assert capsys.readouterr().err.startswith("instructo: port must be a number from 0 to 65535, got 70000")
     assert main(["serve", "--data-dir", str(tmp_path), "--token", "short"]) == 2
     assert "a service token must be at least 16 printable characters" in capsys.readouterr().err
+
+
+def test_the_demo_passes_with_camera_perception(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    from instructo.kg import open_store
+    from instructo.robot.twin import TwinConfig
+
+    assert TwinConfig().perception == "camera"  # what the demo's twin locates the bricks with
+    data = tmp_path / "data"
+    assert main(["demo", "--data-dir", str(data), "--out", str(tmp_path / "out")]) == 0
+    out = capsys.readouterr().out
+    assert out.count(" cm from its goal") == 3 and "MISSED" not in out and "Done:" in out
+    assert (tmp_path / "out" / "report.html").exists()
+    with open_store(data_dir=data) as store:
+        sources = {r.source for r in store.observation_history("yellow", limit=100_000)}
+    assert {"reset", "camera"} <= sources  # it started afresh, and saw the bricks through the camera
