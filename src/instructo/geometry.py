@@ -24,12 +24,22 @@ IDENTITY_QUATERNION: Quaternion = (0.0, 0.0, 0.0, 1.0)
 
 
 def as_vector3(values: Sequence[float]) -> Vector3:
+    if type(values) is tuple and len(values) == 3 and all(type(v) is float for v in values):
+        return values  # already three floats
     x, y, z = (float(v) for v in values)
     return (x, y, z)
 
 
 def normalized_quaternion(values: Sequence[float]) -> Quaternion:
     """A unit quaternion (qx, qy, qz, qw) with qw >= 0, so equal rotations compare equal."""
+    if type(values) is tuple and len(values) == 4 and all(type(v) is float for v in values):
+        # the common case (every Pose the twin makes, 100 times a second): plain floats, no NumPy
+        x, y, z, w = values
+        norm = math.sqrt(x * x + y * y + z * z + w * w)
+        if math.isfinite(norm) and norm >= 1e-9:
+            if w < 0:
+                norm = -norm
+            return (x / norm, y / norm, z / norm, w / norm)
     q = np.asarray(values, dtype=float)
     if q.shape != (4,):
         raise ValueError(f"a quaternion has 4 components (qx, qy, qz, qw), got {q.shape}")
@@ -65,7 +75,8 @@ class Pose:
     @classmethod
     def from_rigid_transform(cls, X: RigidTransform) -> Pose:
         q = X.rotation().ToQuaternion()
-        return cls(tuple(X.translation()), (q.x(), q.y(), q.z(), q.w()))
+        x, y, z = X.translation().tolist()
+        return cls((x, y, z), (q.x(), q.y(), q.z(), q.w()))
 
     def transform_point(self, p_B: Sequence[float]) -> Vector3:
         """p_A = X_AB * p_B."""
@@ -73,11 +84,12 @@ class Pose:
 
     def distance_to(self, other: Pose) -> float:
         """Translational distance in metres."""
-        return float(np.linalg.norm(np.subtract(self.translation, other.translation)))
+        return math.dist(self.translation, other.translation)
 
     def angle_to(self, other: Pose) -> float:
         """Rotation angle in radians between the two orientations."""
-        dot = abs(float(np.dot(self.orientation, other.orientation)))
+        a, b = self.orientation, other.orientation
+        dot = abs(a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3])
         return 2.0 * math.acos(min(1.0, dot))
 
     def to_dict(self) -> dict[str, list[float]]:

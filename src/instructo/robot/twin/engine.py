@@ -71,6 +71,9 @@ class Engine:
         self._interp_context = s.interpolator.GetMyMutableContextFromRoot(self.context)
         self._vacuum_context = s.vacuum.GetMyMutableContextFromRoot(self.context)
         self._camera_context = s.camera.GetMyContextFromRoot(self.context)
+        # the brick locked to the tool, read from the plant's weld switches when None (asked several
+        # times a control period, changed only here: by the grasp decision, place and restore)
+        self._held: tuple[int | None] | None = None
         inspector = s.scene_graph.model_inspector()
         self._body_of = {  # collision geometry -> the plant body it belongs to
             geometry: s.plant.GetBodyFromFrameId(inspector.GetFrameId(geometry)).index()
@@ -149,7 +152,9 @@ class Engine:
 
     def held(self) -> int | None:
         """The brick locked to the tool now."""
-        return self.station.grasp_lock.attached(self._plant_context)
+        if self._held is None:
+            self._held = (self.station.grasp_lock.attached(self._plant_context),)
+        return self._held[0]
 
     def suction(self) -> bool:
         return self.station.vacuum.suction(self._vacuum_context)
@@ -238,6 +243,7 @@ class Engine:
         wanted = self.station.vacuum.held(self._vacuum_context)
         if wanted == self.held():
             return
+        self._held = None
         if wanted is None:
             self.station.grasp_lock.release(self._plant_context)
         else:
@@ -255,6 +261,7 @@ class Engine:
             body = self.station.bricks[index]
             plant.SetFreeBodyPose(context, body, pose.to_rigid_transform())
             plant.SetFreeBodySpatialVelocity(context, body, SpatialVelocity.Zero())
+        self._held = None
         self.station.grasp_lock.release(context)
         vacuum = self.station.vacuum
         vacuum.set_suction(self._vacuum_context, held is not None)
@@ -300,6 +307,7 @@ class Engine:
             return
         if snapshot._owner != id(self):
             raise ValueError("this snapshot was taken of another twin")
+        self._held = None
         self.context.SetTime(snapshot.time)
         for system, (name, discrete, abstract, parameters) in zip(
             self._stateful_systems(), snapshot._systems, strict=True
@@ -332,6 +340,7 @@ class Engine:
         p = [float(v) for v in arrays["path"]]
         start, goal = Pose(tuple(p[0:3]), tuple(p[3:7])), Pose(tuple(p[7:10]), tuple(p[10:14]))  # type: ignore[arg-type]
         self.start_path(MinimumJerkPose(start, goal, p[14], p[15]))
+        self._held = None
         self.station.grasp_lock.release(self._plant_context)  # the held brick's weld (G's pose is in the state)
         if held >= 0:
             self.station.plant.SetConstraintActiveStatus(self._plant_context, self.station.grasp_lock.welds[held], True)

@@ -159,7 +159,7 @@ class CartesianRun:
                 tip,
             )
             return
-        lag = tip.distance_to(path.pose(now))
+        lag = math.dist(tip.translation, path.position(now).tolist())
         if lag > config.blocked_error:
             engine.hold_here()
             handle.abort(

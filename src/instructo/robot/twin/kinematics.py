@@ -94,7 +94,7 @@ class ArmKinematics:
         steps = int(np.ceil(path.duration / self.period)) + settle_steps
         stuck = False
         for k in range(1, steps + 1):
-            X_desired = path.pose(path.t0 + k * self.period).to_rigid_transform()
+            X_desired = path.rigid_transform(path.t0 + k * self.period)  # what the pose source feeds the controller
             self.plant.SetPositions(self.context, q)  # type: ignore[arg-type]
             result = DoDifferentialInverseKinematics(self.plant, self.context, X_desired, self.tip_frame, self.params)  # type: ignore[no-untyped-call]
             if result.status == DifferentialInverseKinematicsStatus.kSolutionFound:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from pydrake.common.eigen_geometry import Quaternion as DrakeQuaternion
@@ -76,23 +77,71 @@ class MinimumJerkPose:
             return 1.0
         return min(max((t - self.t0) / self.duration, 0.0), 1.0)
 
+    # The path is sampled every control period (the pose source, the goal's checks): what does not
+    # depend on t is computed once per path, and the per-sample arithmetic is on plain floats (the
+    # same operations as ``slerp`` and the straight line, without NumPy's per-call cost on 3 or 4 numbers).
+
+    @cached_property
+    def _line(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """Start translation and goal minus start."""
+        p0, p1 = self.start.translation, self.goal.translation
+        return p0, tuple(b - a for a, b in zip(p0, p1, strict=True))
+
+    @cached_property
+    def _arc(self) -> tuple[tuple[float, ...], tuple[float, ...], float]:
+        """``slerp``'s constants: q0, q1 on q0's side of the sphere, and the angle between them (0: lerp)."""
+        q0 = np.asarray(self.start.orientation, dtype=float)
+        q1 = np.asarray(self.goal.orientation, dtype=float)
+        dot = float(np.dot(q0, q1))
+        if dot < 0.0:
+            q1, dot = -q1, -dot
+        theta = 0.0 if dot > 0.9995 else math.acos(dot)
+        return tuple(q0.tolist()), tuple(q1.tolist()), theta
+
+    @cached_property
+    def _final(self) -> RigidTransform:
+        """X_WT at and after the end (and throughout a hold)."""
+        return self._rigid_transform(self.t_end)
+
+    def _scale(self, t: float) -> float:
+        if self.duration <= 0.0:
+            return 1.0
+        return min_jerk_scale((t - self.t0) / self.duration)[0]
+
+    def _position(self, s: float) -> tuple[float, float, float]:
+        (x, y, z), (dx, dy, dz) = self._line
+        return (x + s * dx, y + s * dy, z + s * dz)
+
+    def _orientation(self, s: float) -> tuple[float, float, float, float]:
+        q0, q1, theta = self._arc
+        if theta == 0.0:  # nearly equal: normalised lerp
+            q = [a + s * (b - a) for a, b in zip(q0, q1, strict=True)]
+            norm = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+            return (q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm)
+        w0, w1, sin = math.sin((1.0 - s) * theta), math.sin(s * theta), math.sin(theta)
+        a, b, c, d = ((w0 * a + w1 * b) / sin for a, b in zip(q0, q1, strict=True))
+        return (a, b, c, d)
+
     def position(self, t: float) -> np.ndarray:
-        s, _, _ = min_jerk_scale(self.progress(t))
-        p0 = np.asarray(self.start.translation)
-        p: np.ndarray = p0 + s * (np.asarray(self.goal.translation) - p0)
-        return p
+        return np.array(self._position(self._scale(t)))
 
     def orientation(self, t: float) -> np.ndarray:
-        s, _, _ = min_jerk_scale(self.progress(t))
-        return slerp(np.asarray(self.start.orientation), np.asarray(self.goal.orientation), s)
+        return np.array(self._orientation(self._scale(t)))
 
     def pose(self, t: float) -> Pose:
-        return Pose(tuple(self.position(t)), tuple(self.orientation(t)))
+        s = self._scale(t)
+        return Pose(self._position(s), self._orientation(s))
 
     def rigid_transform(self, t: float) -> RigidTransform:
         """X_WT(t) as Drake's RigidTransform (what the controller samples 100 times a second)."""
-        x, y, z, w = self.orientation(t)
-        return RigidTransform(RotationMatrix(DrakeQuaternion(w, x, y, z)), self.position(t))  # type: ignore[arg-type]
+        if t >= self.t_end:  # the same value every time: computed once
+            return RigidTransform(self._final)
+        return self._rigid_transform(t)
+
+    def _rigid_transform(self, t: float) -> RigidTransform:
+        s = self._scale(t)
+        x, y, z, w = self._orientation(s)
+        return RigidTransform(RotationMatrix(DrakeQuaternion(w, x, y, z)), np.array(self._position(s)))  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True)
