@@ -388,6 +388,9 @@ class TaskController:
     ) -> None:
         if frame:
             result["frame"] = frame
+        if frame and self.frames_dir is not None:  # the oldest frames beyond the bound go; their records say so
+            # before this task's end is recorded: whoever waits for it then finds the earlier tasks marked
+            self.store.mark_frames_pruned([p.name for p in prune(self.frames_dir, self.frame_bound)])
         try:
             record = self.store.update_task(
                 task.element_id, status, reason, finished=time.time(), result=result, warnings=warnings
@@ -395,8 +398,6 @@ class TaskController:
         except ValidationError as exc:  # stopped from elsewhere meanwhile
             self._note(f"could not record the end of task {task.seq}: {exc}")
             return
-        if frame and self.frames_dir is not None:  # the oldest frames beyond the bound go; their records say so
-            self.store.mark_frames_pruned([p.name for p in prune(self.frames_dir, self.frame_bound)])
         if self.on_finish is not None:
             self.on_finish(record)
 
