@@ -4,7 +4,8 @@ The defaults were chosen by measurement on a 2-core machine (shared, so
 +-20%): real-time factor of a 5 s arm move with all bricks resting, the
 tool's final error, how deep resting bricks sit in the table, how far they
 creep during the move, and how many of 12 bricks dropped from 1-10 mm still
-chatter after 1.5 s (bench/twin.py and the README give the shipped figures).
+chatter after 1.5 s (bench/twin.py prints all of these; docs/twin.md gives the shipped figures).
+First round (5 ms chosen):
 
 ===================================  =====  =========  ==========  ========  =======
 setting                              RTF    end error  rest depth  creep     chatter
@@ -19,8 +20,26 @@ contact_model "point"                5.1    1.8 um     (floats)    7.4 mm    12/
 control_period 5 ms                  3.5    1.5 um     12 um       4e-4 um   0/12
 ===================================  =====  =========  ==========  ========  =======
 
-So: 5 ms steps (10 ms also passed a pick and place, but resolves contact
-more coarsely when bricks are pressed or stacked); hydroelastic contact
+Third round (10 ms chosen): bench/twin.py, which now also stacks bricks (red on blue, green on
+yellow, dropped 1-2 mm, as the README's first session stacks them) and drops 6 of its 12 bricks
+onto those stacks; the two settings run in turns, three times each (load average 2.7-4.1):
+
+=================  =======  ==========  =========  ==========  ===========  ===========  =======
+time_step          RTF      RTF (CPU)   end error  rest depth  stack depth  stack creep  chatter
+=================  =======  ==========  =========  ==========  ===========  ===========  =======
+5 ms               4.7-5.1  5.0-5.3     1.8 um     12 um       25 um        0.07 um/s    0/12
+10 ms (default)    6.8-7.5  7.0-8.2     2.3 um     12 um       31 um        0.13 um/s    0/12
+=================  =======  ==========  =========  ==========  ===========  ===========  =======
+
+(Stack creep: a stacked brick's drift at rest, steady over 10 s: 0.7 um then at 5 ms, 1.3 um at
+10 ms. Resting bricks moved 0.015 um / 0.02 um during the move.) The AlignBrick demo met every
+goal at both (tall bricks 0.03 / 0.04 cm from their goals), and the twin's, the docs' and the
+API-on-twin tests (pick, place, stacking red on blue, a move blocked by a brick)
+passed at 10 ms. So 10 ms steps: the "coarser contact when bricks are pressed or stacked" that
+kept 5 ms in the first round is 6 um more sinking into the brick below and a creep of about a
+micrometre in 10 s (against the demo's 1 cm tolerance), for 1.45 x the speed.
+
+So: 10 ms steps, one per control period; hydroelastic contact
 (rigid table and tool, compliant bricks of modulus 1 MPa: at 5 MPa, 2 of 12
 dropped bricks chattered for ever at 5 ms steps); the "similar" convex
 approximation; differential IK and the vacuum at 10 ms. The arm links have
@@ -35,7 +54,17 @@ changes that leave the physics as it was: the table collides as a rigid half-spa
 face instead of a rigid box meshed at 5 cm (the same plane wherever a brick can be, found
 analytically instead of against some thousand triangles; about 15% of the CPU time of a move
 with six bricks resting), and the contact-force check reads the force of only the contacts that
-touch the tool or its brick. The figures in the table above predate both.
+touch the tool or its brick. The figures in the first table predate both.
+
+Third round (py-spy, native frames, bench/twin.py's move and a pick and place at 5 ms): 77% of
+the simulation thread in Drake's step (SAP 55%: building the contact problem 34%, of which the
+geometry queries 21%, solving it 20%; differential IK 11%; malloc/free 9%), 6% Python systems
+inside it (the pose source 5%, the vacuum 1%), 10% the goal's checks (tool pose 4%, contact
+forces 3.5%), 5% the dry run of each new goal. Python now does less per control period without
+touching the model (Pose and the minimum-jerk path on plain floats with the path's constants
+computed once, the held brick cached between grasp changes): the goal's checks 9.5% -> 7%, the
+tool pose 3.8% -> 1.5%, the dry run 4.8% -> 3.1%, a 5 ms move's RTF +3% (in turns, load 3-4). The
+step count is what costs: one step per control period instead of two is the 1.45 x above.
 """
 
 from __future__ import annotations
@@ -56,7 +85,7 @@ class TwinConfig:
 
     scene: Path | str | None = None  # a scene YAML file; None: the paper's default scene
     cache_dir: Path | str | None = None  # converted models; None: $INSTRUCTO_CACHE or ~/.cache/instructo
-    time_step: float = 0.005
+    time_step: float = 0.01  # one step per control period; see the table above
     control_period: float = 0.01  # differential IK, vacuum model, goal checks
     contact_model: str = "hydroelastic_with_fallback"
     contact_approximation: str = "similar"

@@ -10,7 +10,7 @@ B's weld is switched on: the constraint holds the current relative pose, so
 nothing snaps. Releasing switches the weld off; the brick falls under physics.
 
 Why this one: three options were measured in one script on the default scene
-with the twin's settings (5 ms steps, hydroelastic contact, SAP "similar"):
+with the twin's settings then (5 ms steps, hydroelastic contact, SAP "similar"):
 the tip 3 mm above the red brick's top face when the lock is applied, then
 lifted 10 cm and carried 10 cm sideways; real-time factor during a 5 s arm
 move with every brick resting (2 shared cores, so +-20%):
