@@ -247,7 +247,7 @@ def perception_result_to_msg(result: ActionResult[PerceivedObject], time: float)
         key_point=point(perceived.key_point),
         affordances=[point(a) for a in perceived.affordances],
         held=perceived.held,
-        residual=float(getattr(perceived, "residual", 0.0)),
+        residual=float(perceived.residual or 0.0),  # None (not from the camera) goes as 0
         **fields,
     )
 
