@@ -4,10 +4,10 @@
 picklable ``SceneJob`` and returns a plain ``dict`` (JSON-ready, plus the final camera frame as
 PNG bytes when the scene failed), so the same function serves a local pool and a cluster.
 
-The seam for what the twin and Session will offer: ``twin_options`` go to ``TwinConfig`` as they
-are (``perception='camera'`` once the twin has it) and ``skill_options`` to
-``do_skill_from_library`` (``travel='clear'`` once Session has it); bystander warnings a task
-result carries are kept in the outcome when present. The bystander check here does not rely
+Each scene's twin is the twin's default (camera perception, 10 ms steps) unless ``twin_options``
+(``TwinConfig`` fields, e.g. ``perception='simulator'``) say otherwise; ``skill_options`` go to
+``do_skill_from_library`` (e.g. ``travel='direct'``; the default is the checked, clear travel).
+Bystander warnings a task result carries are kept in the outcome when present. The bystander check here does not rely
 on them: it compares every other object's pose before and after the skill.
 """
 

@@ -2,7 +2,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from instructo.geometry import Pose
@@ -54,6 +54,7 @@ def test_paths_start_and_end_where_asked_and_stand_still_there(start, goal, dura
 
 
 @given(quaternions, quaternions, st.floats(0, 1))
+@example((0.85985474, 0.0, 0.51053875, 0.0), (0.85942487, 0.0, 0.51028352, 0.03161693), 0.8125)  # 1e-6 rad off once
 def test_slerp_stays_on_the_great_arc(q0, q1, s):
     q0 = np.asarray(q0) / np.linalg.norm(q0)
     q1 = np.asarray(q1) / np.linalg.norm(q1)

@@ -32,6 +32,11 @@ def min_jerk_scale(tau: float) -> tuple[float, float, float]:
     return s, ds, dds
 
 
+# Above this dot product the two orientations are within 3e-5 rad: a normalised lerp between them is
+# off the great arc by less than 1e-14 rad (at 0.9995, the old threshold, it was off by 1e-6 rad).
+_LERP_ABOVE = 1.0 - 1e-10
+
+
 def slerp(q0: np.ndarray, q1: np.ndarray, s: float) -> np.ndarray:
     """Spherical interpolation of unit quaternions (x, y, z, w) along the shorter arc."""
     q0 = np.asarray(q0, dtype=float)
@@ -39,7 +44,7 @@ def slerp(q0: np.ndarray, q1: np.ndarray, s: float) -> np.ndarray:
     dot = float(np.dot(q0, q1))
     if dot < 0.0:
         q1, dot = -q1, -dot
-    if dot > 0.9995:  # nearly equal: normalised lerp is exact to machine precision here
+    if dot > _LERP_ABOVE:  # nearly equal (sin(theta) would lose its precision): normalised lerp
         q = q0 + s * (q1 - q0)
         unit: np.ndarray = q / np.linalg.norm(q)
         return unit
@@ -95,7 +100,7 @@ class MinimumJerkPose:
         dot = float(np.dot(q0, q1))
         if dot < 0.0:
             q1, dot = -q1, -dot
-        theta = 0.0 if dot > 0.9995 else math.acos(dot)
+        theta = 0.0 if dot > _LERP_ABOVE else math.acos(dot)
         return tuple(q0.tolist()), tuple(q1.tolist()), theta
 
     @cached_property
