@@ -47,6 +47,8 @@ class Session:
     nothing here; a controller elsewhere serves the graph).
     ``translator``: what ``translate`` and ``say`` use (default: instructo.nl's offline one).
     ``frame_bound``: how many camera frames the data folder keeps (``storage.frames.FrameBound``).
+    ``world``: where a twin started here begins: ``"auto"`` (the recorded world after a crash, else
+    the scene file's), ``"resume"`` or ``"fresh"`` (see ``LocalBackend``).
     ``backend``: a ready backend instead (``instructo.connect`` passes the service's).
     """
 
