@@ -30,7 +30,7 @@ from typing import Any
 from urllib.parse import parse_qs, urlencode
 
 from instructo.errors import ValidationError
-from instructo.server.asgi import ASGIApp, Receive, Scope, Send
+from instructo.server.asgi import ASGIApp, Receive, Scope, Send, refuse
 from instructo.server.logs import RefusalLimiter, client_address, printable
 from instructo.server.security import style_policy
 
@@ -196,7 +196,7 @@ async def _respond(
     page: str | None = None,
     retry_after: int | None = None,
 ) -> None:
-    """A JSON (or HTML) error; for a WebSocket, an HTTP denial where the server supports it."""
+    """A JSON (or HTML) error (``asgi.refuse`` sends it)."""
     if page is not None:
         body, content_type = page.encode(), b"text/html; charset=utf-8"
     else:
@@ -209,16 +209,7 @@ async def _respond(
         headers.append((b"retry-after", str(retry_after).encode()))
     if page is not None:  # the token form: its one inline style, nothing else
         headers.append((b"content-security-policy", _LOGIN_POLICY.encode()))
-    if scope["type"] == "websocket":
-        await receive()  # websocket.connect
-        if "websocket.http.response" in scope.get("extensions", {}):
-            await send({"type": "websocket.http.response.start", "status": status, "headers": headers})
-            await send({"type": "websocket.http.response.body", "body": body})
-        else:
-            await send({"type": "websocket.close", "code": 1008, "reason": message[:120]})
-        return
-    await send({"type": "http.response.start", "status": status, "headers": headers})
-    await send({"type": "http.response.body", "body": body})
+    await refuse(scope, receive, send, status, headers, body, message)
 
 
 async def _too_many(scope: Scope, receive: Receive, send: Send, retry_after: int) -> None:

@@ -27,7 +27,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 
 from instructo.errors import ValidationError
-from instructo.server.asgi import ASGIApp, Message, Receive, Scope, Send
+from instructo.server.asgi import ASGIApp, Message, Receive, Scope, Send, refuse
 from instructo.server.logs import RefusalLimiter, client_address, printable
 
 log = logging.getLogger("instructo.server")
@@ -148,16 +148,7 @@ async def _misdirected(scope: Scope, receive: Receive, send: Send, host: str | N
         (b"content-security-policy", PAGE_POLICY.encode()),
         *HEADERS,
     ]
-    if scope["type"] == "websocket":
-        await receive()  # websocket.connect
-        if "websocket.http.response" in scope.get("extensions", {}):
-            await send({"type": "websocket.http.response.start", "status": MISDIRECTED, "headers": headers})
-            await send({"type": "websocket.http.response.body", "body": body})
-        else:
-            await send({"type": "websocket.close", "code": 1008, "reason": message[:120]})
-        return
-    await send({"type": "http.response.start", "status": MISDIRECTED, "headers": headers})
-    await send({"type": "http.response.body", "body": body})
+    await refuse(scope, receive, send, MISDIRECTED, headers, body, message)
 
 
 def _split(host: str) -> tuple[str | None, int | None]:
