@@ -30,6 +30,7 @@ from instructo.kg.connect import default_data_dir
 from instructo.kg.records import (
     AgentRecord,
     ObjectRecord,
+    ObservationRecord,
     SkillKind,
     SkillRecord,
     TaskRecord,
@@ -421,24 +422,24 @@ def start_world(store: GraphStore, robot: Robot, world: str) -> str | None:
     """Begin ``robot``'s world as ``world`` says (see ``LocalBackend``): the time (ISO) of the
     record it resumed, or None when it starts from its scene (a reset, recorded if the graph knew
     this robot before)."""
-    last = store.latest_observations().get(robot.agent.name)
+    latest = store.latest_observations()
+    last = latest.get(robot.agent.name)
     crashed = last is not None and last.source not in (CLOSED, RESET)
     if last is not None and (world == "resume" or (world == "auto" and crashed)):
-        return resume_recorded_world(store, robot)
+        return resume_recorded_world(latest, robot)
     if last is not None or world == "fresh":
         record_world(store, robot, RESET)
     return None
 
 
-def resume_recorded_world(store: GraphStore, twin: Any) -> str | None:
-    """Put ``twin``'s world where the graph's latest observations put it; when they were taken
-    (ISO time), or None if the graph has no record of this robot yet (the scene file's world)."""
+def resume_recorded_world(latest: Mapping[str, ObservationRecord], twin: Any) -> str | None:
+    """Put ``twin``'s world where the graph's ``latest`` observations put it; when they were taken
+    (ISO time), or None if they hold no record of this robot (the scene file's world)."""
     if not callable(getattr(twin, "resume", None)):
         raise ValidationError(
             f"{type(twin).__name__} cannot be put where a record says (world='resume'): only a twin can; "
             "a real robot's world is where it is"
         )
-    latest = store.latest_observations()
     robot = latest.get(twin.agent.name)
     if robot is None:
         return None

@@ -166,11 +166,11 @@ class TaskController:
         """Locate every object once, before any task moves the arm in front of one: each sighting
         goes to the world model (and the graph), so a brick the arm hides later is still known
         where the camera last saw it. Returns the objects it could not locate, with why."""
-        missed = {}
+        missed, reading = {}, self.robot.observe()  # nothing moves while it looks
         for spec in self.robot.objects():
             result = self.robot.perception.send_goal(PerceptionGoal(spec.name)).result(timeout)
             if result is not None and result.succeeded and isinstance(result.value, PerceivedObject):
-                self.world.sighted(result.value, self.robot.observe())
+                self.world.sighted(result.value, reading)
             else:
                 missed[spec.name] = result.reason if result is not None else f"no answer within {timeout} s"
         for name, why in missed.items():

@@ -30,7 +30,7 @@ from instructo.robot.interface import (
 )
 from instructo.skills import clearance, targets
 from instructo.skills.steps import CARTESIAN, GRIPPER, PERCEPTION, Step
-from instructo.skills.world import WorldModel
+from instructo.skills.world import WorldModel, perceived_at
 
 
 @dataclass(frozen=True)
@@ -177,11 +177,9 @@ class RobotView:
         sighting = self.world.sighting(name)
         if sighting is None or sighting.source != "camera" or self.world.held_since(name, sighting.timestamp):
             return None
-        located = self.world.located(name, model)
-        if located is None:
-            return None
         age = max(0.0, self.observation.wall_time - sighting.timestamp)
-        return located, f"hidden from the camera now; where the camera saw it {age:.1f} s ago, untouched since"
+        why = f"hidden from the camera now; where the camera saw it {age:.1f} s ago, untouched since"
+        return perceived_at(sighting, model), why
 
     def located(self, execution: Execution) -> dict[str, PerceivedObject]:
         """Each role this task has located, where the world model's latest sighting of its object

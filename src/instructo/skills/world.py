@@ -29,7 +29,17 @@ from instructo.kg.store import GraphStore
 from instructo.perception.model import key_point
 from instructo.robot.interface import Observation, PerceivedObject
 
-__all__ = ["CLOSED", "RESET", "ROBOT", "SIGHTING_SOURCES", "WorldModel", "observation_records", "sighting_record"]
+__all__ = [
+    "CLOSED",
+    "RESET",
+    "ROBOT",
+    "SIGHTING_SOURCES",
+    "WorldModel",
+    "observation_records",
+    "perceived_at",
+    "robot_record",
+    "sighting_record",
+]
 
 ROBOT = "robot"  # the source of the robot's own readings (joints, tip, suction; and the simulator's objects)
 RESET = "reset"  # the world as it starts afresh from its scene (``Session(world="fresh")``, ``instructo demo``)
@@ -39,21 +49,24 @@ CLOSED = "closed"  # the world as a session that closed cleanly left it (the nex
 SIGHTING_SOURCES = ("camera", "simulator", "grasp", "perception")
 
 
+def robot_record(agent: str, observation: Observation) -> ObservationRecord:
+    """The robot's own part of a reading (tip, joints, suction, what it holds), as a graph record."""
+    return ObservationRecord(
+        entity=agent,
+        timestamp=observation.wall_time,
+        robot_time=observation.time,
+        translation=observation.tip.translation,
+        orientation=observation.tip.orientation,
+        joint_positions=observation.joint_positions,
+        suction=observation.suction,
+        held_object=observation.held_object,
+        source=ROBOT,
+    )
+
+
 def observation_records(agent: str, observation: Observation) -> list[ObservationRecord]:
     """The robot's reading and each object's, as graph records (source "robot")."""
-    records = [
-        ObservationRecord(
-            entity=agent,
-            timestamp=observation.wall_time,
-            robot_time=observation.time,
-            translation=observation.tip.translation,
-            orientation=observation.tip.orientation,
-            joint_positions=observation.joint_positions,
-            suction=observation.suction,
-            held_object=observation.held_object,
-            source=ROBOT,
-        )
-    ]
+    records = [robot_record(agent, observation)]
     records += [
         ObservationRecord(
             entity=state.name,
@@ -83,6 +96,22 @@ def sighting_record(seen: PerceivedObject, reading: Observation) -> ObservationR
     )
 
 
+def perceived_at(sighting: ObservationRecord, model: ObjectRecord) -> PerceivedObject:
+    """The object where ``sighting`` puts it, with the affordances and key point of ``model``
+    (its Object node's attributes, in the object's frame) carried to that pose."""
+    X_WO = Pose(sighting.translation, sighting.orientation)
+    affordances: tuple[Vector3, ...] = tuple(X_WO.transform_point(p_O) for p_O in model.affordances)
+    return PerceivedObject(
+        name=sighting.entity,
+        pose=X_WO,
+        affordances=affordances,
+        key_point=key_point(affordances),
+        held=bool(sighting.held),
+        source=sighting.source or "perception",
+        residual=sighting.residual,
+    )
+
+
 class WorldModel:
     """The latest records of one robot's world (see the module docstring). Thread-safe."""
 
@@ -106,8 +135,9 @@ class WorldModel:
         self._add(observation_records(self.agent, observation), persist=True)
 
     def note(self, observation: Observation) -> None:
-        """The reading taken for a tick: into the cache only (the graph has the robot's stream)."""
-        self._add(observation_records(self.agent, observation), persist=False)
+        """The robot's record of the reading taken for a tick (what the conditions read): into the
+        cache only (the graph has the robot's stream, objects and all)."""
+        self._add([robot_record(self.agent, observation)], persist=False)
 
     def sighted(self, seen: PerceivedObject, reading: Observation) -> ObservationRecord:
         """What a Perception step saw: the object's latest sighting, queued for the graph in order
@@ -166,19 +196,7 @@ class WorldModel:
         """Object ``name`` where its latest sighting puts it, with the affordances and key point of
         ``model`` (its Object node's attributes, in the object's frame) carried to that pose."""
         record = self.sighting(name)
-        if record is None:
-            return None
-        X_WO = Pose(record.translation, record.orientation)
-        affordances: tuple[Vector3, ...] = tuple(X_WO.transform_point(p_O) for p_O in model.affordances)
-        return PerceivedObject(
-            name=name,
-            pose=X_WO,
-            affordances=affordances,
-            key_point=key_point(affordances),
-            held=bool(record.held),
-            source=record.source or "perception",
-            residual=record.residual,
-        )
+        return perceived_at(record, model) if record is not None else None
 
     def snapshot(self) -> Mapping[str, ObservationRecord]:
         """Every entity's newest record (a copy)."""
