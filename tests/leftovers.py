@@ -31,6 +31,14 @@ class Leftover:
         return f"pid {self.pid}: {self.command}"
 
 
+def runs(pid: int) -> bool:
+    """Whether process ``pid`` is alive: a zombie has exited (reaping it is its parent's business)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except (FileNotFoundError, ProcessLookupError, IndexError):
+        return False
+
+
 def mark_this_run() -> str:
     """A fresh mark for this run (replacing one inherited from an outer run), in os.environ."""
     run = f"{os.getpid()}-{uuid.uuid4().hex[:8]}"

@@ -16,6 +16,8 @@ from instructo.kg import EmbeddedServer, GraphStore, TaskStatus, open_store
 from instructo.kg.embedded import socket_path_for
 from instructo.kg.falkordb_backend import FalkorDBBackend
 
+from ..leftovers import runs
+
 WRITER = Path(__file__).with_name("writer_process.py")
 USER = Path(__file__).with_name("user_process.py")
 
@@ -190,35 +192,51 @@ class User:
                 stream.close()
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    return Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"  # a zombie has exited
+def _wait_until_exited(pid: int, timeout: float) -> float:
+    """Seconds until ``pid`` exited (a zombie has: reaping it is its new parent's business)."""
+    start = time.monotonic()
+    while runs(pid):
+        assert time.monotonic() - start < timeout, f"process {pid} still runs after {timeout} s"
+        time.sleep(0.01)
+    return time.monotonic() - start
 
 
-def test_after_a_sigkill_the_next_user_reuses_the_server_and_stops_it_when_done(tmp_path: Path):
+def test_a_server_whose_last_user_is_sigkilled_exits_within_5_s_and_the_next_user_starts_it_again(tmp_path: Path):
     first = User(tmp_path)
     second = None
     try:
         assert first.owned
         server_pid = EmbeddedServer(tmp_path).pid()
-        assert server_pid is not None
-        first.kill()  # no clean-up of any kind: the server must outlive it, for the next start
-        assert _alive(server_pid) and EmbeddedServer(tmp_path)._answers()
-        assert not EmbeddedServer(tmp_path).in_use()
+        assert server_pid is not None and runs(server_pid)
+        first.kill()  # no clean-up of any kind: the watchdog stops the server
+        print(f"the server exited {_wait_until_exited(server_pid, 5.0):.2f} s after its last user's SIGKILL")
+        assert not socket_path_for(tmp_path).exists()  # a clean shutdown: it removed its socket
         second = User(tmp_path)
-        assert not second.owned and EmbeddedServer(tmp_path).pid() == server_pid  # reused
-        assert EmbeddedServer(tmp_path).in_use()
-        second.stop()  # the last user stops it, though it did not start it
-        _wait_until_gone(server_pid)
-        assert not socket_path_for(tmp_path).exists()
+        assert second.owned and EmbeddedServer(tmp_path).pid() != server_pid
+        second.stop()
     finally:
         first.close()
         if second is not None:
             second.close()
         EmbeddedServer(tmp_path).start().stop()  # whatever happened, leave no server behind
+
+
+def test_a_sigkilled_starter_leaves_the_server_to_the_users_still_holding_it(tmp_path: Path):
+    starter = User(tmp_path)
+    other = User(tmp_path)
+    try:
+        assert starter.owned and not other.owned
+        server_pid = EmbeddedServer(tmp_path).pid()
+        assert server_pid is not None
+        starter.kill()
+        time.sleep(1.0)  # the watchdog has woken by now, if it were to
+        assert runs(server_pid) and EmbeddedServer(tmp_path).in_use()
+        other.kill()
+        _wait_until_exited(server_pid, 5.0)
+    finally:
+        starter.close()
+        other.close()
+        EmbeddedServer(tmp_path).start().stop()
 
 
 def test_a_server_in_use_outlives_the_process_that_started_it(tmp_path: Path):
@@ -232,7 +250,7 @@ def test_a_server_in_use_outlives_the_process_that_started_it(tmp_path: Path):
         store = GraphStore(FalkorDBBackend("still-there", unix_socket=str(socket_path_for(tmp_path))))
         assert store.count_tasks() == 0
         store.close()
-        assert _alive(server_pid)
+        assert runs(server_pid)
         other.stop()
         _wait_until_gone(server_pid)
     finally:

@@ -36,8 +36,11 @@ def test_translate_runs_nothing(session: Session):
     assert len(session.local.robot.perception.goals) == looked  # no goal since the controller's survey
 
 
-def test_say_shows_and_runs_the_calls(session: Session, capsys: pytest.CaptureFixture[str]):
-    results = session.say("pick up the red brick and put it on the blue one")
+@pytest.mark.parametrize(
+    "sentence", ["pick up the red brick and put it on the blue one", "put the red brick on the blue one"]
+)
+def test_say_shows_and_runs_the_calls(session: Session, capsys: pytest.CaptureFixture[str], sentence: str):
+    results = session.say(sentence)
     assert [r.status for r in results] == ["succeeded"] * 3, [r.reason for r in results]
     out = capsys.readouterr().out
     assert ">>> pickup_brick('red', offset=3)" in out and ">>> drop_brick(offset=3)" in out

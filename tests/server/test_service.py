@@ -15,6 +15,7 @@ import instructo
 from instructo.kg.embedded import EmbeddedServer, socket_path_for
 from instructo.server.auth import TOKEN_FILE
 
+from ..leftovers import runs
 from .conftest import need_twin, twin_env
 from .running import ProcessService, serve_command, stop_graph_server
 
@@ -80,9 +81,16 @@ def test_a_killed_service_keeps_every_acknowledged_task_and_fails_the_interrupte
             running = client.post("/api/commands/pickup_brick", json={"obj": "green"}).json()
             queued = [client.post("/api/commands/move_hand", json={"translation": [0, 0, d]}).json() for d in (1, 2)]
             wait_for(client, running["seq"], ("running",))
+        graph_server = EmbeddedServer(tmp_path)
+        server_pid = graph_server.pid()
+        assert server_pid is not None and graph_server._answers()  # the service's own
         service.kill()  # SIGKILL in the middle of the pick-up: no clean-up of any kind
+        deadline = time.monotonic() + 5  # its watchdog stops the graph server it leaves behind
+        while runs(server_pid) and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert not runs(server_pid), "the embedded graph server outlived the killed service by 5 s"
 
-        service.start()  # the same data folder: the same graph, the same token
+        service.start()  # the same data folder: the same graph (from its append-only file), the same token
         with service.client() as client:
             interrupted = client.get(f"/api/tasks/{running['seq']}").json()
             assert interrupted["status"] == "failed"
@@ -93,10 +101,9 @@ def test_a_killed_service_keeps_every_acknowledged_task_and_fails_the_interrupte
             assert history == [running["seq"], *(t["seq"] for t in queued)]
         with instructo.connect(service.url, service.token, cache_dir=tmp_path / "frames") as robot:
             assert robot.move_hand(translation=[0, 0, 1]).ok  # and it goes on serving
-        graph_server = EmbeddedServer(tmp_path)
         server_pid = graph_server.pid()
-        assert server_pid is not None and graph_server._answers()  # the one the killed service started
-        service.stop()  # a clean shutdown of the service that reused it: the last user stops it
+        assert server_pid is not None and graph_server._answers()  # the one the restarted service started
+        service.stop()  # a clean shutdown: the last user stops it
         assert not graph_server._answers() and not socket_path_for(tmp_path).exists()
         deadline = time.monotonic() + 10
         while Path(f"/proc/{server_pid}").exists() and time.monotonic() < deadline:

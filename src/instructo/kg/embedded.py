@@ -10,9 +10,17 @@ a shared ``flock`` on ``falkordb.users`` in the data folder, taken by ``start()`
 ``stop()``; the kernel lets go of it too when its process dies, even by SIGKILL. ``stop()``
 then tries for the lock exclusively: if it gets it, no other user is left, and it shuts the
 server down (``SHUTDOWN``: the append-only file is fsynced), whether or not this process started
-it. So a service killed with ``kill -9`` leaves the server running for the next start to reuse,
-and that one, or whichever user closes last, stops it. ``falkordb.lock`` serialises starting
-and stopping, so a process starting meanwhile either reuses the server or starts a new one.
+it. A user that dies without ``stop()`` (``kill -9``) cannot do that, so beside the server runs
+its watchdog (``kg/watchdog.py``), a small process that waits for the exclusive lock, that is
+for the last lease to go, and then shuts the server down the same way: nothing outlives its
+users by more than a moment. ``falkordb.lock`` serialises
+starting, stopping and the watchdog's decision, so a process starting meanwhile either reuses
+the server or starts a new one.
+
+    user A: start() ──lease (shared flock)──┐
+    user B: start() ──lease (shared flock)──┤ falkordb.users
+    watchdog: flock(EXCLUSIVE) blocks ──────┘ ... granted once no lease is left
+              └─ under falkordb.lock: still no lease? SIGTERM (a clean shutdown), exit
 
 Durability: with ``fsync="everysec"`` (default) every acknowledged write
 survives a crash or SIGKILL of the client and of the server (redis writes the
@@ -30,6 +38,7 @@ import os
 import signal
 import socket
 import subprocess
+import sys
 import tempfile
 import threading
 import time
@@ -45,6 +54,7 @@ from redis.retry import Retry
 from instructo.errors import GraphUnavailableError
 
 _MAX_UNIX_SOCKET_PATH = 100
+_WATCHDOG = Path(__file__).with_name("watchdog.py")
 FSYNC_POLICIES = ("always", "everysec")
 
 
@@ -77,7 +87,7 @@ class EmbeddedServer:
     def start(self, timeout: float = 20.0) -> EmbeddedServer:
         """Reuse the server already serving this data folder, or start one and wait until ready."""
         self.data_dir.mkdir(parents=True, exist_ok=True)
-        with _locked(self.data_dir / "falkordb.lock"):
+        with _locked(self._lock_path):
             if self._lease is None:
                 self._lease = open(self.users_path, "a")  # noqa: SIM115 (held until stop())
                 fcntl.flock(self._lease, fcntl.LOCK_SH)
@@ -90,10 +100,16 @@ class EmbeddedServer:
                 self._process = self._spawn()
                 self.owned = True
                 self._wait_until_ready(timeout)
+                self._spawn_watchdog()
             except BaseException:
                 self._release()
                 raise
         return self
+
+    @property
+    def _lock_path(self) -> Path:
+        """Serialises starting, stopping and the watchdog's decision."""
+        return self.data_dir / "falkordb.lock"
 
     @property
     def users_path(self) -> Path:
@@ -109,7 +125,7 @@ class EmbeddedServer:
         """
         if self._lease is None:
             return
-        with _locked(self.data_dir / "falkordb.lock"):
+        with _locked(self._lock_path):
             last = self._last_user()
             if last:
                 self._shut_down(timeout)
@@ -244,6 +260,25 @@ class EmbeddedServer:
         except OSError as exc:
             raise GraphUnavailableError(f"could not start the embedded graph server: {exc}") from exc
 
+    def _spawn_watchdog(self) -> None:
+        """Start the process that shuts the server down once its last user is gone (see the module's docstring)."""
+        try:
+            with open(self.data_dir / "falkordb-watchdog.log", "ab") as log:
+                assert self._process is not None
+                command = [sys.executable, "-S", str(_WATCHDOG), str(self.users_path), str(self._lock_path)]
+                watchdog = subprocess.Popen(
+                    [*command, str(self._process.pid)],
+                    stdin=subprocess.DEVNULL,
+                    stdout=subprocess.DEVNULL,
+                    stderr=log,
+                    start_new_session=True,  # outlives the user that started it: that is its job
+                    close_fds=True,  # it must not inherit this process's lease
+                )
+        except OSError as exc:
+            self._shut_down(10.0)
+            raise GraphUnavailableError(f"could not start the embedded graph server's watchdog: {exc}") from exc
+        threading.Thread(target=watchdog.wait, name="falkordb-watchdog-reaper", daemon=True).start()
+
     def _wait_until_ready(self, timeout: float) -> None:
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
@@ -278,3 +313,4 @@ def _tail(path: Path, lines: int = 15) -> str:
         return "\n".join(path.read_text(errors="replace").splitlines()[-lines:])
     except FileNotFoundError:
         return "(no log written)"
+

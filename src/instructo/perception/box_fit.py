@@ -256,5 +256,5 @@ def _starts(P: np.ndarray, half: np.ndarray) -> list[np.ndarray]:
 
 def _canonical(R_WB: np.ndarray, model: ObjectModel) -> np.ndarray:
     """The symmetric equivalent of R_WB nearest the identity (largest trace)."""
-    candidates = [R_WB @ S for S in model.symmetries()]
+    candidates: list[np.ndarray] = [R_WB @ S for S in model.symmetries()]
     return max(candidates, key=lambda R: float(np.trace(R)))

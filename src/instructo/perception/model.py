@@ -124,7 +124,8 @@ class ObjectModel:
 
     @property
     def half_size(self) -> np.ndarray:
-        return np.asarray(self.size, dtype=float) / 2.0
+        half: np.ndarray = np.asarray(self.size, dtype=float) / 2.0
+        return half
 
     @property
     def corners_O(self) -> np.ndarray:
