@@ -16,7 +16,7 @@ from pathlib import Path
 from packaging.markers import Marker
 
 LOCK = Path(__file__).resolve().parents[1] / "uv.lock"
-# what the Makefile's .installed-test syncs: the project with these extras and groups
+# what the Makefile's install-test syncs: the project with these extras and groups
 EXTRAS = ("test", "cluster", "ros2")
 GROUPS = ("model",)
 # what `make local-llm` adds on top: allowed, not required
