@@ -23,9 +23,9 @@ from typing import Any
 
 import yaml
 
+from instructo.api.commands import BUILT_IN_SKILLS
 from instructo.kg.records import ObjectRecord, SkillKind, SkillRecord
 from instructo.nl import EmbeddingTranslator, Translator, Vocabulary, canonical, load_encoder, make_translator
-from instructo.skills.library import BUILT_IN
 
 HERE = Path(__file__).parent
 BRICKS = {"red": 0.05, "green": 0.05, "blue": 0.05, "yellow": 0.10, "orange": 0.10, "purple": 0.10}
@@ -44,7 +44,7 @@ def scene() -> Vocabulary:
         )
         for name, roles in SAVED.items()
     )
-    return Vocabulary(objects=objects, skills=(*BUILT_IN, *custom))
+    return Vocabulary(objects=objects, skills=(*BUILT_IN_SKILLS, *custom))
 
 
 def run(translator: Translator, cases: list[dict[str, Any]], verbose: bool) -> dict[str, Any]:

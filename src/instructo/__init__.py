@@ -44,7 +44,7 @@ def _nl_translator() -> Translator:
 
 
 set_default_translator(_nl_translator)
-globals().update({name: getattr(_default, name) for name in _default.function_names()})
+globals().update(_default.bare_functions(_default.default_session))
 
 #: What ``from instructo import *`` gives: the commands, the session, the errors.
 __all__ = [

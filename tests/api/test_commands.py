@@ -8,7 +8,7 @@ from typing import Any
 import pytest
 
 from instructo.api.commands import COMMANDS, ObjectCatalog, command
-from instructo.api.spec import CommandSpec, Instruction, Number, Param, Shown, Unit, call_signature
+from instructo.api.spec import CommandSpec, CommandTable, Instruction, Number, Param, Shown, Unit, call_signature
 from instructo.errors import ValidationError
 from instructo.kg.records import ObjectRecord, SkillKind, SkillRecord
 
@@ -32,6 +32,7 @@ LIBRARY = {
 class World:
     catalog: ObjectCatalog
     library: Mapping[str, SkillRecord]
+    commands: CommandTable = COMMANDS
 
 
 WORLD = World(CATALOG, LIBRARY)
@@ -80,7 +81,7 @@ def test_objects_by_name_or_color_case_insensitive():
             "already has a skill named 'AlignBrick'",
         ),
         (lambda: make("save_last_n_tasks", "class", 3), "a skill name"),
-        (lambda: make("show_last_n_tasks", 3, everyone=1), "everyone must be True or False, got 1"),
+        (lambda: make("show_last_n_tasks", 3, mine=1), "mine must be True or False, got 1"),
         (lambda: make("save_last_n_tasks", "Mine", 3, "yes"), "everyone must be True or False, got 'yes'"),
     ],
 )
@@ -129,25 +130,27 @@ def test_zero_vectors_are_left_out_of_signatures_as_the_defaults_they_are():
     assert make("move_hand").signature == "move_hand()"
 
 
-def test_the_everyone_option_is_a_flag_shown_only_when_set():
+def test_the_mine_and_everyone_options_are_flags_shown_only_when_set():
     assert make("show_last_n_tasks", 5).signature == "show_last_n_tasks(5)"
-    shown = make("show_last_n_tasks", 5, everyone=True)
-    assert shown.signature == "show_last_n_tasks(5, everyone=True)" and shown.params == {"n": 5, "everyone": True}
+    shown = make("show_last_n_tasks", 5, mine=True)
+    assert shown.signature == "show_last_n_tasks(5, mine=True)" and shown.params == {"n": 5, "mine": True}
     assert make("save_last_n_tasks", "Mine", 2, everyone=False).signature == "save_last_n_tasks('Mine', 2)"
-    assert command("show_last_n_tasks").body_schema()["properties"]["everyone"]["type"] == "boolean"
+    assert command("show_last_n_tasks").body_schema()["properties"]["mine"]["type"] == "boolean"
 
 
 # --- a command is declared once ------------------------------------------------------------------
 
 
-def test_a_new_spec_appears_in_the_session_the_parser_the_service_and_the_nl_check(tmp_path):
-    """A throwaway command: one spec, and every surface knows it (its skill would make it run)."""
+def test_a_new_spec_appears_in_every_surface_with_its_type(tmp_path):
+    """A throwaway command in a table of its own: one spec, and every surface knows it."""
     import inspect
 
     from fastapi.testclient import TestClient
 
     from instructo import Session
+    from instructo.api.default import bare_functions
     from instructo.api.text import parse
+    from instructo.nl.llm import answer_schema, system_prompt
     from instructo.nl.translation import canonical, check_calls
     from instructo.nl.vocabulary import Vocabulary
     from instructo.server.app import create_app
@@ -159,38 +162,78 @@ def test_a_new_spec_appears_in_the_session_the_parser_the_service_and_the_nl_che
         "Wave the hand ``times`` times, ``height`` cm high.",
         (Param("height", Number(1, 20, Unit.CM), 5, Shown.KEYWORD, "cm"),),
     )
-    COMMANDS.register(spec)
-    try:
-        assert str(inspect.signature(Session.wave_hand)).startswith("(self, height: float = 5, *, wait: bool = True")
-        assert inspect.getdoc(Session.wave_hand) == spec.doc
-        assert [c.name for c in parse("wave_hand(height=7)")] == ["wave_hand"]
-        assert check_calls(["wave_hand(height=7)"], Vocabulary()) == ("wave_hand(height=7)",)
-        assert canonical(["wave_hand()"]) == canonical(["wave_hand(height=5)"])
+    table = COMMANDS.extended(spec)
+    assert "wave_hand" not in COMMANDS  # the default table is frozen: a table of its own has it
+    vocabulary = Vocabulary(commands=table)
+    with Session(
+        data_dir=tmp_path, robot=FakeRobot({"red": (0.5, 0.0, 0.025)}, ticks=1), echo=False, commands=table
+    ) as s:
+        assert str(inspect.signature(s.wave_hand)) == (
+            "(height: 'float' = 5, *, wait: 'bool' = True, strict: 'bool' = False) -> 'TaskResult'"
+        )
+        assert inspect.getdoc(s.wave_hand) == spec.doc and "wave_hand" in dir(s)
+        function = bare_functions(lambda: s, table)["wave_hand"]
+        assert inspect.signature(function).return_annotation == "TaskResult"
+        assert [c.name for c in parse("wave_hand(height=7)", table)] == ["wave_hand"]
+        with pytest.raises(ValidationError, match="unknown command 'wave_hand'"):
+            parse("wave_hand(height=7)")  # not in the default table
+        assert check_calls(["wave_hand(height=7)"], vocabulary) == ("wave_hand(height=7)",)
+        assert canonical(["wave_hand()"], table) == canonical(["wave_hand(height=5)"], table)
         with pytest.raises(ValidationError, match="height must be from 1 to 20 cm, got 50"):
-            check_calls(["wave_hand(height=50)"], Vocabulary())
-        with Session(data_dir=tmp_path, robot=FakeRobot({"red": (0.5, 0.0, 0.025)}, ticks=1), echo=False) as s:
-            s.local.store.add_skill(SkillRecord("wave_hand", SkillKind.COMPOSITE, "wave_hand(height=5)"))  # its skill
-            queued = s.wave_hand(height=7, wait=False)
-            assert queued.signature == "wave_hand(height=7)" and s.local.store.task(queued.element_id).params == {
-                "height": 0.07
-            }
-            document = (
-                TestClient(create_app(s, token="t" * 32), base_url="http://localhost")
-                .get("/openapi.json", headers={"Authorization": "Bearer " + "t" * 32})
-                .json()
-            )
-        body = document["paths"]["/api/commands/wave_hand"]["post"]["requestBody"]["content"]["application/json"]
-        assert body["schema"]["properties"]["height"] == {
-            "type": "number",
-            "minimum": 1,
-            "maximum": 20,
-            "description": "cm",
-            "default": 5,
-        }
-        assert body["schema"]["additionalProperties"] is False
-    finally:
-        COMMANDS.unregister("wave_hand")
-    assert not hasattr(Session, "wave_hand") and "wave_hand" not in COMMANDS
+            check_calls(["wave_hand(height=50)"], vocabulary)
+        assert "- wave_hand(height=5): Wave the hand ``times`` times, ``height`` cm high." in system_prompt(table)
+        options = answer_schema(vocabulary)["properties"]["calls"]["items"]["anyOf"]
+        assert any(o["properties"]["command"] == {"type": "string", "enum": ["wave_hand"]} for o in options)
+        s.local.store.add_skill(SkillRecord("wave_hand", SkillKind.COMPOSITE, "wave_hand()"))  # its skill
+        listed = {row["name"]: row for row in s.skills()}
+        assert listed["wave_hand"]["signature"] == "wave_hand(height=5)"  # the spec's, not the record's
+        assert listed["wave_hand"]["description"] == spec.summary
+        queued = s.wave_hand(height=7, wait=False)
+        assert queued.signature == "wave_hand(height=7)"
+        assert s.local.store.task(queued.element_id).params == {"height": 0.07}
+        client = TestClient(create_app(s, token="t" * 32), base_url="http://localhost")
+        headers = {"Authorization": "Bearer " + "t" * 32}
+        document = client.get("/openapi.json", headers=headers).json()
+        info = client.get("/api/info", headers=headers).json()
+    assert {"name": "wave_hand", "params": ["height"], "signature": "wave_hand(height=5)"}.items() <= next(
+        c for c in info["commands"] if c["name"] == "wave_hand"
+    ).items()
+    body = document["paths"]["/api/commands/wave_hand"]["post"]["requestBody"]["content"]["application/json"]
+    assert body["schema"]["properties"]["height"] == {
+        "type": "number",
+        "minimum": 1,
+        "maximum": 20,
+        "description": "cm",
+        "default": 5,
+    }
+    assert body["schema"]["additionalProperties"] is False
+
+
+def test_a_table_refuses_a_command_declared_twice_and_names_that_are_not_python():
+    with pytest.raises(ValidationError, match="a command named 'stop' is declared twice"):
+        COMMANDS.extended(CommandSpec("stop", "again"))
+    with pytest.raises(ValidationError, match="a command name is a public Python name, got '_hidden'"):
+        CommandSpec("_hidden", "no")
+    assert isinstance(COMMANDS, CommandTable) and not hasattr(COMMANDS, "register")
+
+
+def test_the_generated_session_methods_are_the_tables():
+    """api/methods.py is what the generator writes now (run python -m instructo.api.methodgen after a change)."""
+    from instructo.api import methodgen
+    from instructo.api.session import Session
+
+    assert methodgen.TARGET.read_text() == methodgen.formatted(methodgen.render()), (
+        "api/methods.py is stale: run python -m instructo.api.methodgen"
+    )
+    import inspect
+
+    assert str(inspect.signature(Session.pickup_brick)) == (
+        "(self, obj: 'str', offset: 'float' = 3, *, wait: 'bool' = True, strict: 'bool' = False) -> 'TaskResult'"
+    )
+    for name, spec in COMMANDS.items():
+        method = getattr(Session, name)
+        assert inspect.getdoc(method) == inspect.cleandoc(spec.doc)
+        assert [p for p in inspect.signature(method).parameters][1:] == [p.name for p in spec.python_parameters()]
 
 
 def test_the_openapi_bodies_are_exact():

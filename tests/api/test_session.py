@@ -154,7 +154,7 @@ def test_a_saved_skill_survives_a_restart(tmp_path: Path):
         first.save_last_n_tasks("Lift", 1)
     with Session(data_dir=tmp_path, robot=FakeRobot(OBJECTS, ticks=1)) as second:
         assert second.do_skill_from_library("Lift").ok
-        first_task = second.show_last_n_tasks(3, everyone=True)[0]  # the first session's
+        first_task = second.show_last_n_tasks(3)[0]  # the first session's: every session's tasks are shown
         assert first_task["signature"] == "move_hand(translation=[0, 0, 5])"
 
 
@@ -164,7 +164,7 @@ def test_a_graph_only_session_sees_the_same_history(tmp_path: Path):
         with Session(data_dir=tmp_path, robot=None) as graph_only:
             assert graph_only.agent == "panda"
             assert graph_only.move_hand(translation=[0, 0, -5]).ok  # run by the other session's controller
-            assert len(graph_only.show_last_n_tasks(2, everyone=True)) == 2
+            assert len(graph_only.show_last_n_tasks(2)) == 2
 
 
 def test_grasp_release_locate_and_forget_skill_the_same_here_and_remote(session: Session, world: LocalBackend):
@@ -200,12 +200,13 @@ def test_two_sessions_on_one_robot_keep_their_histories_apart(tmp_path: Path):
         alice.move_hand(translation=[0, 0, -5])
         store = alice.local.store
         assert [t.session for t in store.last_tasks(3)] == [alice.id, bob.id, alice.id]
-        mine = [r["signature"] for r in alice.show_last_n_tasks(5)]
+        mine = [r["signature"] for r in alice.show_last_n_tasks(5, mine=True)]
         assert mine == ["move_hand(translation=[0, 0, 5])", "move_hand(translation=[0, 0, -5])"]
-        assert [r["signature"] for r in bob.show_last_n_tasks(5)] == ["move_hand(translation=[0, 5, 0])"]
-        everyone = alice.show_last_n_tasks(5, everyone=True)
-        assert [r["session"] for r in everyone][:3] == [alice.id, bob.id, alice.id]
-        assert "session" in everyone.columns
+        assert [r["signature"] for r in bob.show_last_n_tasks(5, mine=True)] == ["move_hand(translation=[0, 5, 0])"]
+        everyone = alice.show_last_n_tasks(5)
+        assert [r["session_id"] for r in everyone][:3] == [alice.id, bob.id, alice.id]
+        assert [r["session"] for r in everyone][:3] == ["you", bob.id[:8], "you"]
+        assert "session" in everyone.columns and "session" not in alice.show_last_n_tasks(5, mine=True).columns
         saved = alice.save_last_n_tasks("UpDown", 2)  # alice's two moves, not bob's between them
         assert saved.ok and "from tasks #1, #3" in saved.reason
         with pytest.raises(ValidationError, match="this session's history holds only 1 robot tasks"):
@@ -228,7 +229,7 @@ def test_two_clients_of_one_service_keep_their_histories_apart(tmp_path: Path):
         bob.pickup_brick("red")
         alice.move_hand(translation=[0, 0, -2])  # bob holds red: not down into the table
         assert [t.session for t in served.local.store.last_tasks(3)] == [alice.id, bob.id, alice.id]
-        assert [r["seq"] for r in alice.show_last_n_tasks(5)] == [1, 3]
-        assert [r["seq"] for r in bob.show_last_n_tasks(5)] == [2]
-        assert [r["seq"] for r in bob.show_last_n_tasks(5, everyone=True)] == [1, 2, 3, 4, 5]  # shows too
+        assert [r["seq"] for r in alice.show_last_n_tasks(5, mine=True)] == [1, 3]
+        assert [r["seq"] for r in bob.show_last_n_tasks(5, mine=True)] == [2]
+        assert [r["seq"] for r in bob.show_last_n_tasks(5)] == [1, 2, 3, 4, 5]  # the shows too
         assert "from tasks #1, #3" in alice.save_last_n_tasks("UpDown", 2).reason

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 
+from instructo.api.commands import BUILT_IN_SKILLS
 from instructo.kg import AgentRecord, GraphStore, ObjectRecord
 from instructo.skills.library import ensure_library
 
@@ -12,5 +13,5 @@ from instructo.skills.library import ensure_library
 def graph(store: GraphStore) -> GraphStore:
     store.add_agent(AgentRecord("panda"))
     store.add_object(ObjectRecord("red", "red", (0.04, 0.04, 0.05)))
-    ensure_library(store)
+    ensure_library(store, BUILT_IN_SKILLS)
     return store

@@ -17,6 +17,7 @@ import pytest
 from instructo import Session
 from instructo.api import commands
 from instructo.api.catalog import ObjectCatalog
+from instructo.api.commands import BUILT_IN_SKILLS
 from instructo.controller.loop import TaskController
 from instructo.kg import GraphStore, SkillKind, SkillNode, SkillRecord, TaskRequest, TaskStatus
 from instructo.kg.records import AgentRecord, ObjectRecord
@@ -61,7 +62,7 @@ def graph(store: GraphStore, twin) -> GraphStore:
         AgentRecord(twin.agent.name, twin.agent.joint_names, tip.translation, tip.orientation),
         [ObjectRecord(o.name, o.color, o.size, o.centroid, o.affordances, o.mesh, o.mass) for o in twin.objects()],
     )
-    ensure_library(store)
+    ensure_library(store, BUILT_IN_SKILLS)
     return store
 
 

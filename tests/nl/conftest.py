@@ -7,10 +7,10 @@ from collections.abc import Iterator
 import pytest
 
 import instructo.nl as nl
+from instructo.api.commands import BUILT_IN_SKILLS
 from instructo.kg.records import ObjectRecord, SkillKind, SkillRecord
 from instructo.nl import EmbeddingTranslator, Vocabulary
 from instructo.nl.encoder import SentenceEncoder, load_encoder
-from instructo.skills.library import BUILT_IN
 
 #: The paper's bricks: short ones 5 cm tall, tall ones 10 cm (metres, as the graph stores them).
 BRICKS = {"red": 0.05, "green": 0.05, "blue": 0.05, "yellow": 0.10, "orange": 0.10, "purple": 0.10}
@@ -42,4 +42,4 @@ def custom_skill(name: str, *roles: str) -> SkillRecord:
 def scene(held: str | None = None, last: tuple[str, ...] = (), skills: tuple[SkillRecord, ...] = ()) -> Vocabulary:
     objects = tuple(ObjectRecord(n, n, (0.04, 0.04, h)) for n, h in BRICKS.items())
     saved = skills or (custom_skill("AlignBrick", "yellow", "red"),)
-    return Vocabulary(objects=objects, skills=(*BUILT_IN, *saved), last_objects=last, held=held)
+    return Vocabulary(objects=objects, skills=(*BUILT_IN_SKILLS, *saved), last_objects=last, held=held)

@@ -16,11 +16,20 @@ import pytest
 
 from instructo.nl import check_calls
 from instructo.nl.encoder import ModelUnavailableError
-from instructo.nl.llm import EndpointTranslator, answer_schema, calls_from_answer, describe
+from instructo.api.commands import COMMANDS
+from instructo.nl.llm import EndpointTranslator, answer_schema, calls_from_answer, describe, system_prompt
 from instructo.nl.local import gguf_path
 
 from .conftest import scene
 from .llama import llama_runs
+
+
+def test_the_prompt_lists_every_command_as_the_table_declares_it():
+    prompt = system_prompt()
+    listed = [line[2:].split(":")[0] for line in prompt.splitlines() if line.startswith("- ")]
+    assert listed == [spec.shown_signature() for spec in COMMANDS.values()]
+    for spec in COMMANDS.values():
+        assert f"- {spec.shown_signature()}: {spec.summary}" in prompt
 
 
 def test_the_schema_allows_only_the_commands_and_the_graphs_names():

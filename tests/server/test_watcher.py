@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import time
 
+from instructo.api.commands import BUILT_IN_SKILLS
 from instructo.kg import AgentRecord, GraphStore, TaskRequest, TaskStatus
 from instructo.server.watcher import GraphWatcher, changes_since
 from instructo.skills.library import ensure_library
@@ -12,7 +13,7 @@ from instructo.skills.library import ensure_library
 
 def make_graph(store: GraphStore) -> GraphStore:
     store.add_agent(AgentRecord("panda"))
-    ensure_library(store)
+    ensure_library(store, BUILT_IN_SKILLS)
     return store
 
 

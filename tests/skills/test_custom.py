@@ -2,13 +2,13 @@ from __future__ import annotations
 
 import pytest
 
+from instructo.api.commands import BUILT_IN_SKILLS
 from instructo.errors import ValidationError
 from instructo.kg.records import SkillKind, TaskRecord, TaskStatus
 from instructo.skills.custom import skill_from_tasks
-from instructo.skills.library import BUILT_IN
 from instructo.skills.steps import flatten
 
-LIBRARY = {s.name: s for s in BUILT_IN}
+LIBRARY = {s.name: s for s in BUILT_IN_SKILLS}
 
 
 def task(seq: int, skill: str, signature: str, params: dict, objects=(), status=TaskStatus.SUCCEEDED) -> TaskRecord:

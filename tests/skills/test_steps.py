@@ -2,13 +2,13 @@ from __future__ import annotations
 
 import pytest
 
+from instructo.api.commands import BUILT_IN_SKILLS
 from instructo.errors import ValidationError
 from instructo.kg.records import SkillNode
-from instructo.skills.library import COMPOSITE_SKILLS
 from instructo.skills.steps import Condition, Step, bind_tree, flatten, substitute, validate_step
 
-PICKUP = next(s for s in COMPOSITE_SKILLS if s.name == "pickup_brick")
-DROP = next(s for s in COMPOSITE_SKILLS if s.name == "drop_brick")
+PICKUP = next(s for s in BUILT_IN_SKILLS if s.name == "pickup_brick")
+DROP = next(s for s in BUILT_IN_SKILLS if s.name == "drop_brick")
 
 
 def test_pickup_flattens_to_base_steps_with_holding_checks():
@@ -60,7 +60,7 @@ def test_bind_tree_renames_roles_and_fills_parameters():
 
 
 def test_bind_tree_writes_the_velocity_each_move_ran_with():
-    drop = next(s for s in COMPOSITE_SKILLS if s.name == "drop_brick")
+    drop = next(s for s in BUILT_IN_SKILLS if s.name == "drop_brick")
     bound = bind_tree(drop.children, {**drop.params, "offset": 0.03, "orientation": [0.0, 0.0, 0.0]}, {})
     speeds = [s.data.get("speed") for s in flatten(bound) if s.base_skill == "Cartesian"]
     assert speeds == [0.06, 0.06]  # drop_brick's own 0.06 m/s, not the 0.10 default

@@ -15,7 +15,7 @@ from collections.abc import Mapping
 from typing import Any, Protocol
 
 from instructo.api.results import TaskResult
-from instructo.api.spec import CommandSpec
+from instructo.api.spec import CommandSpec, CommandTable
 from instructo.api.translation import Translation
 
 
@@ -34,6 +34,11 @@ class Backend(Protocol):
 
     @property
     def meshcat_url(self) -> str | None: ...
+
+    @property
+    def commands(self) -> CommandTable:
+        """The commands it takes."""
+        ...
 
     @property
     def session_id(self) -> str:

@@ -5,23 +5,26 @@ translations in cm, angles in degrees, all world-frame (x forward, y left, z up;
 -y), converted to SI by the parameter kinds of ``api.spec``. Nothing here touches the graph:
 a refused call has written nothing.
 
-Adding a command is one ``register(CommandSpec(...))`` plus its skill: the Session method,
-the bare function, the text parser, the natural-language check and the service's route and
-OpenAPI schema all follow from the table.
+Adding a command is one ``CommandSpec(...)`` in this table plus its skill (or its ``answer``),
+then ``python -m instructo.api.methods`` to write its typed Session method: the bare function,
+the text parser, the natural-language check, the language model's prompt, the service's route
+and OpenAPI schema, the library's record, ``skills()`` and the docs' tables all follow from the
+spec. ``COMMANDS.extended(spec)`` makes a table with one more, for a session of its own.
 """
 
 from __future__ import annotations
 
-import threading
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Mapping
 from typing import Any
 
+from instructo.api import answers
 from instructo.api.catalog import ObjectCatalog
 from instructo.api.spec import (
     MAX_HISTORY,
     Choice,
     CommandKind,
     CommandSpec,
+    CommandTable,
     Count,
     Flag,
     Instruction,
@@ -33,12 +36,14 @@ from instructo.api.spec import (
     RoleMapping,
     SavedSkillName,
     Shown,
+    Trait,
     Unit,
     Vector3,
     World,
 )
 from instructo.errors import ValidationError
-from instructo.kg.records import SkillRecord
+from instructo.kg.records import SkillKind, SkillRecord
+from instructo.skills.library import Described, built_in
 
 MAX_OFFSET_CM = 30.0
 MAX_TRANSLATION_CM = 100.0
@@ -175,6 +180,9 @@ PAPER_COMMANDS = (
             Param("everyone", EVERYONE, False, Shown.UNLESS_DEFAULT, "from every session's tasks, not only this one's"),
         ),
         kind=CommandKind.META,
+        traits=frozenset({Trait.DEFINES_SKILL, Trait.CHANGES_LIBRARY}),
+        answer=answers.save_last_n_tasks,
+        skill_kind=SkillKind.META,
     ),
     CommandSpec(
         "do_skill_from_library",
@@ -184,6 +192,8 @@ PAPER_COMMANDS = (
             Param("mapping", RoleMapping(), None, Shown.POSITIONAL, "objects to substitute, {old: new}"),
         ),
         build=_run_saved_skill,
+        traits=frozenset({Trait.RUNS_SKILL}),
+        skill_kind=None,  # its tasks are the saved skill's
     ),
     CommandSpec(
         "forget_skill",
@@ -191,90 +201,73 @@ PAPER_COMMANDS = (
         "used it keep their history.",
         (Param("name", RemovableSkillName(), shown=Shown.POSITIONAL, doc="a saved skill"),),
         kind=CommandKind.META,
+        traits=frozenset({Trait.CHANGES_LIBRARY}),
+        answer=answers.forget_skill,
+        skill_kind=SkillKind.META,
     ),
     CommandSpec(
         "show_last_n_tasks",
-        "Print this session's last ``n`` tasks (``everyone=True``: every session's) and return them as\n"
-        "dicts, oldest first; an undone task says by which undo.",
+        "Show the robot's last ``n`` tasks, every session's with a session column (``mine=True``: this\n"
+        "session's own), and return them as dicts, oldest first; an undone task says by which undo.",
         (
             Param("n", Count(), 10, Shown.POSITIONAL, "how many tasks"),
-            Param("everyone", EVERYONE, False, Shown.UNLESS_DEFAULT, "every session's tasks, not only this one's"),
+            Param("mine", Flag(), False, Shown.UNLESS_DEFAULT, "only this session's tasks, not every session's"),
         ),
         kind=CommandKind.META,
         returns="table",
+        traits=frozenset({Trait.PRINTS}),
+        answer=answers.show_last_n_tasks,
+        skill_kind=SkillKind.META,
     ),
 )
 CONTROL_COMMANDS = (
-    CommandSpec("stop", "Interrupt the running task (and cancel queued ones); the robot holds still.", strict=False),
-    CommandSpec("undo", "Restore the robot and scene to before the last task."),
+    CommandSpec(
+        "stop",
+        "Interrupt the running task (and cancel queued ones); the robot holds still.",
+        strict=False,
+        traits=frozenset({Trait.STOPS}),
+        skill_kind=SkillKind.CONTROL,
+    ),
+    CommandSpec("undo", "Restore the robot and scene to before the last task.", skill_kind=SkillKind.CONTROL),
 )
 LOOKING_COMMANDS = (
-    CommandSpec("skills", "The skill library with signatures.", kind=CommandKind.QUERY, returns="table"),
+    CommandSpec(
+        "skills",
+        "The skill library with signatures.",
+        kind=CommandKind.QUERY,
+        returns="table",
+        answer=answers.skills,
+        skill_kind=None,
+    ),
     CommandSpec(
         "state",
         "The robot and every object, as plain data in metres, world frame.",
         kind=CommandKind.QUERY,
         returns="state",
+        answer=answers.state,
+        skill_kind=None,
     ),
 )
-
-
-class CommandTable(Mapping[str, CommandSpec]):
-    """The commands by name, in declaration order; ``register`` adds one and tells the listeners."""
-
-    def __init__(self, specs: tuple[CommandSpec, ...]) -> None:
-        self._specs = {s.name: s for s in specs}
-        self._listeners: list[Callable[[CommandSpec | None, str], None]] = []
-        self._lock = threading.Lock()
-
-    def __getitem__(self, name: str) -> CommandSpec:
-        return self._specs[name]
-
-    def __iter__(self) -> Iterator[str]:
-        return iter(list(self._specs))
-
-    def __len__(self) -> int:
-        return len(self._specs)
-
-    def allowed(self) -> str:
-        """The commands as they are called, for messages: ``pickup_brick(obj, offset), ...``."""
-        return ", ".join(s.usage() for s in self._specs.values())
-
-    def register(self, spec: CommandSpec) -> CommandSpec:
-        """Add a command; the Session, the parser, the service and the NL check know it from now on."""
-        with self._lock:
-            if spec.name in self._specs:
-                raise ValidationError(f"a command named {spec.name!r} exists already; commands: {self.allowed()}")
-            if not spec.name.isidentifier() or spec.name.startswith("_"):
-                raise ValidationError(f"a command name is a public Python name, got {spec.name!r}")
-            self._specs[spec.name] = spec
-            listeners = list(self._listeners)
-        for listener in listeners:
-            listener(spec, spec.name)
-        return spec
-
-    def unregister(self, name: str) -> None:
-        with self._lock:
-            self._specs.pop(name)
-            listeners = list(self._listeners)
-        for listener in listeners:
-            listener(None, name)
-
-    def listen(self, listener: Callable[[CommandSpec | None, str], None]) -> None:
-        """Call ``listener(spec, name)`` for each command now and on every change (spec None: removed)."""
-        with self._lock:
-            self._listeners.append(listener)
-            specs = list(self._specs.values())
-        for spec in specs:
-            listener(spec, spec.name)
 
 
 COMMANDS = CommandTable(PAPER_COMMANDS + CONTROL_COMMANDS + LOOKING_COMMANDS)
 
 
 def command(name: Any) -> CommandSpec:
-    """The spec of command ``name``; refuses an unknown one, naming those allowed."""
-    spec = COMMANDS.get(name) if isinstance(name, str) else None
-    if spec is None:
-        raise ValidationError(f"unknown command {name!r}; allowed: {COMMANDS.allowed()}")
-    return spec
+    """The spec of command ``name`` in the default table; refuses an unknown one, naming those allowed."""
+    return COMMANDS.command(name)
+
+
+def library_skills(table: CommandTable) -> tuple[SkillRecord, ...]:
+    """The built-in skill library for ``table``: each command's record says what its spec says."""
+    return built_in(
+        [
+            Described(s.name, s.skill_kind, s.shown_signature(), s.summary)
+            for s in table.values()
+            if s.skill_kind is not None
+        ]
+    )
+
+
+#: The default table's built-in skills (what a new graph's library starts with).
+BUILT_IN_SKILLS = library_skills(COMMANDS)

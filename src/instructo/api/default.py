@@ -2,7 +2,8 @@
 
 Its data folder is ``$INSTRUCTO_DATA_DIR`` or ``./.instructo/``; its graph is
 ``$INSTRUCTO_GRAPH`` or the embedded one; its robot is the Drake twin. ``bare_functions``
-makes the module-level commands (here, and in ``instructo.remote`` for a service's session).
+makes the module-level commands (``instructo`` installs them on this session, ``instructo.remote``
+on a service's).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from typing import Any
 
 from instructo.api.commands import COMMANDS
 from instructo.api.session import Session
+from instructo.api.spec import CommandSpec, CommandTable
 
 #: Session methods that are bare functions too, besides the commands of the table.
 LANGUAGE = ("translate", "say")
@@ -66,13 +68,24 @@ def forwarder(name: str, get: Callable[[], Session]) -> Callable[..., Any]:
     return call
 
 
-def bare_functions(get: Callable[[], Session]) -> dict[str, Callable[..., Any]]:
-    """The module-level functions: every command of the table, then translate and say, on ``get()``."""
-    return {name: forwarder(name, get) for name in (*COMMANDS, *LANGUAGE)}
+def command_function(spec: CommandSpec, get: Callable[[], Session]) -> Callable[..., Any]:
+    """The bare function of command ``spec`` on the session ``get()`` returns: its signature and help are the spec's."""
+
+    def call(*args: Any, **kwargs: Any) -> Any:
+        return getattr(get(), spec.name)(*args, **kwargs)
+
+    call.__name__ = call.__qualname__ = spec.name
+    call.__doc__ = spec.doc
+    call.__signature__ = spec.python_signature()  # type: ignore[attr-defined]
+    return call
 
 
-def function_names() -> list[str]:
-    return [*COMMANDS, *LANGUAGE]
+def bare_functions(get: Callable[[], Session], commands: CommandTable = COMMANDS) -> dict[str, Callable[..., Any]]:
+    """The module-level functions: every command of ``commands``, then translate and say, on ``get()``
+    (``from instructo import *`` on the default session, ``from instructo.remote import *`` on a service's)."""
+    functions = {spec.name: command_function(spec, get) for spec in commands.values()}
+    return functions | {name: forwarder(name, get) for name in LANGUAGE}
 
 
-globals().update(bare_functions(default_session))
+def function_names(commands: CommandTable = COMMANDS) -> list[str]:
+    return [*commands, *LANGUAGE]

@@ -22,8 +22,9 @@ from urllib.parse import urlsplit
 
 import httpx
 
+from instructo.api.commands import COMMANDS
 from instructo.api.results import Table, TaskResult
-from instructo.api.spec import CommandSpec
+from instructo.api.spec import CommandSpec, CommandTable
 from instructo.api.translation import Translation
 from instructo.errors import (
     GraphError,
@@ -104,6 +105,11 @@ class HttpBackend:
         url = self._info.get("meshcat_url")
         return str(url) if url else None
 
+    @property
+    def commands(self) -> CommandTable:
+        """The default table: the service validates, and refuses a command it does not know."""
+        return COMMANDS
+
     def submit(
         self, spec: CommandSpec, arguments: Mapping[str, Any], request_id: str | None, session: str | None = None
     ) -> Any:
@@ -111,7 +117,7 @@ class HttpBackend:
         extra = {SESSION_HEADER: session} if session else None
         data = self._request("POST", f"/api/commands/{spec.name}", body=arguments, key=key, headers=extra).json()
         if spec.returns == "table":
-            return Table(data["rows"], data["columns"])
+            return Table(data["rows"], data["columns"], title=data.get("title", ""))
         if spec.returns == "state":
             return data
         return self._task_result(data)

@@ -115,14 +115,16 @@ def task_value(task: TaskRecord) -> Any:
 
 
 class Table(list[dict[str, Any]]):
-    """A list of plain dicts that shows itself as an aligned table."""
+    """A list of plain dicts that shows itself as an aligned table (under its ``title``, if any)."""
 
-    def __init__(self, rows: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> None:
+    def __init__(self, rows: Sequence[Mapping[str, Any]], columns: Sequence[str], *, title: str = "") -> None:
         super().__init__(dict(r) for r in rows)
         self.columns = list(columns)
+        self.title = title
 
     def __str__(self) -> str:
-        return format_rows(self, self.columns)
+        table = format_rows(self, self.columns)
+        return f"{self.title}:\n{table}" if self.title else table
 
     def __repr__(self) -> str:
         return str(self)

@@ -3,26 +3,30 @@
     Session(...)                      -> LocalBackend: the graph, controller and twin (or robot) here
     instructo.connect(url, token)     -> Session over HttpBackend: a service elsewhere
 
-The command methods (``pickup_brick``, ``move_hand``, ...) are made from the command table
-(``api.commands``): their signatures, help and validation are the table's. Every call is
-validated, written to the graph as a Tasked event, run by the controller and (by default)
+The command methods (``pickup_brick``, ``move_hand``, ...) come from the command table
+(``api.commands``): typed, generated into ``api/methods.py``; a session on a table with more
+commands (``commands=COMMANDS.extended(spec)``) has those too, made from their specs. Every call
+is validated, written to the graph as a Tasked event, run by the controller and (by default)
 waited for; ``wait=False`` queues and returns; ``strict=True`` raises on failure; Ctrl-C
 while waiting stops the robot.
 """
 
 from __future__ import annotations
 
+import builtins
 import logging
+import sys
 import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 from instructo.api.backend import Backend
-from instructo.api.commands import COMMANDS, command
+from instructo.api.commands import COMMANDS
 from instructo.api.local import LocalBackend
+from instructo.api.methods import CommandMethods
 from instructo.api.results import Table, TaskResult
-from instructo.api.spec import CommandSpec
+from instructo.api.spec import CommandSpec, CommandTable, Trait
 from instructo.api.text import parse as parse_instructions
 from instructo.api.translation import Calls, Translator
 from instructo.errors import RobotError, ServiceError, TaskFailedError, ValidationError
@@ -34,10 +38,9 @@ log = logging.getLogger("instructo")
 
 LONG_POLL_S = 25.0  # one wait on the backend; a longer wait is several
 STILL_QUEUED_HINT_S = 15.0
-RESULT_TYPES: dict[str, Any] = {"task": TaskResult, "table": Table, "state": dict[str, Any]}
 
 
-class Session:
+class Session(CommandMethods):
     """Instructions for one robot, through one knowledge graph.
 
     ``data_dir``: where the embedded graph, model caches and camera frames live (default
@@ -49,7 +52,9 @@ class Session:
     ``frame_bound``: how many camera frames the data folder keeps (``storage.frames.FrameBound``).
     ``world``: where a twin started here begins: ``"auto"`` (the recorded world after a crash, else
     the scene file's), ``"resume"`` or ``"fresh"`` (see ``LocalBackend``).
-    ``backend``: a ready backend instead (``instructo.connect`` passes the service's).
+    ``commands``: the command table (default: ``api.commands.COMMANDS``; ``COMMANDS.extended(spec)``
+    adds commands of one's own). ``backend``: a ready backend instead (``instructo.connect`` passes
+    the service's).
     """
 
     def __init__(
@@ -67,6 +72,7 @@ class Session:
         translator: Translator | None = None,
         frame_bound: FrameBound | None = None,
         world: str = "auto",
+        commands: CommandTable = COMMANDS,
         backend: Backend | None = None,
     ) -> None:
         self.echo = echo  # show_last_n_tasks prints its table (a service turns this off)
@@ -83,11 +89,30 @@ class Session:
             translator=translator,
             frame_bound=frame_bound,
             world=world,
+            commands=commands,
         )
 
-    # The commands of the table are installed here as methods (see ``_install``); mypy sees them through this.
+    @property
+    def commands(self) -> CommandTable:
+        """The commands this session takes (its methods, its parser's, its service's)."""
+        return self.backend.commands
+
     def __getattr__(self, name: str) -> Callable[..., Any]:
-        raise AttributeError(f"Session has no command or attribute {name!r}; commands: {COMMANDS.allowed()}")
+        """A command of this session's table beyond the default one's (their methods are generated)."""
+        if name.startswith("_") or "backend" not in self.__dict__:
+            raise AttributeError(name)
+        spec = self.commands.get(name)
+        if spec is None:
+            raise AttributeError(f"Session has no command or attribute {name!r}; commands: {self.commands.allowed()}")
+        return _method(self, spec)
+
+    def __dir__(self) -> list[str]:
+        return sorted({*super().__dir__(), *self.commands})
+
+    def _command(self, name: str, arguments: dict[str, Any], wait: bool, strict: bool) -> Any:
+        """Run command ``name`` of this session's table: what every command method calls."""
+        spec = self.commands.command(name)
+        return self._run(spec, spec.complete(spec.bind((), arguments)), wait=wait, strict=strict, request_id=None)
 
     # --- running commands ------------------------------------------------------------------------
 
@@ -106,7 +131,7 @@ class Session:
         ``wait`` and ``strict`` go to the commands that take them. With ``request_id`` a retry is
         safe: if a task with that id exists, its result is returned and nothing new is written.
         ``session_id``: the session the command is from, if not this one (a service's client)."""
-        spec, bound = _by_name(name, arguments)
+        spec, bound = _by_name(self.commands, name, arguments)
         return self._run(spec, bound, wait=wait, strict=strict, request_id=request_id, session_id=session_id)
 
     def check(self, name: str, arguments: Mapping[str, Any] | None = None) -> None:
@@ -115,13 +140,13 @@ class Session:
 
         save_last_n_tasks checks its name here; whether the history holds n tasks, when it runs.
         A local session's (the graph is here)."""
-        self.local.check(*_by_name(name, arguments))
+        self.local.check(*_by_name(self.commands, name, arguments))
 
     def execute(self, text: str, *, wait: bool = True, strict: bool = False) -> list[Any]:
         """Run instructions given as text (parsed, never executed as Python); one result per call.
 
         Everything is parsed and checked before the first call runs."""
-        calls = parse_instructions(text)
+        calls = parse_instructions(text, self.commands)
         return [self.submit(call.name, call.bound(), wait=wait, strict=strict) for call in calls]
 
     # --- natural language ------------------------------------------------------------------------
@@ -226,8 +251,8 @@ class Session:
     ) -> Any:
         self._check_open()
         result = self.backend.submit(spec, {k: _plain(v) for k, v in bound.items()}, request_id, session_id)
-        if isinstance(result, Table) and self.echo and spec.name == "show_last_n_tasks":
-            print(result)
+        if isinstance(result, Table) and self.echo and spec.has(Trait.PRINTS) and not _at_a_prompt():
+            print(result)  # at a prompt, the result's own echo shows it: once
         if isinstance(result, TaskResult) and wait and spec.waits:
             return self._wait(result, None, strict and spec.takes_strict)
         return result
@@ -255,7 +280,8 @@ class Session:
                         self.backend.location,
                     )
         except KeyboardInterrupt:
-            self._run(command("stop"), {}, wait=False, strict=False, request_id=None)
+            for stop in self.commands.with_trait(Trait.STOPS):
+                self._run(stop, {}, wait=False, strict=False, request_id=None)
             raise
         if result.status.terminal and not result.ok:
             if strict:
@@ -269,9 +295,11 @@ class Session:
         return result
 
 
-def _by_name(name: str, arguments: Mapping[str, Any] | None) -> tuple[CommandSpec, dict[str, Any]]:
+def _by_name(
+    table: CommandTable, name: str, arguments: Mapping[str, Any] | None
+) -> tuple[CommandSpec, dict[str, Any]]:
     """Command ``name``'s spec and its arguments by name, every one of them (what submit and check take)."""
-    spec = command(name)
+    spec = table.command(name)
     if arguments is not None and not isinstance(arguments, Mapping):
         raise ValidationError(f"the arguments of {name} must be a mapping by name, got {type(arguments).__name__}")
     return spec, spec.complete(spec.bind((), arguments or {}))
@@ -284,24 +312,23 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def _install(spec: CommandSpec | None, name: str) -> None:
-    """Make (or remove) the Session method of command ``name`` from its spec."""
-    if spec is None:
-        if name in Session.__dict__:
-            delattr(Session, name)
-        return
-    signature = spec.python_signature(RESULT_TYPES[spec.returns])
+def _at_a_prompt() -> bool:
+    """Whether this runs at an interactive prompt (Python's, IPython's), which shows each result itself."""
+    return hasattr(sys, "ps1") or bool(sys.flags.interactive) or bool(getattr(builtins, "__IPYTHON__", False))
 
-    def method(self: Session, *args: Any, **kwargs: Any) -> Any:
+
+def _method(session: Session, spec: CommandSpec) -> Callable[..., Any]:
+    """The method of a command beyond the generated ones, bound to ``session``, from its spec."""
+
+    def method(*args: Any, **kwargs: Any) -> Any:
         wait = kwargs.pop("wait", True) if spec.waits else True
         strict = kwargs.pop("strict", False) if spec.takes_strict else False
-        return self._run(spec, spec.complete(spec.bind(args, kwargs)), wait=wait, strict=strict, request_id=None)
+        bound = spec.complete(spec.bind(args, kwargs))
+        return session._run(spec, bound, wait=wait, strict=strict, request_id=None)
 
-    method.__name__ = method.__qualname__ = spec.name
+    method.__name__ = spec.name
     method.__qualname__ = f"Session.{spec.name}"
     method.__doc__ = spec.doc
-    method.__signature__ = signature  # type: ignore[attr-defined]
-    setattr(Session, spec.name, method)
+    method.__signature__ = spec.python_signature()  # type: ignore[attr-defined]
+    return method
 
-
-COMMANDS.listen(_install)

@@ -1,14 +1,19 @@
 """What a command is: a frozen spec (name, parameters, what it returns, how it is shown and built).
 
 Everything else about a command is derived from its spec, once: the Session method and its
-help, argument binding and validation (units converted to SI here, through ``instructo.units``),
-the text-instruction parser, the natural-language check, the service's routes and its OpenAPI
-schema. The table of specs is ``instructo.api.commands``.
+help (``api/methods.py``, generated), the bare functions, argument binding and validation (units
+converted to SI here, through ``instructo.units``), the text-instruction parser, the natural-language
+check and the language model's prompt and schema, the service's routes and OpenAPI schema, the
+built-in skills' library records, ``skills()``, the page and the docs' command tables. What is
+special about a command is a field of its spec (its ``traits``, its ``answer``), never its name.
+The tables of specs are ``CommandTable``s, frozen; the default one is ``instructo.api.commands``.
 
     CommandSpec                   Param(name, kind, default, shown, doc)
       name, doc, params  ───────►   kind: Number | Vector3 | Count | ObjectRef | NewSkillName
       kind: task | meta | query           | SavedSkillName | RemovableSkillName | RoleMapping | Choice | Flag
-      returns: task | table | state      each: convert(value) -> SI value, schema() -> JSON schema
+      returns: task | table | state      each: convert(value) -> SI value, schema() -> JSON schema,
+      traits: defines a skill, ...             hint (its Python type, as text)
+      answer(backend, asked): the body of a meta or query command
       build(world, values) -> Instruction (skill, signature as typed, SI params, object roles)
 """
 
@@ -17,9 +22,10 @@ from __future__ import annotations
 import enum
 import inspect
 import keyword
+import logging
 import math
 import re
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal, Protocol
 
@@ -27,6 +33,8 @@ from instructo import units
 from instructo.api.catalog import ObjectCatalog
 from instructo.errors import ValidationError
 from instructo.kg.records import SkillKind, SkillRecord
+
+log = logging.getLogger("instructo")
 
 REQUIRED: Any = inspect.Parameter.empty
 MAX_HISTORY = 10_000
@@ -40,13 +48,16 @@ COLOR_WORDS = frozenset({
 
 
 class World(Protocol):
-    """What validation reads: the objects an instruction may name and the skill library."""
+    """What validation reads: the objects an instruction may name, the skill library, the commands."""
 
     @property
     def catalog(self) -> ObjectCatalog: ...
 
     @property
     def library(self) -> Mapping[str, SkillRecord]: ...
+
+    @property
+    def commands(self) -> CommandTable: ...
 
 
 @dataclass(frozen=True)
@@ -84,7 +95,7 @@ class Number:
     low: float
     high: float
     unit: Unit = Unit.NONE
-    annotation: Any = float
+    hint: str = "float"
 
     def convert(self, value: Any, name: str, world: World) -> float:
         return self.unit.to_si(_number(value, name, self.low, self.high, self.unit.value))
@@ -99,14 +110,20 @@ class Vector3:
 
     limit: float
     unit: Unit
-    annotation: Any = Sequence[float]
+    hint: str = "Sequence[float]"
 
     def convert(self, value: Any, name: str, world: World) -> list[float]:
         if not isinstance(value, list | tuple) or len(value) != 3:
             raise ValidationError(f"{name} must be 3 numbers [x, y, z] in {self.unit.value}, got {value!r}")
-        return [
-            self.unit.to_si(_number(v, f"each {name} value", -self.limit, self.limit, self.unit.value)) for v in value
-        ]
+        numbers = [_number(v, f"each {name} value", -self.limit, self.limit, self.unit.value) for v in value]
+        if self.unit is Unit.CM and any(numbers) and all(abs(v) < 1 for v in numbers):
+            log.warning(
+                "%s=%s is in cm: under 1 cm on every axis; if you meant metres, that is %s",
+                name,
+                literal(list(value)),
+                literal([round(v * 100, 6) for v in numbers]),
+            )
+        return [self.unit.to_si(v) for v in numbers]
 
     def schema(self) -> dict[str, Any]:
         item = {"type": "number", "minimum": -self.limit, "maximum": self.limit}
@@ -118,7 +135,7 @@ class Count:
     """A whole number from 1 to ``high``."""
 
     high: int = MAX_HISTORY
-    annotation: Any = int
+    hint: str = "int"
 
     def convert(self, value: Any, name: str, world: World) -> int:
         if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= self.high:
@@ -134,7 +151,7 @@ class ObjectRef:
     """An object by name or color; the task acts on it in ``role``."""
 
     role: str
-    annotation: Any = str
+    hint: str = "str"
 
     def convert(self, value: Any, name: str, world: World) -> str:
         return world.catalog.resolve(value).name
@@ -147,7 +164,7 @@ class ObjectRef:
 class NewSkillName:
     """A name for a new skill: a letter then letters, digits or _, not taken in the library."""
 
-    annotation: Any = str
+    hint: str = "str"
 
     def convert(self, value: Any, name: str, world: World) -> str:
         if not isinstance(value, str) or not _SKILL_NAME.fullmatch(value) or keyword.iskeyword(value):
@@ -175,8 +192,6 @@ def confusable(name: str, world: World) -> str | None:
     """What ``name`` would be confused with (an object, a color or a command), in words; None if nothing.
 
     Compared case-insensitively: plain English does not tell 'Blue' from 'blue'."""
-    from instructo.api.commands import COMMANDS  # the table is made of specs: imported when first asked
-
     key = name.lower()
     for obj in world.catalog.objects.values():
         if obj.name.lower() == key:
@@ -186,7 +201,7 @@ def confusable(name: str, world: World) -> str | None:
         return f"a color (of {colors[key]})"
     if key in COLOR_WORDS:
         return "a color"
-    commands = {c.lower(): c for c in COMMANDS}
+    commands = {c.lower(): c for c in world.commands}
     if key in commands:
         return f"a command ({commands[key]})"
     return None
@@ -196,7 +211,7 @@ def confusable(name: str, world: World) -> str | None:
 class SavedSkillName:
     """The name of a saved (custom) skill."""
 
-    annotation: Any = str
+    hint: str = "str"
 
     def convert(self, value: Any, name: str, world: World) -> SkillRecord:
         library = world.library
@@ -234,7 +249,7 @@ class RemovableSkillName(SavedSkillName):
 class RoleMapping:
     """``{old: new}``: objects (by name or color) to put in a saved skill's roles."""
 
-    annotation: Any = Mapping[str, str] | None
+    hint: str = "Mapping[str, str] | None"
 
     def convert(self, value: Any, name: str, world: World) -> dict[Any, Any]:
         if value is None:
@@ -252,7 +267,7 @@ class Choice:
     """One of a few words."""
 
     values: tuple[str, ...]
-    annotation: Any = str
+    hint: str = "str"
 
     def convert(self, value: Any, name: str, world: World) -> str:
         if value not in self.values:
@@ -267,7 +282,7 @@ class Choice:
 class Flag:
     """True or False (nothing else: not 0, 1 or a word)."""
 
-    annotation: Any = bool
+    hint: str = "bool"
 
     def convert(self, value: Any, name: str, world: World) -> bool:
         if not isinstance(value, bool):
@@ -329,8 +344,34 @@ class CommandKind(enum.Enum):
     QUERY = "query"  # answered by the session; writes nothing
 
 
+class Trait(enum.Enum):
+    """What is special about a command, for the parts that must know (never its name)."""
+
+    DEFINES_SKILL = "defines_skill"  # its ``name`` argument names a new skill (save_last_n_tasks)
+    RUNS_SKILL = "runs_skill"  # its ``name`` argument names a saved skill it runs (do_skill_from_library)
+    CHANGES_LIBRARY = "changes_library"  # the skill library is different after it (save, forget)
+    PRINTS = "prints"  # a script shows its table as it answers (show_last_n_tasks)
+    STOPS = "stops"  # interrupts the robot: what Ctrl-C sends while a call waits (stop)
+
+
 Returns = Literal["task", "table", "state"]
 Builder = Callable[["CommandSpec", World, Mapping[str, Any], Mapping[str, Any]], Instruction]
+
+
+@dataclass(frozen=True)
+class Asked:
+    """A meta or query instruction being answered: what its ``answer`` gets besides the backend.
+
+    ``record``: whether to write it to the graph (False for a retry of one already recorded)."""
+
+    instruction: Instruction
+    request_id: str | None
+    caller: str
+    record: bool
+
+
+#: The body of a meta or query command: (the local backend, what was asked) -> its result.
+Answer = Callable[[Any, Asked], Any]
 
 
 @dataclass(frozen=True)
@@ -339,7 +380,9 @@ class CommandSpec:
 
     ``strict``: a task command takes ``strict=`` (a failure raises). ``build``: a custom way to
     make its Instruction from the converted values (and the raw ones, for the signature); the
-    default makes a task of skill ``name`` with the object parameters as roles."""
+    default makes a task of skill ``name`` with the object parameters as roles. ``answer``: the
+    body of a meta or query command (``api/answers.py``). ``skill_kind``: its record in the skill
+    library (None: not in the library, as queries are)."""
 
     name: str
     doc: str
@@ -348,6 +391,28 @@ class CommandSpec:
     returns: Returns = "task"
     strict: bool = True
     build: Builder | None = None
+    traits: frozenset[Trait] = frozenset()
+    answer: Answer | None = None
+    skill_kind: SkillKind | None = SkillKind.COMPOSITE
+
+    def __post_init__(self) -> None:
+        if not self.name.isidentifier() or self.name.startswith("_") or keyword.iskeyword(self.name):
+            raise ValidationError(f"a command name is a public Python name, got {self.name!r}")
+        if (self.answer is None) != (self.kind is CommandKind.TASK):
+            raise ValidationError(f"{self.name}: a meta or query command has an answer, a task command none")
+
+    def has(self, trait: Trait) -> bool:
+        return trait in self.traits
+
+    @property
+    def summary(self) -> str:
+        """The doc's first paragraph on one line: what lists of commands show."""
+        return " ".join(self.doc.split("\n\n")[0].split())
+
+    def shown_signature(self) -> str:
+        """How it is called, defaults shown: ``show_last_n_tasks(n=10, mine=False)``."""
+        shown = [p.name if p.required else f"{p.name}={literal(p.default)}" for p in self.params]
+        return f"{self.name}({', '.join(shown)})"
 
     @property
     def waits(self) -> bool:
@@ -431,17 +496,27 @@ class CommandSpec:
 
     # --- derived surfaces
 
-    def python_signature(self, result: Any = Any) -> inspect.Signature:
-        """The Session method's signature: the parameters, then ``wait=`` and ``strict=`` if it takes them."""
+    @property
+    def result_hint(self) -> str:
+        """What the Session method returns, as a Python type in text."""
+        return {"task": "TaskResult", "table": "Table", "state": "dict[str, Any]"}[self.returns]
+
+    def python_parameters(self) -> list[inspect.Parameter]:
+        """The Session method's parameters (no ``self``): the command's, then ``wait=`` and
+        ``strict=`` if it takes them; annotations are the kinds' hints, as text."""
         positional, keyword_only = inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY
-        parameters = [inspect.Parameter("self", positional)]
-        for p in self.params:
-            parameters.append(inspect.Parameter(p.name, positional, default=p.default, annotation=p.kind.annotation))
+        parameters = [
+            inspect.Parameter(p.name, positional, default=p.default, annotation=p.kind.hint) for p in self.params
+        ]
         if self.waits:
-            parameters.append(inspect.Parameter("wait", keyword_only, default=True, annotation=bool))
+            parameters.append(inspect.Parameter("wait", keyword_only, default=True, annotation="bool"))
         if self.takes_strict:
-            parameters.append(inspect.Parameter("strict", keyword_only, default=False, annotation=bool))
-        return inspect.Signature(parameters, return_annotation=result)
+            parameters.append(inspect.Parameter("strict", keyword_only, default=False, annotation="bool"))
+        return parameters
+
+    def python_signature(self) -> inspect.Signature:
+        """The bare function's signature (the method's without ``self``)."""
+        return inspect.Signature(self.python_parameters(), return_annotation=self.result_hint)
 
     def body_schema(self) -> dict[str, Any]:
         """The JSON schema of the command's request body, exact: ranges, required names, nothing else."""
@@ -458,6 +533,51 @@ class CommandSpec:
 
     def _names(self) -> str:
         return ", ".join(self.param_names) or "none"
+
+
+class CommandTable(Mapping[str, CommandSpec]):
+    """Commands by name, in declaration order; frozen (``extended`` makes a new table)."""
+
+    def __init__(self, specs: Sequence[CommandSpec]) -> None:
+        table: dict[str, CommandSpec] = {}
+        for spec in specs:
+            if spec.name in table:
+                raise ValidationError(f"a command named {spec.name!r} is declared twice")
+            table[spec.name] = spec
+        self._specs = table
+
+    def __getitem__(self, name: str) -> CommandSpec:
+        return self._specs[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._specs)
+
+    def __len__(self) -> int:
+        return len(self._specs)
+
+    def __repr__(self) -> str:
+        return f"CommandTable({', '.join(self._specs)})"
+
+    def __hash__(self) -> int:  # frozen: a default for frozen dataclasses' fields (equal tables share names)
+        return hash(tuple(self._specs))
+
+    def extended(self, *specs: CommandSpec) -> CommandTable:
+        """This table with ``specs`` added (a new table: a session of its own can run on it)."""
+        return CommandTable([*self._specs.values(), *specs])
+
+    def allowed(self) -> str:
+        """The commands as they are called, for messages: ``pickup_brick(obj, offset), ...``."""
+        return ", ".join(s.usage() for s in self._specs.values())
+
+    def command(self, name: Any) -> CommandSpec:
+        """The spec of command ``name``; refuses an unknown one, naming those allowed."""
+        spec = self._specs.get(name) if isinstance(name, str) else None
+        if spec is None:
+            raise ValidationError(f"unknown command {name!r}; allowed: {self.allowed()}")
+        return spec
+
+    def with_trait(self, trait: Trait) -> list[CommandSpec]:
+        return [s for s in self._specs.values() if trait in s.traits]
 
 
 # --- signatures as typed ---------------------------------------------------------------------------

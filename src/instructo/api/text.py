@@ -1,6 +1,6 @@
 """Instructions as text, parsed and never executed as Python.
 
-Only calls of the commands in the command table (``api.commands``) with literal arguments are accepted:
+Only calls of the commands in a command table (default ``api.commands.COMMANDS``) with literal arguments are accepted:
 ``pickup_brick('red', offset=3)``, several on separate lines or separated by
 ``;``. Anything else (imports, names, attribute access, arithmetic beyond a
 negative number, loops, ...) is refused with a message naming what is allowed.
@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from instructo.api.commands import COMMANDS
-from instructo.api.spec import call_signature
+from instructo.api.spec import CommandSpec, CommandTable, call_signature
 from instructo.errors import ValidationError
 
 MAX_TEXT = 2000
@@ -27,18 +27,20 @@ class Call:
     name: str
     args: tuple[Any, ...] = ()
     kwargs: dict[str, Any] = field(default_factory=dict)
+    spec: CommandSpec | None = field(default=None, compare=False, repr=False)  # None: the default table's
+
+    @property
+    def command(self) -> CommandSpec:
+        return self.spec if self.spec is not None else COMMANDS.command(self.name)
 
     def bound(self) -> dict[str, Any]:
         """The arguments by parameter name."""
-        return COMMANDS[self.name].bind(self.args, self.kwargs)
+        return self.command.bind(self.args, self.kwargs)
 
 
-def allowed() -> str:
-    return COMMANDS.allowed()
-
-
-def parse(text: str) -> list[Call]:
-    """The calls in ``text``; raises ValidationError saying what is allowed."""
+def parse(text: str, commands: CommandTable = COMMANDS) -> list[Call]:
+    """The calls in ``text`` of the commands in ``commands``; raises ValidationError saying what is allowed."""
+    allowed = commands.allowed
     if not isinstance(text, str):
         raise ValidationError(f"an instruction is text, got {type(text).__name__}")
     if len(text) > MAX_TEXT:
@@ -56,40 +58,42 @@ def parse(text: str) -> list[Call]:
             "not a valid instruction (too deeply nested, or not plain text); "
             "write calls like pickup_brick('red', offset=3)"
         ) from None
-    calls = [_call(statement) for statement in tree.body]
+    calls = [_call(statement, commands) for statement in tree.body]
     if not calls:
         raise ValidationError(f"no instruction found; allowed: {allowed()}")
     return calls
 
 
-def _call(statement: ast.stmt) -> Call:
+def _call(statement: ast.stmt, commands: CommandTable) -> Call:
     if not isinstance(statement, ast.Expr) or not isinstance(statement.value, ast.Call):
-        raise _refuse(f"{type(statement).__name__.lower()} statements are not instructions")
+        raise _refuse(f"{type(statement).__name__.lower()} statements are not instructions", commands)
     node = statement.value
     if not isinstance(node.func, ast.Name):
-        raise _refuse("only plain command names may be called (no attribute access)")
-    if node.func.id not in COMMANDS:
-        raise _refuse(f"unknown command {node.func.id!r}")
-    args = tuple(_literal(a) for a in node.args)
+        raise _refuse("only plain command names may be called (no attribute access)", commands)
+    if node.func.id not in commands:
+        raise _refuse(f"unknown command {node.func.id!r}", commands)
+    args = tuple(_literal(a, commands) for a in node.args)
     kwargs: dict[str, Any] = {}
     for keyword in node.keywords:
         if keyword.arg is None:
-            raise _refuse("**kwargs are not allowed")
-        kwargs[keyword.arg] = _literal(keyword.value)
-    call = Call(node.func.id, args, kwargs)
+            raise _refuse("**kwargs are not allowed", commands)
+        kwargs[keyword.arg] = _literal(keyword.value, commands)
+    call = Call(node.func.id, args, kwargs, commands[node.func.id])
     call.bound()  # wrong argument names fail here, before anything runs
     return call
 
 
-def _literal(node: ast.expr) -> Any:
+def _literal(node: ast.expr, commands: CommandTable) -> Any:
     if isinstance(node, ast.Starred):
-        raise _refuse("*args are not allowed")
+        raise _refuse("*args are not allowed", commands)
     try:
         value = ast.literal_eval(node)
     except (ValueError, TypeError, SyntaxError, MemoryError, RecursionError):
-        raise _refuse(f"arguments must be literals (numbers, strings, lists, dicts), not {_source(node)}") from None
+        raise _refuse(
+            f"arguments must be literals (numbers, strings, lists, dicts), not {_source(node)}", commands
+        ) from None
     if isinstance(value, set | bytes | complex) or _has(value, (set, bytes, complex)):
-        raise _refuse("arguments must be numbers, strings, lists or dicts")
+        raise _refuse("arguments must be numbers, strings, lists or dicts", commands)
     return value
 
 
@@ -111,8 +115,8 @@ def _has(value: Any, kinds: tuple[type, ...]) -> bool:
     return False
 
 
-def _refuse(why: str) -> ValidationError:
-    return ValidationError(f"{why}; allowed: {allowed()} with literal arguments")
+def _refuse(why: str, commands: CommandTable) -> ValidationError:
+    return ValidationError(f"{why}; allowed: {commands.allowed()} with literal arguments")
 
 
 def format_calls(calls: Sequence[Call]) -> list[str]:

@@ -15,6 +15,8 @@ from typing import Any
 
 from instructo.api.results import TaskResult
 from instructo.api.session import Session
+from instructo.api.spec import Trait
+from instructo.api.text import parse
 from instructo.errors import RobotError
 from instructo.geometry import Pose
 
@@ -99,12 +101,13 @@ def run_align_brick(session: Session, progress: Callable[[str], None] = print) -
     skill_note = ""
     existing = session.local.store.skill(SKILL)
     if SKILL in session.local.library or existing is not None:
-        learned_from = list(existing.learned_from) if existing is not None else []
+        taught = session.local.store.tasks_by_id(existing.learned_from) if existing is not None else []
+        learned_from = ", ".join(f"#{t.seq}" for t in sorted(taught, key=lambda t: t.seq)) or "earlier tasks"
         skill_note = (
             f"{SKILL} was already in the library (learned from tasks {learned_from}); "
             "this run teaches the first brick again and reuses the saved skill for the others."
         )
-        script = [item for item in script if not item[0].startswith("save_last_n_tasks")]
+        script = [item for item in script if not _defines_a_skill(item[0])]
         progress(skill_note)
     for index, (instruction, call) in enumerate(script, start=1):
         progress(f"[{index}/{len(script)}] {instruction} ...")
@@ -138,3 +141,8 @@ def tilt_of(pose: Pose) -> float:
     """Angle between the brick's own z axis (its height) and the world's vertical, rad."""
     z_axis = pose.to_rigid_transform().rotation().matrix()[:, 2]
     return math.acos(min(1.0, abs(float(z_axis[2]))))
+
+
+def _defines_a_skill(instruction: str) -> bool:
+    """Whether the script's ``instruction`` saves a skill (the step a rerun leaves out)."""
+    return any(call.command.has(Trait.DEFINES_SKILL) for call in parse(instruction))

@@ -14,6 +14,7 @@ import re
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from instructo.api.spec import Trait
 from instructo.api.text import parse
 from instructo.nl.compose import DEFAULT_OFFSET_CM, DEFAULT_SHOW
 from instructo.nl.slots import numbers_in, split_words
@@ -30,12 +31,12 @@ def ungrounded(text: str, calls: Sequence[str], vocabulary: Vocabulary) -> str |
     allowed = _numbers(text, vocabulary) | (
         {1.0} if words & {"last", "previous", "latest"} else set()
     )  # "the last task"
-    for call in (c for entry in calls for c in parse(entry)):
+    for call in (c for entry in calls for c in parse(entry, vocabulary.commands)):
         arguments = call.bound()
         objects = [arguments["obj"]] if "obj" in arguments else []
-        if call.name == "do_skill_from_library":
+        if call.command.has(Trait.RUNS_SKILL):
             objects += [str(v) for v in (arguments.get("mapping") or {}).values()]
-        if call.name in ("do_skill_from_library", "save_last_n_tasks"):
+        if call.command.has(Trait.RUNS_SKILL) or call.command.has(Trait.DEFINES_SKILL):
             name = str(arguments["name"])
             if re.sub(r"[^a-z0-9]", "", name.lower()) not in squashed:
                 return f"{call.name} names {name!r}, which the sentence does not"

@@ -18,7 +18,7 @@ import os
 from typing import Any
 
 from instructo.api.commands import COMMANDS, MAX_ANGLE_DEG, MAX_TRANSLATION_CM
-from instructo.api.spec import ObjectRef, Param, RoleMapping, SavedSkillName
+from instructo.api.spec import CommandTable, ObjectRef, Param, RoleMapping, SavedSkillName
 from instructo.errors import ValidationError
 from instructo.nl.encoder import ModelUnavailableError
 from instructo.nl.grounding import ungrounded
@@ -29,21 +29,19 @@ from instructo.nl.vocabulary import Vocabulary
 MAX_CALLS = 8
 FORMATS = ("json_schema", "json_object")
 
-SYSTEM = """You turn a robot programmer's sentence into instruction calls for a Panda arm with a \
+INTRODUCTION = """You turn a robot programmer's sentence into instruction calls for a Panda arm with a \
 vacuum gripper over a table of bricks. Units: cm and degrees. World frame: x forward (away from the \
-robot), y left, z up; "right" is -y, "back"/"towards the robot" is -x, "down" is -z.
-Commands:
-- pickup_brick(obj, offset): pick up a brick, approaching offset cm (default 3) above its top.
-- drop_brick(orientation, offset): rotate the held brick by orientation [roll, pitch, yaw] degrees, lower it \
-offset cm (default 3), release it.
-- move_hand(orientation, translation): move the tip by translation [x, y, z] cm and rotate it.
-- move_by_object(obj, translation): put the tip at the brick's top plus translation [x, y, z] cm.
-  To stack the held brick (height h cm) on another: move_by_object(other, [0, 0, h + 3]) then drop_brick.
-- do_skill_from_library(name, mapping): run a saved skill; mapping {role: new object}.
-- save_last_n_tasks(name, n); show_last_n_tasks(n); stop(); undo(); skills(); state().
-Answer only with the calls the sentence asks for, in order. If it is unclear, names something \
+robot), y left, z up; "right" is -y, "back"/"towards the robot" is -x, "down" is -z."""
+STACKING = "To stack the held brick (height h cm) on another: move_by_object(other, [0, 0, h + 3]) then drop_brick."
+CLOSING = """Answer only with the calls the sentence asks for, in order. If it is unclear, names something \
 unknown, is not an instruction for the robot, or asks for anything else, answer no calls and say why \
 in "reason"."""
+
+
+def system_prompt(commands: CommandTable = COMMANDS) -> str:
+    """The prompt's fixed part: the frame and units, then every command of the table as its spec says."""
+    lines = [f"- {spec.shown_signature()}: {spec.summary}" for spec in commands.values()]
+    return "\n".join([INTRODUCTION, "Commands:", *lines, STACKING, CLOSING])
 
 
 class EndpointTranslator(Translator):
@@ -103,7 +101,7 @@ class EndpointTranslator(Translator):
             return self.abstain(text, f"the language model did not answer: {type(exc).__name__}: {exc}")
         try:
             answer = json.loads(reply)
-            calls = calls_from_answer(answer)
+            calls = calls_from_answer(answer, vocabulary.commands)
         except (ValueError, TypeError, KeyError) as exc:
             return self.abstain(text, f"the language model's answer was not usable ({exc}): {reply[:200]!r}")
         reason = str(answer.get("reason", "")) if isinstance(answer, dict) else ""
@@ -130,7 +128,7 @@ class EndpointTranslator(Translator):
         response = self.client.chat.completions.create(
             model=self.model,
             messages=[
-                {"role": "system", "content": SYSTEM + "\n" + describe(vocabulary)},
+                {"role": "system", "content": system_prompt(vocabulary.commands) + "\n" + describe(vocabulary)},
                 {"role": "user", "content": text},
             ],
             response_format=response_format,
@@ -174,7 +172,7 @@ def answer_schema(vocabulary: Vocabulary) -> dict[str, Any]:
             "required": ["command", *spec.param_names],
             "additionalProperties": False,
         }
-        for spec in COMMANDS.values()
+        for spec in vocabulary.commands.values()
         if skills or not any(isinstance(p.kind, SavedSkillName) for p in spec.params)
     ]
     return {
@@ -189,7 +187,7 @@ def answer_schema(vocabulary: Vocabulary) -> dict[str, Any]:
     }
 
 
-def calls_from_answer(answer: Any) -> list[str]:
+def calls_from_answer(answer: Any, commands: CommandTable = COMMANDS) -> list[str]:
     """The call strings an answer (parsed JSON) stands for; raises ValueError/TypeError/KeyError if malformed."""
     if not isinstance(answer, dict) or not isinstance(answer.get("calls"), list):
         raise ValueError('the answer must be an object with a list "calls"')
@@ -200,7 +198,7 @@ def calls_from_answer(answer: Any) -> list[str]:
         if not isinstance(item, dict):
             raise TypeError("each call must be an object")
         name = item["command"]
-        spec = COMMANDS.get(name) if isinstance(name, str) else None
+        spec = commands.get(name) if isinstance(name, str) else None
         if spec is None:
             raise ValueError(f"unknown command {name!r}")
         arguments = {k: v for k, v in item.items() if k != "command"}

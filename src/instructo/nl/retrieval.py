@@ -218,9 +218,7 @@ class EmbeddingTranslator(Translator):
         ranked = list(scores.items())
         top_intent, top = ranked[0]
         if top < MIN_SCORE:
-            return self.abstain(
-                clause, f"I am not sure what you mean (closest: {top_intent}, {top:.2f})", why="unclear"
-            )
+            return self.abstain(clause, what_can_be_said(vocabulary), why="unclear")
         options: list[_Choice] = []
         first_reason = ""
         verb = _lead_verb(slots.words, self.verbs)
@@ -240,7 +238,7 @@ class EmbeddingTranslator(Translator):
             options.append(_Choice(intent, score, tuple(calls)))
         if not options:
             why = "chat" if top_intent == "chat" else "missing"
-            return self.abstain(clause, first_reason or "I am not sure what you mean", why=why)
+            return self.abstain(clause, first_reason or what_can_be_said(vocabulary), why=why)
         best = options[0]
         rivals = [o for o in options[1:] if o.score >= best.score - TIE and o.calls != best.calls]
         if rivals:
@@ -382,3 +380,20 @@ def _slot_words() -> set[str]:
     words |= set(slot_words.ROTATION_VERBS) | set(slot_words.NOUNS) | set(slot_words.VERB_DIRECTIONS)
     words |= {w for phrase in slot_words.DIRECTIONS for w in phrase}
     return words
+
+
+def what_can_be_said(vocabulary: Vocabulary) -> str:
+    """Why nothing was understood, with sentences that would be, about the objects there are."""
+    colors = [o.color for o in vocabulary.objects][:2] or ["red", "blue"]
+    first, second = colors[0], colors[-1]
+    examples = [
+        f"pick up the {first} brick",
+        f"put it on the {second} brick",
+        "move the hand 5 cm up",
+        "save the last 3 tasks as MySkill",
+        "show the last 5 tasks",
+    ]
+    saved = [s.name for s in vocabulary.custom_skills][:1]
+    if saved:
+        examples.append(f"do {saved[0]} with the {second} brick")
+    return "that is not an instruction I know; say, for example: " + "; ".join(f"'{e}'" for e in examples)

@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from instructo.api.commands import COMMANDS
+from instructo.api.spec import CommandTable, Trait
 from instructo.api.text import Call, format_calls, parse
 from instructo.api.translation import WHY, Calls, Translation
 from instructo.errors import ValidationError
@@ -52,7 +53,7 @@ def check_calls(calls: Sequence[str], vocabulary: Vocabulary) -> tuple[str, ...]
         raise ValidationError("no calls to check")
     parsed: list[Call] = []
     for text in calls:
-        found = parse(text)
+        found = parse(text, vocabulary.commands)
         if len(found) != 1:
             raise ValidationError(f"one call per entry, got {len(found)} in {text!r}")
         parsed.extend(found)
@@ -68,10 +69,10 @@ def _checked(parsed: Sequence[Call], vocabulary: Vocabulary) -> tuple[str, ...]:
 
 def _validate(call: Call, vocabulary: Vocabulary, saved: set[str]) -> None:
     """The command table's own validation (as typed instructions get), writing nothing."""
-    spec = COMMANDS[call.name]
+    spec = call.command
     arguments = spec.complete(call.bound())  # no unknown or missing arguments
     spec.instruction(vocabulary, arguments)
-    if call.name == "save_last_n_tasks":  # two saves under one name in one sentence
+    if spec.has(Trait.DEFINES_SKILL):  # two saves under one name in one sentence
         if arguments["name"] in saved:
             raise ValidationError(f"{arguments['name']!r} is saved twice")
         saved.add(arguments["name"])
@@ -81,7 +82,7 @@ def _checked_candidates(candidates: Sequence[str], vocabulary: Vocabulary) -> li
     kept: list[str] = []
     for candidate in candidates:
         try:
-            checked = "; ".join(_checked(parse(candidate), vocabulary))
+            checked = "; ".join(_checked(parse(candidate, vocabulary.commands), vocabulary))
         except ValidationError:
             continue
         if checked not in kept:
@@ -89,12 +90,14 @@ def _checked_candidates(candidates: Sequence[str], vocabulary: Vocabulary) -> li
     return kept
 
 
-def canonical(calls: Sequence[str]) -> tuple[tuple[str, tuple[tuple[str, Any], ...]], ...]:
+def canonical(
+    calls: Sequence[str], commands: CommandTable = COMMANDS
+) -> tuple[tuple[str, tuple[tuple[str, Any], ...]], ...]:
     """Calls as comparable data, defaults filled in: ``drop_brick()`` equals ``drop_brick(offset=3)``."""
     out = []
     for text in calls:
-        for call in parse(text):
-            spec = COMMANDS[call.name]
+        for call in parse(text, commands):
+            spec = call.command
             arguments = {p.name: p.default for p in spec.params if not p.required} | call.bound()
             out.append((call.name, tuple(sorted((k, _plain(v)) for k, v in arguments.items()))))
     return tuple(out)

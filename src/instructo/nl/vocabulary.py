@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from instructo.api.catalog import ObjectCatalog
+from instructo.api.commands import COMMANDS
+from instructo.api.spec import CommandTable
 from instructo.kg.records import ObjectRecord, SkillKind, SkillRecord
 
 RECENT_TASKS = 5
@@ -29,6 +31,7 @@ class Vocabulary:
     skills: tuple[SkillRecord, ...] = ()
     last_objects: tuple[str, ...] = ()
     held: str | None = None
+    commands: CommandTable = COMMANDS
     _catalog: ObjectCatalog | None = field(default=None, compare=False, repr=False)
 
     @property
@@ -68,6 +71,7 @@ def vocabulary_of(session: Any) -> Vocabulary:
         skills=skills,
         last_objects=tuple(name for _, name in last),
         held=_held(session),
+        commands=session.commands,
     )
 
 

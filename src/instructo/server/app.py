@@ -42,7 +42,7 @@ def create_app(session: Session, *, token: str, poll_interval: float = 0.1, host
     """The service for ``session``: its API, stream and page, behind ``token``.
 
     ``hosts``: the Host names it answers (default: those of a service bound to loopback)."""
-    state = ServiceState(session, poll_interval)
+    state = ServiceState(session, session.local.parts, poll_interval)  # a service serves a local session's parts
     limiter = RefusalLimiter()
 
     @asynccontextmanager
@@ -66,7 +66,7 @@ def create_app(session: Session, *, token: str, poll_interval: float = 0.1, host
     )
     app.state.service = state
     errors.install(app)
-    app.router.routes.extend(instructions.command_routes())
+    app.router.routes.extend(instructions.command_routes(session.commands))
     app.include_router(instructions.router)
     app.include_router(language.router)
     app.include_router(views.router)
@@ -79,7 +79,7 @@ def create_app(session: Session, *, token: str, poll_interval: float = 0.1, host
 
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
     # The last added runs first: Host and headers, the token, the body's size, the idempotency key.
-    app.add_middleware(IdempotencyMiddleware, token=token, store=lambda: session.local.store)
+    app.add_middleware(IdempotencyMiddleware, token=token, store=lambda: state.parts.store)
     app.add_middleware(BodyLimitMiddleware)
     app.add_middleware(TokenMiddleware, token=token, limiter=limiter)
     app.add_middleware(SecurityMiddleware, rule=hosts or HostRule.for_binding("127.0.0.1"), limiter=limiter)

@@ -22,7 +22,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 
-from instructo.api.session import Session
+from instructo.api.wiring import LocalParts
 
 log = logging.getLogger("instructo.server")
 
@@ -62,10 +62,10 @@ class Viewer:
 
 
 class LiveView:
-    """Renders the camera of ``session``'s robot for the viewers (see the module docstring)."""
+    """Renders the camera of the service's robot for the viewers (see the module docstring)."""
 
-    def __init__(self, session: Session, *, rate: float = RATE, budget: int = BUDGET, quality: int = QUALITY) -> None:
-        self.session, self.rate, self.budget, self.quality = session, rate, budget, quality
+    def __init__(self, parts: LocalParts, *, rate: float = RATE, budget: int = BUDGET, quality: int = QUALITY) -> None:
+        self.parts, self.rate, self.budget, self.quality = parts, rate, budget, quality
         self.viewers: set[Viewer] = set()
         self.renders = 0
         self.latest: Frame | None = None
@@ -76,7 +76,7 @@ class LiveView:
 
     @property
     def available(self) -> bool:
-        return self.session.local.robot is not None and self.session.local.controller is not None
+        return self.parts.robot is not None and self.parts.controller is not None
 
     # --- life (event loop thread) -----------------------------------------------------------
 
@@ -129,7 +129,8 @@ class LiveView:
                 wanted = True
             began, rendered = time.monotonic(), False
             try:
-                status = self.session.local.controller.status()
+                assert self.parts.controller is not None  # the loop runs only where one does (available())
+                status = self.parts.controller.status()
                 moving = status.running_task is not None
                 if moving or wanted:
                     rendered = True
@@ -151,8 +152,8 @@ class LiveView:
     def _render(self, moving: bool, task: str | None) -> None:
         from PIL import Image
 
-        assert self.session.local.robot is not None
-        frame = self.session.local.robot.camera_frame()
+        assert self.parts.robot is not None
+        frame = self.parts.robot.camera_frame()
         buffer = io.BytesIO()
         Image.fromarray(frame.image).save(buffer, format="JPEG", quality=self.quality)
         self.renders += 1

@@ -17,10 +17,9 @@ from fastapi import APIRouter, Depends, Header, HTTPException, Query, Request
 from fastapi.routing import APIRoute
 from starlette.concurrency import run_in_threadpool
 
-from instructo.api.commands import COMMANDS
 from instructo.api.results import Table, TaskResult
 from instructo.api.session import Session
-from instructo.api.spec import CommandSpec
+from instructo.api.spec import CommandSpec, CommandTable, Trait
 from instructo.api.text import Call, format_calls, parse
 from instructo.errors import ValidationError
 from instructo.kg.records import TaskStatus
@@ -98,7 +97,7 @@ def result_out(result: Any) -> schemas.ResultOut:
 
 
 def table_out(table: Table) -> schemas.TableOut:
-    return schemas.TableOut(columns=table.columns, rows=list(table))
+    return schemas.TableOut(columns=table.columns, rows=list(table), title=table.title)
 
 
 async def arguments_of(request: Request, spec: CommandSpec) -> dict[str, Any]:
@@ -150,9 +149,9 @@ def command_route(spec: CommandSpec) -> APIRoute:
     )
 
 
-def command_routes() -> list[APIRoute]:
-    """A route for every command of the table as it is now (the app is made after any registration)."""
-    return [command_route(spec) for spec in COMMANDS.values()]
+def command_routes(commands: CommandTable) -> list[APIRoute]:
+    """A route for every command of the session's table."""
+    return [command_route(spec) for spec in commands.values()]
 
 
 def check_all(session: Session, calls: list[Call]) -> None:
@@ -162,9 +161,9 @@ def check_all(session: Session, calls: list[Call]) -> None:
     saved: set[str] = set()
     for index, call in enumerate(calls):
         bound = call.bound()
-        if call.name == "save_last_n_tasks":
+        if call.command.has(Trait.DEFINES_SKILL):
             saved.add(str(bound.get("name")))
-        if call.name == "do_skill_from_library" and bound.get("name") in saved:
+        if call.command.has(Trait.RUNS_SKILL) and bound.get("name") in saved:
             continue
         try:
             session.check(call.name, bound)
@@ -185,7 +184,7 @@ async def execute(
     arguments, one per line or separated by ``;``. All are checked (form, objects, ranges) before
     the first is queued, and none is queued if one is refused; they are queued in order (``wait``
     applies to the last)."""
-    calls = parse(body.text)
+    calls = parse(body.text, state.session.commands)
     await run_in_threadpool(check_all, state.session, calls)  # all or nothing: none is queued if one is refused
     results: list[Any] = []
     for index, call in enumerate(calls):

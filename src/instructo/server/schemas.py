@@ -86,6 +86,7 @@ class TaskOut(BaseModel):
 class TableOut(BaseModel):
     columns: list[str]
     rows: list[dict[str, Any]]
+    title: str = ""
 
 
 class ResultOut(BaseModel):
@@ -108,10 +109,14 @@ class ErrorOut(BaseModel):
 
 
 class CommandInfo(BaseModel):
+    """A command as the page lists it; ``traits`` say what is special about it (``api.spec.Trait``)."""
+
     name: str
     params: list[str]
     signature: str
     doc: str
+    kind: Literal["task", "meta", "query"]
+    traits: list[str]
 
 
 class InfoOut(BaseModel):

@@ -140,9 +140,10 @@ def bind_listener(host: str, port: int) -> socket.socket:
 def _banner(out: TextIO, session: Session, host: str, port: int, token: str, origin: str) -> None:
     shown = f"[{host}]" if ":" in host else host
     base = f"http://{shown}:{port}"
-    robot = type(session.local.robot).__name__ if session.local.robot is not None else "no robot here"
+    parts = session.local.parts
+    robot = type(parts.robot).__name__ if parts.robot is not None else "no robot here"
     lines = [
-        f"instructo serves {session.agent} ({robot}) on {base}/, graph {session.local.location}",
+        f"instructo serves {session.agent} ({robot}) on {base}/, graph {parts.store.location}",
         f"  page:    {base}/?token={token}",
         f"  python:  instructo.connect({base!r}, token={token!r})",
         f"  token:   {origin}",

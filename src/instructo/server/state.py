@@ -8,9 +8,9 @@ from typing import Any
 
 from starlette.requests import HTTPConnection
 
-from instructo.api.local import LocalBackend
 from instructo.api.results import TaskResult
 from instructo.api.session import Session
+from instructo.api.wiring import LocalParts
 from instructo.kg.records import ObservationRecord, TaskRecord
 from instructo.server import schemas
 from instructo.server.camera import LiveView
@@ -20,26 +20,27 @@ from instructo.server.watcher import GraphWatcher
 
 @dataclass
 class ServiceState:
+    """``session`` takes the commands; ``parts`` are what it runs on (graph, robot, controller, frames)."""
+
     session: Session
+    parts: LocalParts
     poll_interval: float = 0.1
-    local: LocalBackend = field(init=False)
     watcher: GraphWatcher = field(init=False)
     replayer: Replayer = field(init=False)
     live: LiveView = field(init=False)
 
     def __post_init__(self) -> None:
-        self.local = self.session.local  # the service serves the robot and graph of a local session
         self.watcher = GraphWatcher(
-            self.local.store,
+            self.parts.store,
             task_event=self.task_event,
             observation_event=self.observation_event,
             interval=self.poll_interval,
         )
-        self.live = LiveView(self.session)
-        self.replayer = Replayer(self.session.local.store, lambda task: message_text(self.task_json(task)))
+        self.live = LiveView(self.parts)
+        self.replayer = Replayer(self.parts.store, lambda task: message_text(self.task_json(task)))
 
     def task_json(self, task: TaskRecord) -> dict[str, Any]:
-        return schemas.task_out(task, self.local.frames_dir).model_dump(mode="json")
+        return schemas.task_out(task, self.parts.frames_dir).model_dump(mode="json")
 
     def task_event(self, task: TaskRecord) -> dict[str, Any]:
         return {"type": "task", "task": self.task_json(task)}
@@ -49,8 +50,8 @@ class ServiceState:
 
     def task_out(self, task: TaskRecord | TaskResult) -> schemas.TaskOut:
         """A task as JSON; a TaskResult is read again from the graph, for the whole record."""
-        record = self.local.store.task(task.element_id) if isinstance(task, TaskResult) else task
-        return schemas.task_out(record, self.local.frames_dir)
+        record = self.parts.store.task(task.element_id) if isinstance(task, TaskResult) else task
+        return schemas.task_out(record, self.parts.frames_dir)
 
 
 def message_text(message: dict[str, Any]) -> str:

@@ -18,7 +18,6 @@ from fastapi.responses import FileResponse
 from starlette.concurrency import run_in_threadpool
 
 import instructo
-from instructo.api.commands import COMMANDS
 from instructo.api.spec import CommandSpec
 from instructo.errors import RobotError, ValidationError
 from instructo.kg.records import TaskRecord
@@ -44,11 +43,11 @@ async def info(state: Service) -> schemas.InfoOut:
     return schemas.InfoOut(
         version=instructo.__version__,
         agent=session.agent,
-        graph=public_location(state.local.location),
-        robot=type(state.local.robot).__name__ if state.local.robot is not None else None,
-        controller=state.local.controller is not None,
+        graph=public_location(state.parts.store.location),
+        robot=type(state.parts.robot).__name__ if state.parts.robot is not None else None,
+        controller=state.parts.controller is not None,
         meshcat_url=session.meshcat_url,
-        commands=[_command_info(spec) for spec in COMMANDS.values()],
+        commands=[_command_info(spec) for spec in session.commands.values()],
         server_time=time.time(),
     )
 
@@ -60,7 +59,7 @@ async def tasks(
     include_meta: Annotated[bool, Query(description="include show/save/stop/undo instructions")] = True,
 ) -> list[schemas.TaskOut]:
     """The task history, oldest first (writes nothing, unlike the show_last_n_tasks instruction)."""
-    records = await run_in_threadpool(state.local.store.last_tasks, n, include_meta=include_meta)
+    records = await run_in_threadpool(state.parts.store.last_tasks, n, include_meta=include_meta)
     return [state.task_out(t) for t in records]
 
 
@@ -81,8 +80,8 @@ async def task(
 async def task_context(seq: Seq, state: Service) -> schemas.ContextOut:
     """The task with its agent, skill and objects, each with its latest observation (by graph traversal)."""
     record = await _task(state, seq)
-    context = await run_in_threadpool(state.local.store.task_context, record.element_id)
-    return schemas.context_out(context, state.local.frames_dir)
+    context = await run_in_threadpool(state.parts.store.task_context, record.element_id)
+    return schemas.context_out(context, state.parts.frames_dir)
 
 
 @router.get("/tasks/{seq}/frame", response_class=FileResponse, responses=PNG)
@@ -101,7 +100,7 @@ async def task_frame(seq: Seq, state: Service) -> FileResponse:
 @router.get("/frame", response_class=FileResponse, responses=PNG)
 async def latest_frame(state: Service) -> FileResponse:
     """The newest camera frame: the one after the last robot task that saved one."""
-    recent = await run_in_threadpool(state.local.store.last_tasks, 50, include_meta=False)
+    recent = await run_in_threadpool(state.parts.store.last_tasks, 50, include_meta=False)
     for record in reversed(recent):
         path = _frame_path(state, record)
         if path is not None:
@@ -114,19 +113,19 @@ async def latest_frame(state: Service) -> FileResponse:
 @router.get("/skills", response_model=schemas.TableOut)
 async def skills(state: Service) -> schemas.TableOut:
     """The skill library with signatures: built-in composite skills, saved skills, meta and control instructions."""
-    return table_out(await run_in_threadpool(state.local.skills))
+    return table_out(await run_in_threadpool(state.session.skills))
 
 
 @router.get("/state", response_model=dict[str, Any])
 async def scene_state(state: Service) -> dict[str, Any]:
     """The robot and every object as plain data (m, world frame; quaternions x, y, z, w)."""
-    return await run_in_threadpool(state.local.state)
+    return await run_in_threadpool(state.session.state)
 
 
 @router.get("/tree", response_model=schemas.TreeOut, responses={409: {"model": schemas.ErrorOut}})
 async def tree(state: Service) -> schemas.TreeOut:
     """The task controller's behaviour tree with each node's status, as text and as Graphviz dot."""
-    controller = state.local.controller
+    controller = state.parts.controller
     if controller is None:
         raise RobotError("this service runs no controller (it serves a graph another process controls)")
     # The controller's lock may be held for a whole control cycle: read it in a worker thread.
@@ -158,7 +157,7 @@ def public_location(location: str) -> str:
 
 async def _task(state: ServiceState, seq: int) -> TaskRecord:
     try:
-        return await run_in_threadpool(state.local.store.task_by_seq, seq)
+        return await run_in_threadpool(state.parts.store.task_by_seq, seq)
     except ValidationError as exc:
         raise HTTPException(404, str(exc)) from None
 
@@ -167,17 +166,16 @@ def _frame_path(state: ServiceState, record: TaskRecord) -> Path | None:
     name = record.result.get("frame")
     if not isinstance(name, str) or not _FRAME_NAME.fullmatch(name):
         return None  # none, or not a name the controller writes
-    path = state.local.frames_dir / name
+    path = state.parts.frames_dir / name
     return path if path.is_file() else None
 
 
 def _command_info(spec: CommandSpec) -> schemas.CommandInfo:
-    shown = [p.name if p.required else f"{p.name}={_default(p.default)}" for p in spec.params]
-    doc = spec.doc.split("\n\n")[0].replace("\n", " ")
     return schemas.CommandInfo(
-        name=spec.name, params=list(spec.param_names), signature=f"{spec.name}({', '.join(shown)})", doc=doc
+        name=spec.name,
+        params=list(spec.param_names),
+        signature=spec.shown_signature(),
+        doc=spec.summary,
+        kind=spec.kind.value,
+        traits=sorted(t.value for t in spec.traits),
     )
-
-
-def _default(value: Any) -> str:
-    return repr(list(value)) if isinstance(value, tuple) else repr(value)

@@ -4,14 +4,19 @@ Base skills are the leaves (Table IV); the paper's four pick-and-place skills
 are trees of base-skill steps whose data refer to the call's parameters
 (``{"param": "offset"}``) and to the roles objects play. Meta and control
 entries make every instruction a Tasked event linked to a Skill, as in the
-paper's Table III (``Show_last_n_tasks()``). Skills the user saves join the
-same library as custom skills; the controller reads them all from the graph.
+paper's Table III (``Show_last_n_tasks()``). What a command's record says of it
+(kind, signature, description) comes from the command table (``built_in``).
+Skills the user saves join the same library as custom skills; the controller
+reads them all from the graph.
 
 Parameters of the skills' own nodes (style, velocities, timeouts) are the
 defaults a call can override.
 """
 
 from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 
 from instructo.errors import ValidationError
 from instructo.kg.records import SkillKind, SkillNode, SkillRecord
@@ -28,6 +33,17 @@ def _check(check: str, role: str | None = None) -> SkillNode:
     return SkillNode("condition", CONDITIONS[check], data={"check": check} | ({"object": role} if role else {}))
 
 
+@dataclass(frozen=True)
+class SkillTree:
+    """A built-in composite skill's tree: its node parameters (defaults a call can override), the
+    roles its objects play, and its children; the command table gives its signature and description."""
+
+    name: str
+    params: Mapping[str, object] = field(default_factory=dict)
+    roles: tuple[str, ...] = ()
+    children: tuple[SkillNode, ...] = ()
+
+
 _OFFSET_UP = [0.0, 0.0, {"param": "offset"}]
 _OFFSET_DOWN = [0.0, 0.0, {"param": "offset", "scale": -1.0}]
 
@@ -38,12 +54,8 @@ BASE_SKILLS = (
 )
 
 COMPOSITE_SKILLS = (
-    SkillRecord(
+    SkillTree(
         "pickup_brick",
-        SkillKind.COMPOSITE,
-        "pickup_brick(obj, offset=3)",
-        "Locate the brick, bring the suction tip offset cm above its key point, descend with suction "
-        "on until it is grasped, rise offset cm; succeeds only if holding.",
         params={"style": "normal", "velocity": 0.10, "approach_velocity": 0.03, "grasp_timeout": 2.0},
         roles=("target",),
         children=(
@@ -84,12 +96,8 @@ COMPOSITE_SKILLS = (
             ),
         ),
     ),
-    SkillRecord(
+    SkillTree(
         "drop_brick",
-        SkillKind.COMPOSITE,
-        "drop_brick(orientation=[0, 0, 0], offset=3)",
-        "Rotate the held brick (degrees, about world axes through the tip), lower it offset cm, "
-        "release it, rise offset cm.",
         params={"velocity": 0.06, "release_timeout": 2.0},
         children=(
             _check("holding"),
@@ -102,12 +110,8 @@ COMPOSITE_SKILLS = (
             _step("Rise", CARTESIAN, target={"frame": "tip", "translation": _OFFSET_UP}),
         ),
     ),
-    SkillRecord(
+    SkillTree(
         "move_hand",
-        SkillKind.COMPOSITE,
-        "move_hand(orientation=[0, 0, 0], translation=[0, 0, 0], travel='clear')",
-        "Move the tip by translation (cm, world axes) and rotate it by orientation (degrees, "
-        "roll-pitch-yaw about world axes through the tip).",
         params={"velocity": 0.10, "travel": "clear"},
         children=(
             _step(
@@ -122,13 +126,8 @@ COMPOSITE_SKILLS = (
             ),
         ),
     ),
-    SkillRecord(
+    SkillTree(
         "move_by_object",
-        SkillKind.COMPOSITE,
-        "move_by_object(obj, translation=[0, 0, 0], travel='clear')",
-        "Put the tip at the object's key point plus translation (cm, world axes), keeping the tip's "
-        "orientation: a move relative to a reference object. A tip lower than clearance (m) above that "
-        "point first rises straight up to it, so the move does not sweep across the bricks' tops.",
         params={"velocity": 0.10, "clearance": 0.03, "travel": "clear"},
         roles=("reference",),
         children=(
@@ -161,51 +160,63 @@ COMPOSITE_SKILLS = (
 
 # The base skills as instructions of their own (the paper's explicit grasp and release): one step each.
 BASE_INSTRUCTIONS = (
-    SkillRecord(
+    SkillTree(
         "grasp",
-        SkillKind.COMPOSITE,
-        "grasp()",
-        "The Gripper base skill, suction on: succeeds once the vacuum holds an object (the tip within "
-        "2 mm of it for 0.1 s), fails naming the nearest object and its distance after grasp_timeout s.",
         params={"grasp_timeout": 2.0},
         children=(_step("Grasp", GRIPPER, suction=True, wait_for_grasp=True, timeout={"param": "grasp_timeout"}),),
     ),
-    SkillRecord(
+    SkillTree(
         "release",
-        SkillKind.COMPOSITE,
-        "release()",
-        "The Gripper base skill, suction off: succeeds once the held object is released.",
         params={"release_timeout": 2.0},
         children=(_step("Release", GRIPPER, suction=False, timeout={"param": "release_timeout"}),),
     ),
-    SkillRecord(
+    SkillTree(
         "locate",
-        SkillKind.COMPOSITE,
-        "locate(obj)",
-        "The Perception base skill: the object's pose, key point and affordances (the task's value), "
-        "written to the graph as an observation.",
         roles=("target",),
         children=(_step("Locate", PERCEPTION, object="target", report=True),),
     ),
 )
 
-META_SKILLS = (
-    SkillRecord("show_last_n_tasks", SkillKind.META, "show_last_n_tasks(n=10)", "List the last n tasks"),
-    SkillRecord("save_last_n_tasks", SkillKind.META, "save_last_n_tasks(name, n)", "Save the last n tasks as a skill"),
-    SkillRecord(
-        "forget_skill", SkillKind.META, "forget_skill(name)", "Remove a saved skill from the library"
-    ),
-    SkillRecord("stop", SkillKind.CONTROL, "stop()", "Interrupt the running task and hold still"),
-    SkillRecord("undo", SkillKind.CONTROL, "undo()", "Restore the scene to before the last task"),
-)
-
-BUILT_IN = (*BASE_SKILLS, *COMPOSITE_SKILLS, *BASE_INSTRUCTIONS, *META_SKILLS)
+TREES = {tree.name: tree for tree in (*COMPOSITE_SKILLS, *BASE_INSTRUCTIONS)}
 
 
-def ensure_library(store: GraphStore) -> list[SkillRecord]:
+@dataclass(frozen=True)
+class Described:
+    """What the command table says of a built-in command's skill: its kind in the library, and the
+    signature and description ``skills()`` shows (the table lies above this layer and passes them)."""
+
+    name: str
+    kind: SkillKind
+    signature: str
+    description: str
+
+
+def built_in(commands: Sequence[Described]) -> tuple[SkillRecord, ...]:
+    """The base skills, then a record for each command: a composite one with its tree from ``TREES``
+    (one without a tree here brings its own skill), a meta or control one as a leaf."""
+    records = list(BASE_SKILLS)
+    for command in commands:
+        tree = TREES.get(command.name)
+        if command.kind is SkillKind.COMPOSITE and tree is None:
+            continue
+        records.append(
+            SkillRecord(
+                command.name,
+                command.kind,
+                command.signature,
+                command.description,
+                params=dict(tree.params) if tree else {},
+                roles=tree.roles if tree else (),
+                children=tree.children if tree else (),
+            )
+        )
+    return tuple(records)
+
+
+def ensure_library(store: GraphStore, built_in_skills: Sequence[SkillRecord]) -> list[SkillRecord]:
     """Add the built-in skills the graph lacks; return the whole library (user skills too)."""
     known = {s.name for s in store.library()}
-    for skill in BUILT_IN:
+    for skill in built_in_skills:
         if skill.name not in known:
             try:
                 store.add_skill(skill)

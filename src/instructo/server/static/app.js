@@ -29,7 +29,18 @@ const state = {
   draft: "",
   socket: null,
   retry: 0,
+  commands: new Map(), // name -> the service's command table entry (/api/info): signature, traits
 };
+
+// What is special about a command comes from the service's table (its traits), never from its name.
+function hasTrait(name, trait) {
+  const command = state.commands.get(name);
+  return Boolean(command && command.traits.includes(trait));
+}
+
+function commandWith(trait) {
+  return [...state.commands.values()].find((command) => command.traits.includes(trait));
+}
 
 // --- talking to the service ------------------------------------------------------------------
 
@@ -115,7 +126,7 @@ function upsertTask(task) {
   const terminal = ["succeeded", "failed", "stopped"].includes(task.status);
   if (terminal && task.frame_url && task.seq >= state.frameSeq) showFrame(task);
   if (terminal && (!before || before.status !== task.status)) {
-    if (task.skill === "save_last_n_tasks" || task.skill === "forget_skill") loadSkills();
+    if (hasTrait(task.skill, "changes_library")) loadSkills();
     loadScene();
   }
   refreshBusy();
@@ -406,9 +417,11 @@ function insert(text) {
 // --- stop ------------------------------------------------------------------------------------------
 
 async function stopRobot() {
-  const entry = logEntry("stop()");
+  const stop = commandWith("stops");
+  if (!stop) return;
+  const entry = logEntry(`${stop.name}()`);
   try {
-    const task = await api("/api/commands/stop", { method: "POST", body: {} });
+    const task = await api(`/api/commands/${stop.name}`, { method: "POST", body: {} });
     state.entries.set(task.seq, addOut(entry, describe(task)));
     upsertTask(task);
   } catch (error) {
@@ -603,6 +616,7 @@ async function start() {
 
   try {
     const info = await api("/api/info");
+    for (const command of info.commands) state.commands.set(command.name, command);
     $("#agent").textContent = `${info.agent} · ${info.robot || "no robot here"} · v${info.version}`;
     $("#agent").dataset.name = info.agent;
     document.title = `instructo · ${info.agent}`;
