@@ -21,8 +21,6 @@ def test_an_estimate_reports_pose_key_point_and_how_sure_it_is():
     assert math.degrees(estimate.yaw) == pytest.approx(25.0, abs=0.2) and estimate.tilt < 0.01
     assert len(estimate.affordances) == len(RED.affordances)
     assert estimate.residual < 1e-4 and 0.8 < estimate.visible_fraction <= 1.0 and 0.7 < estimate.confidence <= 1.0
-    seen = estimate.perceived(held=False)
-    assert seen.name == "red" and seen.key_point == estimate.key_point and not seen.held
     assert "residual" in estimate.summary()
 
 

@@ -12,9 +12,12 @@ The object (``ObjectModel``): its color (RGB, or from the graph's color name), i
 mesh points and affordances in its own frame O, as the graph's Object node stores them.
 
 Output: an ``Estimate`` (pose X_WO, affordances and key point in W, yaw, tilt, residual, visible
-fraction, confidence; ``.perceived()`` gives the robot interface's ``PerceivedObject``), or a
-``instructo.errors.PerceptionError`` whose ``kind`` is ``not_visible``, ``occluded``, ``ambiguous``
-or ``bad_fit``.
+fraction, confidence), or an ``instructo.errors.PerceptionError`` whose ``kind`` is ``not_visible``,
+``occluded``, ``ambiguous`` or ``bad_fit``.
+
+A leaf: it imports only ``instructo.errors`` and ``instructo.geometry``, so it runs without the
+robot interface; the twin turns an ``Estimate`` into the interface's ``PerceivedObject``
+(``instructo.robot.twin.perception``).
 
 Modules: ``frame`` (the inputs), ``model`` (the object and its key point), ``segmentation`` (color
 mask and regions), ``backprojection`` (pixels to points), ``box_fit`` (the box's pose from points),

@@ -35,7 +35,6 @@ from instructo.perception.box_fit import BoxFit, fit_box
 from instructo.perception.frame import RgbdFrame
 from instructo.perception.model import ObjectModel, key_point, pose_matrix
 from instructo.perception.segmentation import ColorWindow, Region, color_mask, regions
-from instructo.robot.interface import PerceivedObject
 
 __all__ = ["Estimate", "LocateParams", "locate", "outline"]
 
@@ -77,12 +76,6 @@ class Estimate:
     def confidence(self) -> float:
         """0..1: the visible fraction times the inlier fraction, times exp(-residual / 1 mm)."""
         return float(self.visible_fraction * self.inlier_fraction * math.exp(-self.residual / 0.001))
-
-    def perceived(self, held: bool = False) -> PerceivedObject:
-        """As the robot interface reports it."""
-        return PerceivedObject(
-            self.name, self.pose, self.affordances, self.key_point, held, source="camera", residual=self.residual
-        )
 
     def summary(self) -> str:
         return (

@@ -1,9 +1,11 @@
 import math
 
+import numpy as np
 import pytest
 
 from instructo.geometry import Pose
-from instructo.robot.twin.perception import key_point, perceive
+from instructo.perception import Estimate
+from instructo.robot.twin.perception import from_camera, key_point, perceive
 from instructo.robot.twin.scene import load_scene
 
 
@@ -34,3 +36,23 @@ def test_key_point_needs_affordances():
     with pytest.raises(ValueError):
         key_point(())
     assert key_point(((0, 0, 1.0), (1, 1, 1.0))) == (0, 0, 1.0)  # a tie goes to the first listed
+
+
+def test_a_camera_estimate_is_reported_with_its_source_and_residual():
+    top = (0.45, 0.02, 0.05)
+    estimate = Estimate(
+        name="red",
+        pose=Pose((0.45, 0.02, 0.025)),
+        affordances=(top,),
+        key_point=top,
+        yaw=0.0,
+        tilt=0.0,
+        residual=0.0004,
+        inlier_fraction=0.95,
+        visible_fraction=0.9,
+        n_points=500,
+        mask=np.zeros((4, 4), dtype=bool),
+    )
+    seen = from_camera(estimate)
+    assert (seen.name, seen.pose, seen.affordances, seen.key_point) == ("red", estimate.pose, (top,), top)
+    assert not seen.held and seen.source == "camera" and seen.residual == 0.0004

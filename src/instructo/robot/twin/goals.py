@@ -27,7 +27,7 @@ from instructo.robot.interface import (
     PerceptionGoal,
 )
 from instructo.robot.twin.engine import Engine
-from instructo.robot.twin.perception import perceive
+from instructo.robot.twin.perception import from_camera, perceive
 from instructo.robot.twin.trajectory import MinimumJerkPath, MinimumJerkPose, PosePath, move_duration
 
 __all__ = ["CartesianRun", "GripperRun", "run_perception"]
@@ -280,7 +280,7 @@ def run_perception(engine: Engine, handle: ThreadedGoalHandle[None, PerceivedObj
     except PerceptionError as exc:
         handle.abort(str(exc), code=exc.kind)
         return
-    handle.succeed(estimate.perceived(held=False), estimate.summary())
+    handle.succeed(from_camera(estimate), estimate.summary())
 
 
 def _lowest_corner_at(engine: Engine, held: int, target: Pose) -> float:
