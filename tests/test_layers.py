@@ -69,13 +69,6 @@ BACKENDS: dict[str, frozenset[str]] = {
     "robot.ros2": frozenset({"api", "cli"}),
 }
 
-#: Packages whose modules may still import each other in a circle (and only among themselves).
-KNOWN_CIRCLES = {
-    # api/: being rewritten for issue 21
-    "instructo.api": "api/spec.py <-> api/commands.py (for confusable)",
-}
-
-
 def module_name(path: Path, root: Path) -> str:
     relative = path.relative_to(root.parent).with_suffix("")
     return ".".join(relative.parts[:-1] if relative.name == "__init__" else relative.parts)
@@ -166,10 +159,6 @@ def _circle_through(graph: Mapping[str, set[str]], start: str, group: set[str]) 
     raise AssertionError(f"{start} is in no circle")
 
 
-def _known(circle: list[str]) -> bool:
-    return any(all(m.startswith(f"{package}.") for m in circle) for package in KNOWN_CIRCLES)
-
-
 GRAPH = import_graph()
 CIRCLE_GRAPH = import_graph(type_checking=False)
 
@@ -212,15 +201,8 @@ def test_a_backend_is_imported_only_by_its_part_and_the_wiring(backend: str):
 
 
 def test_no_module_imports_in_a_circle():
-    found = [" -> ".join(circle) for circle in circles(CIRCLE_GRAPH) if not _known(circle)]
+    found = [" -> ".join(circle) for circle in circles(CIRCLE_GRAPH)]
     assert found == [], "modules that import each other in a circle:\n" + "\n".join(found)
-
-
-@pytest.mark.parametrize("package", sorted(KNOWN_CIRCLES))
-def test_a_known_circle_is_still_there(package: str):
-    assert any(all(m.startswith(f"{package}.") for m in c) for c in circles(CIRCLE_GRAPH)), (
-        f"{KNOWN_CIRCLES[package]} is broken: remove {package!r} from KNOWN_CIRCLES"
-    )
 
 
 def test_the_checker_sees_imports_in_functions_and_relative_ones(tmp_path: Path):

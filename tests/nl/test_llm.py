@@ -14,9 +14,9 @@ from collections.abc import Iterator
 
 import pytest
 
+from instructo.api.commands import COMMANDS
 from instructo.nl import check_calls
 from instructo.nl.encoder import ModelUnavailableError
-from instructo.api.commands import COMMANDS
 from instructo.nl.llm import EndpointTranslator, answer_schema, calls_from_answer, describe, system_prompt
 from instructo.nl.local import gguf_path
 
