@@ -16,8 +16,9 @@ a condition variable and time stands still (no busy CPU). With
 None it runs as fast as it can. Observations go to subscribers every
 1 / ``observation_rate`` s of robot time while time advances (on a fixed grid
 of robot time), at the end of every goal that ran (not after a rejection)
-and after a restore, from a separate delivery thread so that a slow
-subscriber never stalls the simulation. Goal done-callbacks run on the
+and after a restore, from the delivery thread of an ``ObservationFanOut``
+(``robot/fanout.py``, shared with ``Ros2Robot``) so that a slow subscriber
+never stalls the simulation. Goal done-callbacks run on the
 simulation thread: keep them short.
 
 Concurrency rule: each server runs one goal at a time; a goal sent while
@@ -33,7 +34,6 @@ import gc
 import io
 import logging
 import math
-import queue
 import threading
 import time
 from collections import deque
@@ -48,6 +48,7 @@ from instructo.errors import RobotError
 from instructo.geometry import Pose
 from instructo.perception import RgbdFrame
 from instructo.robot.actions import ThreadedGoalHandle
+from instructo.robot.fanout import ObservationFanOut
 from instructo.robot.interface import (
     AgentSpec,
     CameraFrame,
@@ -122,9 +123,7 @@ class DrakeTwin:
         self._settle_limit = 0.0
         self._next_observation = 0.0
         self._pace_anchor: tuple[float, float] | None = None  # (wall, robot time) while paced
-        self._subscribers: dict[int, Callable[[Observation], None]] = {}
-        self._subscriber_ids = iter(range(1, 1 << 62))
-        self._outbox: queue.SimpleQueue[Observation | None] = queue.SimpleQueue()
+        self._fanout = ObservationFanOut("instructo-twin-observations")
         self._meshcat_url: str | None = None
         self._final_time = 0.0
         self._idle = threading.Event()  # set while robot time stands still
@@ -132,14 +131,13 @@ class DrakeTwin:
         self._thread = threading.Thread(
             target=self._main, args=(model.urdf, ready), name="instructo-twin-sim", daemon=True
         )
-        self._delivery = threading.Thread(target=self._deliver, name="instructo-twin-observations", daemon=True)
         self._thread.start()
         try:
             ready.result()
         except BaseException:
             self._thread.join()
             raise
-        self._delivery.start()
+        self._fanout.start()
         atexit.register(self.close)  # a twin left open is closed cleanly at interpreter exit
         self.startup_seconds = time.perf_counter() - started  # wall time the constructor took
 
@@ -177,15 +175,7 @@ class DrakeTwin:
         return self._call(lambda: self._engine.observation())
 
     def subscribe(self, callback: Callable[[Observation], None]) -> Callable[[], None]:
-        with self._cv:
-            key = next(self._subscriber_ids)
-            self._subscribers[key] = callback
-
-        def unsubscribe() -> None:
-            with self._cv:
-                self._subscribers.pop(key, None)
-
-        return unsubscribe
+        return self._fanout.subscribe(callback)
 
     def stop(self) -> None:
         """Cancel every goal (PREEMPTED "stopped") and hold the arm where it is; suction stays as it is."""
@@ -288,8 +278,7 @@ class DrakeTwin:
             self._closed = True
             self._cv.notify_all()
         self._thread.join()
-        self._outbox.put(None)
-        self._delivery.join()
+        self._fanout.close()
         atexit.unregister(self.close)
 
     # --- beyond Robot --------------------------------------------------------------------
@@ -501,19 +490,4 @@ class DrakeTwin:
         self._next_observation = (math.floor(self._engine.time / period + 1e-6) + 1) * period
 
     def _publish_observation(self) -> None:
-        self._outbox.put(self._engine.observation())
-
-    # --- the delivery thread -------------------------------------------------------------
-
-    def _deliver(self) -> None:
-        while True:
-            observation = self._outbox.get()
-            if observation is None:
-                return
-            with self._cv:
-                callbacks = list(self._subscribers.values())
-            for callback in callbacks:
-                try:
-                    callback(observation)
-                except Exception:
-                    log.exception("an observation subscriber failed")
+        self._fanout.publish(self._engine.observation())
