@@ -55,11 +55,10 @@ def test_an_older_topic_holds_the_observation_back() -> None:
     assert assembler.update("joints", "joints", 100, 5.0)
 
 
-def test_caught_up_and_silence() -> None:
+def test_caught_up() -> None:
     assembler = Assembler()
-    assert not assembler.caught_up(0) and assembler.silent_for(0.0) == float("inf")
+    assert not assembler.caught_up(0)
     feed(assembler, 100, 1.0)
     assert assembler.caught_up(100) and assembler.caught_up(50) and not assembler.caught_up(101)
-    assert assembler.silent_for(3.5) == pytest.approx(2.5)
     with pytest.raises(ValueError, match="unknown topic"):
         assembler.update("camera", None, 0, 0.0)

@@ -5,10 +5,12 @@
 
 Modules: ``env`` (is ROS 2 here, localhost-only discovery, ``ros2:NS`` specs), ``convert``
 (dataclasses <-> messages), ``assembly`` (one observation from four topics), ``node``
-(``RobotNode``: a Robot served as a node), ``client`` (``Ros2Robot``: a node as a Robot) and
-``serve`` (run a node until SIGINT/SIGTERM). rclpy is imported only inside this package, and only
-by ``convert``, ``node``, ``client`` and ``serve``: importing this package needs no ROS 2; using it
-without ROS 2 raises RobotError naming ``make ros2``.
+(``RobotNode``: a Robot served as a node), ``client`` (``Ros2Robot``: a node as a Robot), its
+parts ``topics`` (the state topics and results waiting for them), ``liveness`` (is the node
+heard), ``image`` (the latest camera image) and ``channel`` (one action's client), and ``serve``
+(run a node until SIGINT/SIGTERM). rclpy is imported only inside this package, and only by
+``convert``, ``node``, ``client``, ``channel`` and ``serve``: importing this package needs no ROS 2;
+using it without ROS 2 raises RobotError naming ``make ros2``.
 """
 
 from __future__ import annotations

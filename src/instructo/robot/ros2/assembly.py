@@ -9,6 +9,8 @@ stamp in integer nanoseconds of the robot clock. Pure Python, no ROS: the rules 
   Heartbeats (the same observation again) are never delivered twice.
 - Caught up with ``t``: every topic's latest stamp is at least ``t`` (``exact``: equals ``t``, for a
   restore, after which the robot clock goes back).
+
+Whether the node is still heard from is ``liveness.Liveness``'s business, not this module's.
 """
 
 from __future__ import annotations
@@ -27,7 +29,6 @@ class Assembler:
         self.settle = settle
         self.messages: dict[str, Any] = {}
         self.stamps: dict[str, int] = {}
-        self.received_at: float | None = None  # monotonic s of the last message of any topic
         self.generation = 0  # changes whenever the objects' stamp does
         self.version = 0  # changes with every message
         self._delivered: int | None = None
@@ -37,7 +38,6 @@ class Assembler:
         """Record a message; True if a complete observation is ready now (then ``delivered()``)."""
         if topic not in TOPICS:
             raise ValueError(f"unknown topic {topic!r}; known: {', '.join(TOPICS)}")
-        self.received_at = now
         self.version += 1
         if topic == "objects" and self.stamps.get("objects") != stamp:
             self.generation += 1
@@ -75,7 +75,3 @@ class Assembler:
         if exact:
             return all(self.stamps[t] == stamp for t in TOPICS)
         return all(self.stamps[t] >= stamp for t in TOPICS)
-
-    def silent_for(self, now: float) -> float:
-        """Seconds since the last message (inf if none ever came)."""
-        return float("inf") if self.received_at is None else now - self.received_at

@@ -11,8 +11,11 @@ the state the result speaks of. When the node goes quiet for ``liveness_timeout`
 crashed, unplugged) every running goal ends ABORTED with a reason; goals sent meanwhile are rejected
 after ``connect_timeout``; everything works again once a node is back under the same namespace.
 
-Threads: one executor thread runs every ROS callback (goal handles complete there: keep their done
-callbacks short) and one delivery thread feeds ``subscribe`` callbacks.
+    state topics ─► StateTopics (topics.py) ──► ObservationFanOut (robot/fanout.py) ─► subscribers
+                         │      ▲ results wait there for fresh topics
+                         ▼      │
+    action results ─► ActionChannel (channel.py) ─► goal handles ◄── Liveness (liveness.py) aborts
+    camera image ───► LatestImage (image.py) ─► camera_frame()         when the node goes quiet
 """
 
 from __future__ import annotations
@@ -21,16 +24,15 @@ import itertools
 import json
 import logging
 import os
-import queue
 import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Generic, TypeVar
+from typing import Any
 
 from instructo.errors import RobotError
 from instructo.geometry import Pose
-from instructo.robot.actions import ThreadedGoalHandle
+from instructo.robot.fanout import ObservationFanOut
 from instructo.robot.interface import (
     ActionResult,
     AgentSpec,
@@ -45,19 +47,18 @@ from instructo.robot.interface import (
     PerceivedObject,
     PerceptionGoal,
 )
-from instructo.robot.ros2.assembly import Assembler
+from instructo.robot.ros2.channel import ActionChannel, ChannelLink, Ros2GoalHandle
 from instructo.robot.ros2.env import normalize_namespace, prepare_environment, require_ros2
+from instructo.robot.ros2.image import CameraImage, LatestImage
+from instructo.robot.ros2.liveness import Liveness
+from instructo.robot.ros2.topics import StateTopics
 
 __all__ = ["RemoteScene", "Ros2GoalHandle", "Ros2Robot", "Ros2Snapshot"]
 
 log = logging.getLogger(__name__)
 
-GoalT = TypeVar("GoalT")
-FeedbackT = TypeVar("FeedbackT")
-ValueT = TypeVar("ValueT")
-
 _client_ids = itertools.count(1)
-_WATCH_PERIOD = 0.02  # s: the watchdog's period (liveness, freshness, observation fallback)
+_WATCH_PERIOD = 0.02  # s: the watch timer's period (liveness, freshness, late observations)
 
 
 @dataclass(frozen=True)
@@ -77,174 +78,30 @@ class RemoteScene:
     targets: dict[str, tuple[float, float]] = field(default_factory=dict)
 
 
-class Ros2GoalHandle(ThreadedGoalHandle[FeedbackT, ValueT]):
-    """A goal sent over ROS 2; ``cancel()`` sends the ROS cancel request."""
-
-    def __init__(self, goal: Any, server: str, channel: _Channel[Any, Any, Any]) -> None:
-        super().__init__(goal, server)
-        self._channel = channel
-        self.ros_handle: Any = None  # rclpy's ClientGoalHandle once the node accepted the goal
-        self.sent_at = time.monotonic()
-
-    def cancel(self) -> None:
-        super().cancel()
-        self._channel.cancel(self)
-
-
-class _Channel(Generic[GoalT, FeedbackT, ValueT]):
-    """One action: the client side of NS/<name>."""
-
-    def __init__(
-        self,
-        robot: Ros2Robot,
-        server: str,
-        name: str,
-        action_type: Any,
-        goal_to_msg: Callable[[GoalT], Any],
-        feedback_from_msg: Callable[[Any], FeedbackT] | None,
-        result_from_msg: Callable[[Any, GoalT], ActionResult[ValueT]],
-    ) -> None:
-        from rclpy.action.client import ActionClient
-
-        self._robot = robot
-        self.server = server
-        self.ros_name = f"{robot.namespace}/{name}"
-        self._goal_to_msg = goal_to_msg
-        self._feedback_from_msg = feedback_from_msg
-        self._result_from_msg = result_from_msg
-        self.client: Any = ActionClient(robot._node, action_type, self.ros_name)
-        self._lock = threading.Lock()
-        self.active: set[Ros2GoalHandle[FeedbackT, ValueT]] = set()
-
-    def __repr__(self) -> str:
-        return f"<{self.server} server at {self.ros_name}>"
-
-    def send_goal(self, goal: GoalT) -> Ros2GoalHandle[FeedbackT, ValueT]:
-        """Returns at once; the goal travels from the executor (or a helper thread while reconnecting)."""
-        handle: Ros2GoalHandle[FeedbackT, ValueT] = Ros2GoalHandle(goal, self.server, self)
-        try:
-            message = self._goal_to_msg(goal)
-        except (ValueError, TypeError, AttributeError) as exc:
-            handle.reject(f"bad goal: {exc}")
-            return handle
-        if self._robot.closed:
-            handle.reject("the ROS 2 connection is closed")
-            return handle
-        with self._lock:
-            self.active.add(handle)
-        if self._robot.alive() and self.client.server_is_ready():
-            self._send(handle, message)
-        else:
-            threading.Thread(
-                target=self._send_when_ready, args=(handle, message), name="instructo-ros2-send", daemon=True
-            ).start()
-        return handle
-
-    def _send_when_ready(self, handle: Ros2GoalHandle[FeedbackT, ValueT], message: Any) -> None:
-        deadline = time.monotonic() + self._robot.connect_timeout
-        while time.monotonic() < deadline and not self._robot.closed:
-            if self._robot.alive() and self.client.server_is_ready():
-                self._send(handle, message)
-                return
-            time.sleep(0.05)
-        self.finish(
-            handle,
-            ActionResult(
-                GoalStatus.REJECTED,
-                f"the robot at {self._robot.namespace or '/'} is not answering (no {self.ros_name} action server "
-                f"within {self._robot.connect_timeout:.0f} s); is `instructo ros2-twin --namespace "
-                f"{self._robot.namespace or '/'}` or the robot's ROS 2 stack running?",
-            ),
-        )
-
-    def _send(self, handle: Ros2GoalHandle[FeedbackT, ValueT], message: Any) -> None:
-        handle.sent_at = time.monotonic()
-        try:
-            future = self.client.send_goal_async(message, feedback_callback=lambda fb: self._feedback(handle, fb))
-        except Exception as exc:  # the context shut down meanwhile
-            self.finish(handle, ActionResult(GoalStatus.REJECTED, f"could not send the goal: {exc}"))
-            return
-        future.add_done_callback(lambda f: self._accepted(handle, f))
-
-    def _feedback(self, handle: Ros2GoalHandle[FeedbackT, ValueT], message: Any) -> None:
-        if self._feedback_from_msg is not None:
-            try:
-                handle.publish_feedback(self._feedback_from_msg(message.feedback))
-            except ValueError:
-                log.warning("bad feedback from %s", self.ros_name, exc_info=True)
-
-    def _accepted(self, handle: Ros2GoalHandle[FeedbackT, ValueT], future: Any) -> None:
-        try:
-            ros_handle = future.result()
-        except Exception as exc:
-            self.finish(handle, ActionResult(GoalStatus.ABORTED, f"sending the goal to {self.ros_name} failed: {exc}"))
-            return
-        if ros_handle is None or not ros_handle.accepted:
-            self.finish(handle, ActionResult(GoalStatus.REJECTED, f"{self.ros_name} refused the goal"))
-            return
-        handle.ros_handle = ros_handle
-        handle.start()
-        if handle.cancel_requested:
-            ros_handle.cancel_goal_async()
-        ros_handle.get_result_async().add_done_callback(lambda f: self._result(handle, f))
-
-    def _result(self, handle: Ros2GoalHandle[FeedbackT, ValueT], future: Any) -> None:
-        from instructo.robot.ros2.convert import nanoseconds
-
-        response: Any = None
-        try:
-            response = future.result()
-            result = self._result_from_msg(response.result, handle.goal)
-        except Exception as exc:  # a foreign server's bare result, or the node failed the goal
-            status = getattr(response, "status", "?")
-            reason = f"{self.ros_name} ended the goal without a result (ROS status {status}): {exc}"
-            self.finish(handle, ActionResult(GoalStatus.ABORTED, reason))
-            return
-        stamp = nanoseconds(response.result.stamp)
-        if result.status is GoalStatus.REJECTED or stamp == 0:
-            self.finish(handle, result)
-        else:
-            self._robot._finish_when_fresh(self, handle, result, stamp)
-
-    def cancel(self, handle: Ros2GoalHandle[Any, Any]) -> None:
-        ros_handle = handle.ros_handle
-        if ros_handle is not None and not handle.done():
-            try:
-                ros_handle.cancel_goal_async()
-            except Exception:  # the connection is closing
-                log.debug("could not cancel %s", handle.goal_id, exc_info=True)
-
-    def finish(self, handle: Ros2GoalHandle[FeedbackT, ValueT], result: ActionResult[ValueT]) -> None:
-        with self._lock:
-            self.active.discard(handle)
-        if result.status is GoalStatus.SUCCEEDED:
-            handle.succeed(result.value, result.reason)
-        elif result.status is GoalStatus.PREEMPTED:
-            handle.preempt(result.reason or "cancelled", result.value)
-        elif result.status is GoalStatus.REJECTED:
-            handle.reject(result.reason)
-        else:
-            handle.abort(result.reason, result.value)
-
-    def handles(self) -> list[Ros2GoalHandle[FeedbackT, ValueT]]:
-        with self._lock:
-            return list(self.active)
-
-
-@dataclass
-class _Fresh:
-    channel: _Channel[Any, Any, Any]
-    handle: Ros2GoalHandle[Any, Any]
-    result: ActionResult[Any]
-    stamp: int
-    deadline: float
-
-
 class Ros2Robot:
     """A robot behind ROS 2 under ``namespace`` (e.g. ``/panda``); implements ``Robot``.
 
     Connects at once: waits up to ``timeout`` seconds for the node's describe service and a first
     observation, else raises RobotError. ``domain_id``: the ROS domain (default: ``ROS_DOMAIN_ID``).
+
+    Its parts, each with its own lock, are all built before any thread starts; which thread touches what:
+
+    - the spin thread (``instructo-ros2NS``, the executor) runs every ROS callback: state messages
+      go to ``StateTopics.update`` and ``Liveness.heard``, and a complete observation to the fan-out;
+      images to ``LatestImage.put``; goal feedback, acceptance and results to their ``ActionChannel``.
+      The watch timer (every 20 ms) runs here too, so observations are published from this one
+      thread, in order: ``StateTopics.late`` and ``sweep`` (settled observations; results whose
+      topics caught up, or whose ``fresh_timeout`` ran out), then ``Liveness.check``. Goal handles
+      complete on this thread, so the controller's done callbacks run here: keep them short.
+    - the delivery thread (``instructo-ros2-observations``, the ``ObservationFanOut``) calls the
+      ``subscribe`` callbacks (the controller's world model among them).
+    - caller threads (the controller's tick thread, the session's, a test's) call ``send_goal``,
+      ``cancel``, ``observe``, ``camera_frame``, ``stop``, ``snapshot``/``restore``, ``alive`` and
+      ``time``: they read the parts under the parts' locks and wait on service futures that the
+      spin thread completes. A goal sent while the node is away travels from a helper thread
+      (``instructo-ros2-send``) that gives up after ``connect_timeout``.
+    - ``agent``, ``scene`` and the object specs are set once while connecting, before the
+      constructor returns; ``close()`` may come from any thread but the spin thread.
     """
 
     def __init__(
@@ -264,21 +121,18 @@ class Ros2Robot:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.signals import SignalHandlerOptions
 
+        from instructo.robot.ros2 import convert
+
         self.namespace = normalize_namespace(namespace)
         self.liveness_timeout = liveness_timeout
         self.connect_timeout = connect_timeout
         self.fresh_timeout = fresh_timeout
-        self.closed = False
-        self._lock = threading.Condition()
-        self._assembler = Assembler()
-        self._observation: Observation | None = None  # built from the latest messages
-        self._observation_version = -1  # the assembler's version it was built from
-        self._fresh: list[_Fresh] = []
-        self._image: tuple[Any, float, int] | None = None  # (message, its stamp s, generation when received)
-        self._images = 0  # color images received
-        self._subscribers: dict[int, Callable[[Observation], None]] = {}
-        self._subscriber_ids = itertools.count(1)
-        self._outbox: queue.SimpleQueue[Observation | None] = queue.SimpleQueue()
+        self._convert = convert
+        self._closed = threading.Event()
+        self._fanout = ObservationFanOut("instructo-ros2-observations")
+        self._topics = StateTopics(self.namespace, convert.observation_from_msgs, fresh_timeout)
+        self._liveness = Liveness(self.namespace, liveness_timeout, connect_timeout)
+        self._image = LatestImage()
         self._context = Context()
         rclpy.init(context=self._context, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
         self._node = rclpy.create_node(f"instructo_client_{os.getpid()}_{next(_client_ids)}", context=self._context)
@@ -286,10 +140,10 @@ class Ros2Robot:
             self._set_up_ros()
             self._executor = SingleThreadedExecutor(context=self._context)
             self._executor.add_node(self._node)
+            # every part is built: now the threads
+            self._fanout.start()
             self._spinner = threading.Thread(target=self._spin, name=f"instructo-ros2{self.namespace}", daemon=True)
             self._spinner.start()
-            self._delivery = threading.Thread(target=self._deliver, name="instructo-ros2-observations", daemon=True)
-            self._delivery.start()
             self._connect(timeout)
         except BaseException:
             self.close()
@@ -304,7 +158,11 @@ class Ros2Robot:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    # --- set-up ----------------------------------------------------------------------------
+    @property
+    def closed(self) -> bool:
+        return self._closed.is_set()
+
+    # --- set-up (before any thread) --------------------------------------------------------
 
     def _set_up_ros(self) -> None:
         from geometry_msgs.msg import PoseStamped
@@ -315,11 +173,13 @@ class Ros2Robot:
         from sensor_msgs.msg import Image, JointState
         from std_srvs.srv import Trigger
 
-        from instructo.robot.ros2 import convert
-
+        convert = self._convert
         ns, node = self.namespace, self._node
-        self._cartesian: _Channel[CartesianGoal, CartesianFeedback, Pose] = _Channel(
-            self,
+        link = ChannelLink(
+            node, ns, self.connect_timeout, self._closed, self._liveness.alive, self._topics.when_caught_up
+        )
+        self._cartesian: ActionChannel[CartesianGoal, CartesianFeedback, Pose] = ActionChannel(
+            link,
             "cartesian",
             "move_tip",
             MoveTip,
@@ -327,8 +187,8 @@ class Ros2Robot:
             convert.cartesian_feedback_from_msg,
             lambda msg, _goal: convert.cartesian_result_from_msg(msg),
         )
-        self._gripper: _Channel[GripperGoal, GripperFeedback, str] = _Channel(
-            self,
+        self._gripper: ActionChannel[GripperGoal, GripperFeedback, str] = ActionChannel(
+            link,
             "gripper",
             "suction",
             Suction,
@@ -336,8 +196,8 @@ class Ros2Robot:
             convert.gripper_feedback_from_msg,
             lambda msg, _goal: convert.gripper_result_from_msg(msg),
         )
-        self._perception: _Channel[PerceptionGoal, None, PerceivedObject] = _Channel(
-            self,
+        self._perception: ActionChannel[PerceptionGoal, None, PerceivedObject] = ActionChannel(
+            link,
             "perception",
             "locate",
             Locate,
@@ -345,7 +205,7 @@ class Ros2Robot:
             None,
             lambda msg, goal: convert.perception_result_from_msg(msg, goal.object_name),
         )
-        self._channels: tuple[_Channel[Any, Any, Any], ...] = (self._cartesian, self._gripper, self._perception)
+        self._channels: tuple[ActionChannel[Any, Any, Any], ...] = (self._cartesian, self._gripper, self._perception)
         state = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         for topic, kind, message_type in (
             ("joint_states", "joints", JointState),
@@ -361,7 +221,6 @@ class Ros2Robot:
         self._stop: Any = node.create_client(Trigger, f"{ns}/stop")
         self._capture: Any = node.create_client(Trigger, f"{ns}/camera/capture")
         self._watchdog = node.create_timer(_WATCH_PERIOD, self._watch)
-        self._convert = convert
 
     def _connect(self, timeout: float) -> None:
         from instructo_interfaces.srv import Describe
@@ -379,14 +238,9 @@ class Ros2Robot:
         self._agent: AgentSpec = self._convert.agent_from_describe(response)
         self._objects: tuple[ObjectSpec, ...] = self._convert.objects_from_describe(response)
         self.scene = RemoteScene(response.scene_name, {t.name: (float(t.x), float(t.y)) for t in response.targets})
-        with self._lock:
-            self._observation_version = -1  # rebuild with the agent's joint order
-        with self._lock:
-            while self._observation_now() is None:
-                remaining = deadline - time.monotonic()
-                if remaining <= 0:
-                    raise RobotError(f"no observation from {self.namespace or '/'} in {timeout:.0f} s; {hint}")
-                self._lock.wait(remaining)
+        self._topics.set_agent(self._agent)  # rebuild with the agent's joint order
+        if self._topics.wait_observation(deadline) is None:
+            raise RobotError(f"no observation from {self.namespace or '/'} in {timeout:.0f} s; {hint}")
         for channel in self._channels:
             if not channel.client.wait_for_server(timeout_sec=max(0.1, deadline - time.monotonic())):
                 raise RobotError(f"no {channel.ros_name} action server in {timeout:.0f} s; {hint}")
@@ -398,15 +252,15 @@ class Ros2Robot:
         return self._agent
 
     @property
-    def cartesian(self) -> _Channel[CartesianGoal, CartesianFeedback, Pose]:
+    def cartesian(self) -> ActionChannel[CartesianGoal, CartesianFeedback, Pose]:
         return self._cartesian
 
     @property
-    def gripper(self) -> _Channel[GripperGoal, GripperFeedback, str]:
+    def gripper(self) -> ActionChannel[GripperGoal, GripperFeedback, str]:
         return self._gripper
 
     @property
-    def perception(self) -> _Channel[PerceptionGoal, None, PerceivedObject]:
+    def perception(self) -> ActionChannel[PerceptionGoal, None, PerceivedObject]:
         return self._perception
 
     def objects(self) -> tuple[ObjectSpec, ...]:
@@ -414,22 +268,13 @@ class Ros2Robot:
 
     def observe(self) -> Observation:
         """The latest state the topics told (stale, not raised, while the node is gone: see ``alive``)."""
-        with self._lock:
-            observation = self._observation_now()
+        observation = self._topics.observation()
         if observation is None:
             raise RobotError(f"no observation from {self.namespace or '/'} yet")
         return observation
 
     def subscribe(self, callback: Callable[[Observation], None]) -> Callable[[], None]:
-        with self._lock:
-            key = next(self._subscriber_ids)
-            self._subscribers[key] = callback
-
-        def unsubscribe() -> None:
-            with self._lock:
-                self._subscribers.pop(key, None)
-
-        return unsubscribe
+        return self._fanout.subscribe(callback)
 
     def stop(self) -> None:
         """Cancel every goal of this client (ROS cancel), ask the node to stop whatever else runs
@@ -484,11 +329,7 @@ class Ros2Robot:
         response = self._call(self._restore, Restore.Request(id=snapshot.id), 10.0)
         if not response.success:
             raise RobotError(response.reason or f"the node did not restore snapshot {snapshot.id}")
-        stamp = self._convert.nanoseconds(response.stamp)
-        deadline = time.monotonic() + self.fresh_timeout
-        with self._lock:
-            while not self._assembler.caught_up(stamp, exact=True) and time.monotonic() < deadline:
-                self._lock.wait(max(0.0, deadline - time.monotonic()))
+        self._topics.wait_caught_up(self._convert.nanoseconds(response.stamp), time.monotonic() + self.fresh_timeout)
 
     def camera_frame(self, timeout: float = 2.0) -> CameraFrame:
         """A frame that shows the state at the time of the call: the latest image if it was taken at or
@@ -497,69 +338,50 @@ class Ros2Robot:
         from std_srvs.srv import Trigger
 
         deadline = time.monotonic() + timeout
-        with self._lock:
-            generation = self._assembler.generation
-            since = self._assembler.stamps.get("objects", 0) * 1e-9
-            count = self._images
-            fresh = self._image is not None and self._image[2] == generation and self._image[1] >= since - 1e-9
+        generation, since = self._topics.clock()
+        image, count = self._image.latest()
+        fresh = image is not None and image.generation == generation and image.stamp >= since - 1e-9
         if not fresh and self._capture.service_is_ready():
             try:
                 self._call(self._capture, Trigger.Request(), timeout)
             except RobotError as exc:
                 log.warning("camera capture: %s", exc)
-        with self._lock:
-            while True:
-                image = self._image
-                # taken at or after the state of the call; an image of a later stamp but from an
-                # earlier generation shows the state before a restore
-                if (
-                    image is not None
-                    and image[1] >= since - 1e-9
-                    and (image[2] == generation or self._images > count or image[1] <= since + 1e-9)
-                ):
-                    break
-                remaining = deadline - time.monotonic()
-                if remaining <= 0:
-                    if image is None:
-                        raise RobotError(f"no camera image from {self.namespace or '/'}/camera/color/image_raw")
-                    break
-                self._lock.wait(remaining)
-        return self._convert.frame_from_image_msg(image[0])
+        image = self._image.wait_for_state(since, generation, count, deadline)
+        if image is None:
+            raise RobotError(f"no camera image from {self.namespace or '/'}/camera/color/image_raw")
+        return self._convert.frame_from_image_msg(image.message)
 
     def close(self) -> None:
         """End the connection: goals still running here end ABORTED; the robot's node is left alone."""
         if self.closed:
             return
-        self.closed = True
+        self._closed.set()
         for channel in getattr(self, "_channels", ()):
             for handle in channel.handles():
                 channel.finish(handle, ActionResult(GoalStatus.ABORTED, "the ROS 2 connection was closed"))
         executor = getattr(self, "_executor", None)
         if executor is not None:
             executor.shutdown(timeout_sec=2.0)
-            self._spinner.join(2.0)
+            spinner = getattr(self, "_spinner", None)
+            if spinner is not None:
+                spinner.join(2.0)
         for channel in getattr(self, "_channels", ()):
             channel.client.destroy()
         self._node.destroy_node()
         self._context.try_shutdown()
-        self._outbox.put(None)
-        delivery = getattr(self, "_delivery", None)
-        if delivery is not None and delivery.is_alive():
-            delivery.join(2.0)
+        self._fanout.close(2.0)
 
     # --- beyond Robot ----------------------------------------------------------------------
 
     def alive(self) -> bool:
         """True while the robot's node is heard from (any observation topic within ``liveness_timeout``)."""
-        with self._lock:
-            return self._assembler.silent_for(time.monotonic()) < self.liveness_timeout
+        return self._liveness.alive()
 
     def time(self) -> float:
         """The robot clock of the latest observation, s."""
-        with self._lock:
-            return self._assembler.stamps.get("objects", 0) * 1e-9
+        return self._topics.clock()[1]
 
-    # --- ROS callbacks (the executor thread) -----------------------------------------------
+    # --- the spin thread -------------------------------------------------------------------
 
     def _spin(self) -> None:
         try:
@@ -569,94 +391,31 @@ class Ros2Robot:
 
     def _on_state(self, kind: str) -> Callable[[Any], None]:
         def callback(message: Any) -> None:
-            stamp = self._convert.nanoseconds(message.header.stamp)
-            with self._lock:
-                if self._assembler.update(kind, message, stamp, time.monotonic()):
-                    self._deliver_ready()
-                self._lock.notify_all()
+            now = time.monotonic()
+            self._liveness.heard(now)
+            observation = self._topics.update(kind, message, self._convert.nanoseconds(message.header.stamp), now)
+            if observation is not None:
+                self._fanout.publish(observation)
 
         return callback
 
-    def _deliver_ready(self) -> None:
-        """Hand the complete observation to the delivery thread (lock held)."""
-        self._assembler.delivered()
-        observation = self._observation_now()
-        if observation is not None and self._subscribers:
-            self._outbox.put(observation)
-
-    def _observation_now(self) -> Observation | None:
-        """The Observation of the latest messages, built once per set of stamps (lock held)."""
-        assembler = self._assembler
-        if not assembler.complete:
-            return None
-        if assembler.version != self._observation_version:
-            self._observation_version = assembler.version
-            try:
-                self._observation = self._convert.observation_from_msgs(
-                    *assembler.latest(), self._agent_or_none(), time.time()
-                )
-            except ValueError:
-                log.warning("a bad observation from %s", self.namespace, exc_info=True)
-        return self._observation
-
-    def _agent_or_none(self) -> AgentSpec:
-        agent = getattr(self, "_agent", None)
-        return agent if agent is not None else AgentSpec("unknown", ())
-
     def _on_image(self, message: Any) -> None:
-        with self._lock:
-            self._image = (message, self._convert.seconds(message.header.stamp), self._assembler.generation)
-            self._images += 1
-            self._lock.notify_all()
-
-    def _finish_when_fresh(
-        self, channel: _Channel[Any, Any, Any], handle: Ros2GoalHandle[Any, Any], result: ActionResult[Any], stamp: int
-    ) -> None:
-        with self._lock:
-            if not self._assembler.caught_up(stamp):
-                self._fresh.append(_Fresh(channel, handle, result, stamp, time.monotonic() + self.fresh_timeout))
-                return
-        channel.finish(handle, result)
+        generation, _ = self._topics.clock()
+        self._image.put(CameraImage(message, self._convert.seconds(message.header.stamp), generation))
 
     def _watch(self) -> None:
         """Every _WATCH_PERIOD: late observations, results waiting for fresh topics, a node gone quiet."""
         now = time.monotonic()
-        done: list[_Fresh] = []
-        with self._lock:
-            if self._assembler.ready(now):
-                self._deliver_ready()
-            keep: list[_Fresh] = []
-            for fresh in self._fresh:
-                (done if self._assembler.caught_up(fresh.stamp) or now >= fresh.deadline else keep).append(fresh)
-            self._fresh = keep
-            silent = self._assembler.silent_for(now)
-        for fresh in done:
-            fresh.channel.finish(fresh.handle, fresh.result)
-        if silent < self.liveness_timeout:
-            for channel in self._channels:
-                for handle in channel.handles():
-                    if handle.ros_handle is None and now - handle.sent_at > 2 * self.connect_timeout:
-                        channel.finish(
-                            handle, ActionResult(GoalStatus.ABORTED, f"{channel.ros_name} did not answer the goal")
-                        )
-            return
-        for channel in self._channels:
-            for handle in channel.handles():
-                if handle.ros_handle is None and now - handle.sent_at < self.connect_timeout:
-                    continue  # still being sent (waiting for the node to come back)
-                channel.finish(
-                    handle,
-                    ActionResult(
-                        GoalStatus.ABORTED,
-                        f"lost the robot at {self.namespace or '/'}: no message from its node for {silent:.1f} s "
-                        "(it stopped or crashed)",
-                    ),
-                )
+        observation = self._topics.late(now)
+        if observation is not None:
+            self._fanout.publish(observation)
+        self._topics.sweep(now)
+        self._liveness.check(self._channels, now)
 
     # --- helpers ---------------------------------------------------------------------------
 
     def _call(self, client: Any, request: Any, timeout: float) -> Any:
-        """A service call from any thread but the executor's; RobotError on timeout."""
+        """A service call from any thread but the spin thread; RobotError on timeout."""
         if self.closed:
             raise RobotError("the ROS 2 connection is closed")
         if not client.service_is_ready() and not client.wait_for_service(
@@ -673,16 +432,3 @@ class Ros2Robot:
             return future.result()
         except Exception as exc:
             raise RobotError(f"{client.srv_name} failed: {exc}") from exc
-
-    def _deliver(self) -> None:
-        while True:
-            observation = self._outbox.get()
-            if observation is None:
-                return
-            with self._lock:
-                callbacks = list(self._subscribers.values())
-            for callback in callbacks:
-                try:
-                    callback(observation)
-                except Exception:
-                    log.exception("an observation subscriber failed")

@@ -1,0 +1,112 @@
+"""Ros2Robot's parts alone (no ROS needed): the state topics and the results that wait for them,
+liveness, and the latest camera image."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import pytest
+
+from instructo.geometry import Pose
+from instructo.robot.interface import ActionResult, AgentSpec, GoalStatus, Observation
+from instructo.robot.ros2.assembly import TOPICS
+from instructo.robot.ros2.image import CameraImage, LatestImage
+from instructo.robot.ros2.liveness import Liveness
+from instructo.robot.ros2.topics import StateTopics
+
+
+def build(joints: Any, tip: Any, vacuum: Any, objects: Any, agent: AgentSpec, wall_time: float) -> Observation:
+    if objects == "bad":
+        raise ValueError("a bad message")
+    return Observation(float(objects), wall_time, Pose((0.0, 0.0, 0.0)), (), suction=False, held_object=None)
+
+
+def feed(topics: StateTopics, stamp: int, now: float = 0.0) -> list[Observation | None]:
+    return [topics.update(topic, str(stamp), stamp, now) for topic in TOPICS]
+
+
+def test_an_observation_once_all_four_topics_share_its_stamp() -> None:
+    topics = StateTopics("/t", build, fresh_timeout=1.0)
+    assert topics.observation() is None and topics.wait_observation(time.monotonic()) is None
+    delivered = feed(topics, 100)
+    assert delivered[:3] == [None, None, None] and delivered[3] is not None and delivered[3].time == 100.0
+    assert topics.observation() is delivered[3]  # built once per set of messages
+    assert topics.clock() == (1, pytest.approx(100e-9))
+    assert topics.wait_caught_up(100, time.monotonic()) and not topics.wait_caught_up(200, time.monotonic())
+
+
+def test_a_result_waits_for_the_topics_or_its_time() -> None:
+    topics = StateTopics("/t", build, fresh_timeout=0.5)
+    finished: list[str] = []
+    feed(topics, 100)
+    topics.when_caught_up(100, lambda: finished.append("now"))
+    topics.when_caught_up(200, lambda: finished.append("caught up"))
+    topics.when_caught_up(300, lambda: finished.append("timed out"))
+    assert finished == ["now"]
+    feed(topics, 200)
+    topics.sweep(time.monotonic())
+    assert finished == ["now", "caught up"]
+    topics.sweep(time.monotonic() + 1.0)
+    assert finished == ["now", "caught up", "timed out"]
+
+
+@dataclass
+class FakeHandle:
+    ros_handle: Any
+    sent_at: float
+
+
+@dataclass
+class FakeChannel:
+    ros_name: str
+    active: list[FakeHandle]
+    ended: list[tuple[FakeHandle, ActionResult[Any]]] = field(default_factory=list)
+
+    def handles(self) -> list[FakeHandle]:
+        return list(self.active)
+
+    def finish(self, handle: FakeHandle, result: ActionResult[Any]) -> None:
+        self.active.remove(handle)
+        self.ended.append((handle, result))
+
+
+def test_a_node_gone_quiet_loses_its_goals() -> None:
+    liveness = Liveness("/t", liveness_timeout=2.0, connect_timeout=3.0)
+    assert not liveness.alive() and liveness.silent_for(0.0) == float("inf")
+    liveness.heard(1.0)
+    assert liveness.silent_for(3.5) == pytest.approx(2.5)
+    accepted, sending, unanswered = FakeHandle(object(), 0.0), FakeHandle(None, 9.0), FakeHandle(None, 0.0)
+    channel = FakeChannel("/t/move_tip", [accepted, sending, unanswered])
+    liveness.check([channel], 2.0)  # heard 1 s ago: nothing ends
+    assert channel.ended == []
+    liveness.check([channel], 10.0)  # silent 9 s: all but the goal still being sent end
+    assert [h for h, _ in channel.ended] == [accepted, unanswered]
+    assert all(r.status is GoalStatus.ABORTED and "lost the robot at /t" in r.reason for _, r in channel.ended)
+
+
+def test_a_goal_the_live_node_never_answers_ends() -> None:
+    liveness = Liveness("/t", liveness_timeout=2.0, connect_timeout=3.0)
+    waiting, late = FakeHandle(None, 5.0), FakeHandle(None, 0.0)
+    channel = FakeChannel("/t/move_tip", [waiting, late])
+    liveness.heard(7.0)
+    liveness.check([channel], 7.0)
+    assert [(h, r.reason) for h, r in channel.ended] == [(late, "/t/move_tip did not answer the goal")]
+
+
+def test_an_image_shows_the_state_it_was_taken_at_or_after() -> None:
+    images = LatestImage()
+    assert images.latest() == (None, 0)
+    assert images.wait_for_state(1.0, 1, 0, time.monotonic()) is None
+    old = CameraImage("old", stamp=0.5, generation=1)
+    images.put(old)
+    assert images.wait_for_state(1.0, 1, 1, time.monotonic() + 0.01) is old  # the latest there is, on timeout
+    after_restore = CameraImage("after a restore", stamp=2.0, generation=1)  # later stamp, earlier generation
+    images.put(after_restore)
+    image, count = images.latest()
+    assert image is after_restore and count == 2
+    assert images.wait_for_state(1.0, 2, 2, time.monotonic() + 0.01) is after_restore  # none newer came: times out
+    newer = CameraImage("newer", stamp=2.0, generation=2)
+    images.put(newer)
+    assert images.wait_for_state(1.0, 2, 2, time.monotonic() + 5.0) is newer  # at once
