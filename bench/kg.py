@@ -85,7 +85,7 @@ class Grower:
                 for entity in ENTITIES:
                     batch.append(ObservationRecord(entity, now, self.robot_time, (0.5, 0.1, 0.025), (0, 0, 0, 1)))
             start = time.perf_counter()
-            self.observations += self.store.write_observations(batch)
+            self.observations += self.store.observations.write(batch)
             self.write_seconds += time.perf_counter() - start
         while self.tasks < tasks:
             self.store.insert_task(task(self.tasks))
@@ -95,7 +95,7 @@ class Grower:
 def measure(store: GraphStore, grower: Grower, samples: int) -> dict[str, object]:
     ids = [t.element_id for t in store.poll_tasks(0, limit=1_000_000)]
     cursor = ids[-10]
-    figures: dict[str, object] = {"observations": store.count_observations(), "tasks": store.count_tasks()}
+    figures: dict[str, object] = {"observations": store.observations.count(), "tasks": store.count_tasks()}
     for name, fn in {
         "poll_ms": lambda: store.poll_tasks(cursor),
         "last10_ms": lambda: store.last_tasks(10),

@@ -59,5 +59,5 @@ def test_the_demo_passes_with_camera_perception(tmp_path: Path, capsys: pytest.C
     assert out.count(" cm from its goal") == 3 and "MISSED" not in out and "Done:" in out
     assert (tmp_path / "out" / "report.html").exists()
     with open_store(data_dir=data) as store:
-        sources = {r.source for r in store.observation_history("yellow", limit=100_000)}
+        sources = {r.source for r in store.observations.history("yellow", limit=100_000)}
     assert {"reset", "camera"} <= sources  # it started afresh, and saw the bricks through the camera

@@ -75,8 +75,8 @@ def test_a_bystander_pushed_by_a_task_is_named_in_its_warnings_and_strict_fails_
     time.sleep(0.6)  # the controller flushes the last observations (every 0.5 s)
     session.local.controller.cycle()
     store = session.local.store
-    stale = store.latest_observations()["yellow"]
-    store.write_observations(
+    stale = store.observations.latest()["yellow"]
+    store.observations.write(
         [ObservationRecord("yellow", time.time(), stale.robot_time, (0.30, 0.45, 0.05), stale.orientation, held=False)]
     )
     yellow = twin.observe().object("yellow").pose.translation

@@ -153,7 +153,7 @@ def test_locate_gives_the_pose_as_state_does_and_writes_the_sighting_to_the_grap
     assert len(value["affordances"]) > 1 and value["key_point"] in value["affordances"]
     assert value["source"] in ("camera", "simulator")  # how the pose is known
     session.local.controller.world.flush()
-    sighting = session.local.store.latest_sighting("red", [value["source"]])
+    sighting = session.local.store.observations.latest_sighting("red", [value["source"]])
     assert sighting is not None and sighting.translation == pytest.approx(value["centroid"])
     assert session.result(located).value == value  # read back from the graph
 

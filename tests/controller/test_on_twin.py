@@ -106,8 +106,8 @@ def test_a_custom_skill_of_base_skills_runs_and_the_graph_holds_every_event(grap
     red = twin.observe().object("red")
     assert red.held and red.pose.translation[2] - red_before.translation[2] == pytest.approx(0.10, abs=0.003)
     # observations reached the graph, chained per entity, the latest showing the brick held
-    assert graph.count_observations() > 0
-    assert graph.latest_observations()["red"].held is True
+    assert graph.observations.count() > 0
+    assert graph.observations.latest()["red"].held is True
     # the per-tick log shows each base skill selected, in order
     selected = [r.selected.split()[0] for r in controller.tick_log if r.task_seq == task.seq and r.selected]
     order = list(dict.fromkeys(s for s in selected if s in ("Perception", "Cartesian", "Gripper")))
@@ -175,18 +175,18 @@ def test_a_restarted_twin_resumes_the_world_the_graph_recorded(tmp_path: Path):
         with Session(data_dir=tmp_path, robot=None) as client:
             store = client.local.store
             assert client.pickup_brick("red", offset=3).ok
-            scene_red = store.observation_history("red", limit=1)[0].translation
+            scene_red = store.observations.history("red", limit=1)[0].translation
             carry = client.move_hand(translation=[15, -15, 0], wait=False)  # forward, where the table is free
             drop = client.drop_brick(offset=3, wait=False)
             wait_for(store, carry.element_id, (TaskStatus.RUNNING,))
-            lifted = store.latest_observations()["red"].translation
+            lifted = store.observations.latest()["red"].translation
             deadline = time.monotonic() + 30
-            while math.dist(store.latest_observations()["red"].translation[:2], lifted[:2]) < 0.03:
+            while math.dist(store.observations.latest()["red"].translation[:2], lifted[:2]) < 0.03:
                 assert time.monotonic() < deadline, "red never got on its way"
                 time.sleep(0.02)
             process.send_signal(signal.SIGKILL)  # on its way: the graph has it 3 cm along
             process.communicate()
-            recorded = store.latest_observations()
+            recorded = store.observations.latest()
             assert recorded["panda"].held_object == "red" and recorded["red"].held
             with Session(data_dir=tmp_path, robot="twin") as restarted:
                 assert restarted.local.resumed is not None
@@ -201,7 +201,7 @@ def test_a_restarted_twin_resumes_the_world_the_graph_recorded(tmp_path: Path):
         with Session(data_dir=tmp_path, robot="twin") as fresh:  # the last one closed: a fresh start ...
             again = fresh.state()["objects"]["red"]["centroid"]
             assert fresh.local.resumed is None and again[:2] == pytest.approx(scene_red[:2], abs=1e-3)
-            sources = [r.source for r in fresh.local.store.observation_history("red", limit=100000)]
+            sources = [r.source for r in fresh.local.store.observations.history("red", limit=100000)]
             assert "closed" in sources and sources.index("reset", sources.index("closed")) > 0  # ... recorded
         with Session(data_dir=tmp_path, robot="twin", world="resume") as resumed:  # asked for
             assert resumed.local.resumed is not None

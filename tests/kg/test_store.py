@@ -199,9 +199,9 @@ def test_retrying_an_insert_with_the_same_request_id_makes_no_duplicate(scene: G
     first = scene.insert_task(pickup(), request_id="abc")
     again = scene.insert_task(pickup(), request_id="abc")
     assert again.element_id == first.element_id and scene.count_tasks() == 1
-    found = scene.task_by_request("abc")
+    found = scene.request_keys.task("abc")
     assert found is not None and (found.element_id, found.seq) == (first.element_id, first.seq)
-    assert scene.task_by_request("never-sent") is None
+    assert scene.request_keys.task("never-sent") is None
 
 
 def test_tasks_changed_finds_new_and_updated_tasks_since_a_time(scene: GraphStore):
@@ -312,41 +312,41 @@ def observe(entity: str, robot_time: float, x: float, **kw) -> ObservationRecord
 
 
 def test_observations_chain_per_entity_in_time_order(scene: GraphStore):
-    scene.write_observations(
+    scene.observations.write(
         [
             observe("brick_red", 0.2, 0.2),
             observe("brick_red", 0.1, 0.1),
             observe("panda", 0.1, 0.4, suction=False),
         ]
     )
-    scene.write_observations([observe("brick_red", 0.3, 0.3, held=True)])
+    scene.observations.write([observe("brick_red", 0.3, 0.3, held=True)])
     chain = scene._backend.query(
         "MATCH (first:Observed {entity: 'brick_red'}) WHERE NOT ()-[:NEXT]->(first) "
         "MATCH p = (first)-[:NEXT*0..]->(o:Observed) WITH o, length(p) AS hops "
         "RETURN o.robot_time ORDER BY hops"
     ).rows
     assert [row[0] for row in chain] == [0.1, 0.2, 0.3]
-    latest = scene.latest_observations()
+    latest = scene.observations.latest()
     assert latest["brick_red"].robot_time == 0.3 and latest["brick_red"].held is True
     assert latest["panda"].suction is False
-    assert [o.robot_time for o in scene.observation_history("brick_red")] == [0.1, 0.2, 0.3]
-    assert scene.count_observations() == 4
+    assert [o.robot_time for o in scene.observations.history("brick_red")] == [0.1, 0.2, 0.3]
+    assert scene.observations.count() == 4
 
 
 def test_observations_of_unknown_entities_are_refused(scene: GraphStore):
     with pytest.raises(ValidationError, match=r"unknown entities \['ghost'\]"):
-        scene.write_observations([observe("brick_red", 0.1, 0.1), observe("ghost", 0.1, 0.1)])
-    assert scene.count_observations() == 0
+        scene.observations.write([observe("brick_red", 0.1, 0.1), observe("ghost", 0.1, 0.1)])
+    assert scene.observations.count() == 0
 
 
 def test_agent_tip_follows_its_latest_observation(scene: GraphStore):
-    scene.write_observations([observe("panda", 0.1, 0.45, suction=True)])
+    scene.observations.write([observe("panda", 0.1, 0.45, suction=True)])
     assert scene.agents()[0].tip_translation == (0.45, 0.0, 0.025)
 
 
 def test_task_context_by_traversal(scene: GraphStore):
-    scene.write_observations([observe("brick_red", 0.1, 0.1), observe("panda", 0.1, 0.4, suction=True)])
-    scene.write_observations([observe("brick_red", 0.5, 0.5)])
+    scene.observations.write([observe("brick_red", 0.1, 0.1), observe("panda", 0.1, 0.4, suction=True)])
+    scene.observations.write([observe("brick_red", 0.5, 0.5)])
     request = TaskRequest(
         "pickup_brick",
         "x",
@@ -385,8 +385,8 @@ def test_a_pruned_frame_is_marked_once_and_the_record_stays(scene: GraphStore) -
     for i, task in enumerate(tasks, start=1):
         store.update_task(task.element_id, TaskStatus.RUNNING, started=1.0)
         store.update_task(task.element_id, TaskStatus.SUCCEEDED, finished=2.0, result={"frame": f"task-{i:06d}.png"})
-    assert store.mark_frames_pruned(["task-000001.png", "task-000404.png"], when=1234.5) == [tasks[0].seq]
-    assert store.mark_frames_pruned(["task-000001.png"]) == []  # once
+    assert store.frames.mark_pruned(["task-000001.png", "task-000404.png"], when=1234.5) == [tasks[0].seq]
+    assert store.frames.mark_pruned(["task-000001.png"]) == []  # once
     first, second = store.task(tasks[0].element_id), store.task(tasks[1].element_id)
     assert (first.frame_pruned, first.status, first.result["frame"]) == (
         1234.5,

@@ -90,7 +90,7 @@ def test_observations_are_streamed_when_they_change(fake_service: ThreadService)
     store = fake_service.session.local.store
     with connect(fake_service) as ws:
         ws.recv(timeout=5)
-        store.write_observations(
+        store.observations.write(
             [ObservationRecord("red", time.time(), 1.0, (0.5, 0.1, 0.025), (0, 0, 0, 1), held=False)]
         )
         events = events_until(ws, lambda ev: any(e["type"] == "observation" for e in ev))

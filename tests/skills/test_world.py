@@ -20,7 +20,7 @@ RED = ObjectRecord("red", "red", (0.04, 0.04, 0.05), affordances=((0.0, 0.0, 0.0
 
 
 class Store:
-    """The two members of GraphStore the world model writes and reads through."""
+    """The three members of the graph's Observations the world model writes and reads through."""
 
     def __init__(
         self,
@@ -29,17 +29,17 @@ class Store:
     ) -> None:
         self.batches: list[list[ObservationRecord]] = []
         self.down = False
-        self.latest, self.sightings = latest or {}, sightings or {}
+        self.records, self.sightings = latest or {}, sightings or {}
         self.sighting_reads: list[str] = []
 
-    def write_observations(self, records: list[ObservationRecord]) -> int:
+    def write(self, records: list[ObservationRecord]) -> int:
         if self.down:
             raise GraphUnavailableError("graph down")
         self.batches.append(records)
         return len(records)
 
-    def latest_observations(self) -> dict[str, ObservationRecord]:
-        return dict(self.latest)
+    def latest(self) -> dict[str, ObservationRecord]:
+        return dict(self.records)
 
     def latest_sighting(self, entity: str, sources: Any) -> ObservationRecord | None:
         self.sighting_reads.append(entity)

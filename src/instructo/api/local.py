@@ -26,6 +26,7 @@ from instructo.api.translation import Translation, Translator, default_translato
 from instructo.errors import InstructoError, RobotError, ValidationError
 from instructo.geometry import Pose
 from instructo.kg import GraphStore, open_store
+from instructo.kg.codec import iso_time
 from instructo.kg.connect import default_data_dir
 from instructo.kg.records import (
     AgentRecord,
@@ -37,7 +38,6 @@ from instructo.kg.records import (
     TaskRequest,
     TaskStatus,
 )
-from instructo.kg.store import iso_time
 from instructo.robot.interface import ObjectSpec, Robot
 from instructo.skills.custom import skill_from_tasks
 from instructo.skills.library import ensure_library
@@ -160,7 +160,7 @@ class LocalBackend:
     ) -> Any:
         """``session``: the session the command is from (a service's client), else this backend's own."""
         caller = session or self.session_id
-        existing = self.store.task_by_request(request_id) if request_id is not None and spec.tasked else None
+        existing = self.store.request_keys.task(request_id) if request_id is not None and spec.tasked else None
         if existing is not None and spec.returns == "task" and existing.signature == spec.signature(arguments):
             return self.result(existing)  # a retry: the task its first attempt wrote, nothing new
         instruction = self.check(spec, arguments)
@@ -240,7 +240,7 @@ class LocalBackend:
             }
             poses = {s.name: (s.pose.translation, s.pose.orientation, s.held) for s in observation.objects}
         else:
-            latest = self.store.latest_observations()
+            latest = self.store.observations.latest()
             agent = latest.get(self.agent)
             robot = {
                 "tip_translation": list(agent.translation) if agent else None,
@@ -422,7 +422,7 @@ def start_world(store: GraphStore, robot: Robot, world: str) -> str | None:
     """Begin ``robot``'s world as ``world`` says (see ``LocalBackend``): the time (ISO) of the
     record it resumed, or None when it starts from its scene (a reset, recorded if the graph knew
     this robot before)."""
-    latest = store.latest_observations()
+    latest = store.observations.latest()
     last = latest.get(robot.agent.name)
     crashed = last is not None and last.source not in (CLOSED, RESET)
     if last is not None and (world == "resume" or (world == "auto" and crashed)):
@@ -456,7 +456,7 @@ def record_world(store: GraphStore, robot: Robot, source: str) -> None:
     """Every entity as the robot reads it now, in the graph with ``source``: RESET (the world
     starts afresh from its scene) or CLOSED (the session ended cleanly, nothing to resume)."""
     reading = robot.observe()
-    store.write_observations(
+    store.observations.write(
         [dataclasses.replace(r, source=source) for r in observation_records(robot.agent.name, reading)]
     )
 

@@ -7,8 +7,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from instructo.kg.codec import iso_time
 from instructo.kg.records import TaskRecord, TaskStatus
-from instructo.kg.store import iso_time
 
 
 @dataclass(frozen=True, repr=False)

@@ -114,7 +114,7 @@ class TaskController:
         self.frames_dir = Path(frames_dir) if frames_dir is not None else None
         self.frame_bound = frame_bound or FrameBound.from_env()  # frames_dir keeps the newest frames only
         self.on_finish = on_finish
-        self.world = WorldModel(store, agent, observation_flush_s)
+        self.world = WorldModel(store.observations, agent, observation_flush_s)
         self.tree = MainTree(robot, GraphSurroundings(store, before_read=self.world.flush), world=self.world)
         self.queue = TaskQueue(store, agent)
         self.history = UndoHistory(robot, undo_depth, undo_dir)
@@ -390,7 +390,7 @@ class TaskController:
             result["frame"] = frame
         if frame and self.frames_dir is not None:  # the oldest frames beyond the bound go; their records say so
             # before this task's end is recorded: whoever waits for it then finds the earlier tasks marked
-            self.store.mark_frames_pruned([p.name for p in prune(self.frames_dir, self.frame_bound)])
+            self.store.frames.mark_pruned([p.name for p in prune(self.frames_dir, self.frame_bound)])
         try:
             record = self.store.update_task(
                 task.element_id, status, reason, finished=time.time(), result=result, warnings=warnings

@@ -136,9 +136,9 @@ def _end_of_teaching(store: GraphStore, last_id: int, finished: float | None) ->
 def _observed(store: GraphStore, entity: str, at: float, when: str) -> Pose:
     """The entity's pose at ``at``: its newest observation then, else (nothing was observed before the
     robot first moved) its first one, which a resting object had all along."""
-    record: ObservationRecord | None = store.observation_at(entity, at)
+    record: ObservationRecord | None = store.observations.at(entity, at)
     if record is None and when == "before":
-        first = store.observation_history(entity, limit=1)
+        first = store.observations.history(entity, limit=1)
         record = first[0] if first else None
     if record is None:
         raise ValidationError(f"the graph has no observation of {entity!r} {when} the skill's teaching")

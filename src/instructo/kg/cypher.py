@@ -19,6 +19,7 @@ Graph shape:
     (:Observed)-[:OF]->(:Entity)   (:Observed)-[:NEXT]->(:Observed)   (:Entity)-[:LATEST]->(:Observed)
     (:Tasked {skill: 'undo'})-[:UNDID]->(:Tasked)        (the undone task also carries undone_by: the undo's seq)
     (:Counter {name})-[:COUNT {value}]->(the same Counter)   the 'element' and 'task' counters
+    (:RequestKey {key, fingerprint, request, created})   an idempotency key's binding
 
 A Tasked event's ``session`` is the session (or service client) that sent it.
 
@@ -109,6 +110,13 @@ ADD_OBJECT = _add_entity("Object")
 LIST_AGENTS = "MATCH (a:Agent) RETURN properties(a) ORDER BY a.element_id"
 
 LIST_OBJECTS = "MATCH (o:Object) RETURN properties(o) ORDER BY o.element_id"
+
+# Each entity's name and kind ('agent' or 'object'): what the observations part checks a batch against.
+ENTITY_KINDS = """
+MATCH (a:Agent) RETURN a.name AS name, 'agent' AS kind
+UNION ALL
+MATCH (o:Object) RETURN o.name AS name, 'object' AS kind
+"""
 
 # --- skills ------------------------------------------------------------------------------------
 
@@ -216,13 +224,6 @@ FOREACH (o IN objs | CREATE (t)-[:ACTS_ON {{role: $roles[o.name]}}]->(o))
 RETURN t.element_id, t.seq, t.kind
 """
 
-# An idempotency key bound to the first request it came with (the service's, scoped per client).
-CLAIM_REQUEST_KEY = """
-MERGE (r:RequestKey {key: $key})
-ON CREATE SET r.fingerprint = $fingerprint, r.request = $request, r.created = $now
-RETURN r.fingerprint, r.request
-"""
-
 GET_TASK = "MATCH (t:Tasked {element_id: $id}) RETURN properties(t)"
 
 GET_TASK_BY_SEQ = "MATCH (t:Tasked {seq: $seq}) RETURN properties(t)"
@@ -298,17 +299,6 @@ GET_TASKS = "MATCH (t:Tasked) WHERE t.element_id IN $ids RETURN properties(t)"
 
 COUNT_TASKS = "MATCH (t:Tasked) RETURN count(t)"
 
-# The tasks whose camera frames (file names $names) a frame bound deleted: the record stays, and
-# says when its frame went; `updated` moves so that watchers (the service's stream) learn it.
-MARK_FRAMES_PRUNED = """
-UNWIND $names AS name
-MATCH (t:Tasked {frame: name})
-WHERE t.frame_pruned IS NULL
-SET t.frame_pruned = $now, t.updated = $now
-RETURN t.seq
-ORDER BY t.seq
-"""
-
 # --- observations ------------------------------------------------------------------------------
 
 # $chains: one entry per entity, [{entity, rows: [{index, props}] in time order, entity_props}].
@@ -374,3 +364,25 @@ LIMIT 1
 """
 
 COUNT_OBSERVATIONS = "MATCH (o:Observed) RETURN count(o)"
+
+# --- request keys ------------------------------------------------------------------------------
+
+# An idempotency key bound to the first request it came with (the service's, scoped per client).
+CLAIM_REQUEST_KEY = """
+MERGE (r:RequestKey {key: $key})
+ON CREATE SET r.fingerprint = $fingerprint, r.request = $request, r.created = $now
+RETURN r.fingerprint, r.request
+"""
+
+# --- frames ------------------------------------------------------------------------------------
+
+# The tasks whose camera frames (file names $names) a frame bound deleted: the record stays, and
+# says when its frame went; `updated` moves so that watchers (the service's stream) learn it.
+MARK_FRAMES_PRUNED = """
+UNWIND $names AS name
+MATCH (t:Tasked {frame: name})
+WHERE t.frame_pruned IS NULL
+SET t.frame_pruned = $now, t.updated = $now
+RETURN t.seq
+ORDER BY t.seq
+"""

@@ -76,7 +76,7 @@ def _held(session: Any) -> str | None:
     if robot is not None:
         held = robot.observe().held_object
         return str(held) if held else None
-    latest = session.store.latest_observations().get(session.agent)
+    latest = session.store.observations.latest().get(session.agent)
     return latest.held_object if latest is not None and latest.held_object else None
 
 

@@ -86,7 +86,7 @@ class IdempotencyMiddleware:
         scoped = scoped_key(self._token, client_address(scope), key)
         try:
             bound, first = await run_in_threadpool(
-                self._store().claim_request_key, scoped, fingerprint(method, path, body), f"{method} {path}"
+                self._store().request_keys.claim, scoped, fingerprint(method, path, body), f"{method} {path}"
             )
         except InstructoError as exc:
             await _answer(send, 503, "GraphUnavailableError", f"cannot check the Idempotency-Key: {exc}")

@@ -21,8 +21,8 @@ import instructo
 from instructo.api.commands import COMMANDS
 from instructo.api.spec import CommandSpec
 from instructo.errors import RobotError, ValidationError
+from instructo.kg.codec import iso_time
 from instructo.kg.records import TaskRecord
-from instructo.kg.store import iso_time
 from instructo.server import schemas
 from instructo.server.instructions import ERRORS, MAX_WAIT, table_out
 from instructo.server.state import ServiceState, service

@@ -161,7 +161,7 @@ class GraphWatcher:
         now = time.monotonic()
         if now >= self._next_observations:
             self._next_observations = now + self.observation_interval
-            for entity, observation in self.store.latest_observations().items():
+            for entity, observation in self.store.observations.latest().items():
                 if self._observed.get(entity) != observation.element_id:
                     self._observed[entity] = observation.element_id
                     events.append((self._observation_event(observation), None))

@@ -194,7 +194,7 @@ class GraphSurroundings:
         try:
             if self.before_read is not None:
                 self.before_read()
-            latest = self.store.latest_observations()
+            latest = self.store.observations.latest()
             if any(name not in self._sizes for name in latest):
                 self._sizes = {o.name: (o.size, o.centroid) for o in self.store.objects()}
         except InstructoError as exc:

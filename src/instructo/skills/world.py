@@ -8,7 +8,7 @@ write-through cache::
     robot.subscribe ──► WorldModel.__call__ ─┐            ┌─► latest(entity), robot
     tick's reading  ──► WorldModel.note ─────┼─► cache ───┤   sighting(name) ─► located(name, model)
     Perception step ──► WorldModel.sighted ──┘    │       └─ a miss reads the graph (path traversal)
-                                                  └─ pending ─► flush ─► GraphStore.write_observations
+                                                  └─ pending ─► flush ─► Observations.write (the graph's)
 
 What is added with ``__call__`` and ``sighted`` goes to the graph (in batches, every ``interval_s``
 and whenever a task ends); the reading the controller takes for each tick (``note``) only
@@ -24,8 +24,8 @@ import time
 from collections.abc import Iterable, Mapping
 
 from instructo.geometry import Pose, Vector3
+from instructo.kg.observations import Observations
 from instructo.kg.records import ObjectRecord, ObservationRecord
-from instructo.kg.store import GraphStore
 from instructo.perception.model import key_point
 from instructo.robot.interface import Observation, PerceivedObject
 
@@ -115,9 +115,10 @@ def perceived_at(sighting: ObservationRecord, model: ObjectRecord) -> PerceivedO
 class WorldModel:
     """The latest records of one robot's world (see the module docstring). Thread-safe."""
 
-    def __init__(self, store: GraphStore | None, agent: str, interval_s: float = 0.5) -> None:
-        """``store`` None: a world kept in process only (a tree driven without a graph, in tests)."""
-        self.store, self.agent, self.interval_s = store, agent, interval_s
+    def __init__(self, observations: Observations | None, agent: str, interval_s: float = 0.5) -> None:
+        """``observations``: the graph's (``GraphStore.observations``); None: a world kept in process
+        only (a tree driven without a graph, in tests)."""
+        self.observations, self.agent, self.interval_s = observations, agent, interval_s
         self._lock = threading.Lock()
         self._latest: dict[str, ObservationRecord] = {}
         self._sightings: dict[str, ObservationRecord] = {}
@@ -125,8 +126,8 @@ class WorldModel:
         self._pending: list[ObservationRecord] = []
         self._last_flush = time.monotonic()
         self.written = 0
-        if store is not None:
-            self._add(store.latest_observations().values(), persist=False)
+        if observations is not None:
+            self._add(observations.latest().values(), persist=False)
 
     # --- what comes in ------------------------------------------------------------------------
 
@@ -179,9 +180,9 @@ class WorldModel:
         when this process has seen none yet."""
         with self._lock:
             known = self._sightings.get(name)
-        if known is not None or self.store is None:
+        if known is not None or self.observations is None:
             return known
-        found = self.store.latest_sighting(name, SIGHTING_SOURCES)
+        found = self.observations.latest_sighting(name, SIGHTING_SOURCES)
         if found is not None:
             with self._lock:
                 self._sightings.setdefault(name, found)
@@ -218,10 +219,10 @@ class WorldModel:
         self._last_flush = time.monotonic()
         with self._lock:
             batch, self._pending = self._pending, []
-        if not batch or self.store is None:
+        if not batch or self.observations is None:
             return 0
         try:
-            self.written += self.store.write_observations(batch)
+            self.written += self.observations.write(batch)
         except Exception:
             with self._lock:  # keep them for the next flush
                 self._pending[:0] = batch

@@ -2,7 +2,7 @@
 
 ``prune(folder, bound)`` is called after each new frame (the task controller's data folder, the
 remote client's cache). It knows nothing of the graph: it returns the paths it deleted, and the
-caller records that (``GraphStore.mark_frames_pruned``). The newest frame is always kept, even
+caller records that (``GraphStore.frames.mark_pruned``). The newest frame is always kept, even
 if it alone is larger than ``max_bytes``.
 """
 

@@ -156,7 +156,7 @@ def test_a_brick_the_arm_hides_later_is_recalled_where_the_camera_saw_it(tmp_pat
         store = session.local.store
         session.local.controller.world.flush()
         for name in ("red", "green", "blue", "yellow", "orange", "purple"):
-            sighting = store.latest_sighting(name, ("camera",))  # the survey's, in the graph
+            sighting = store.observations.latest_sighting(name, ("camera",))  # the survey's, in the graph
             assert sighting is not None and sighting.residual is not None and sighting.residual < 0.002
         assert session.pickup_brick("green", offset=3).ok
         assert session.move_by_object("yellow", translation=[16, -12, 11]).ok  # green between it and the camera
