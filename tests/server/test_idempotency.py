@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import time
 import uuid
 
 import httpx
+import pytest
 
 from instructo.api.session import Session
+from instructo.errors import ValidationError
+from instructo.server.idempotency import TTL_ENV, key_ttl
 
 from .running import ThreadService
 
@@ -91,3 +95,27 @@ def test_text_instructions_with_a_key_are_queued_once(api: httpx.Client):
     again = api.post("/api/execute", json=text, headers=key).json()["results"]
     assert [r["task"]["seq"] for r in again] == [r["task"]["seq"] for r in first]
     assert count(api) == before
+
+
+def test_a_key_expires_after_its_ttl_and_then_stands_for_a_new_request(
+    fake_session: Session, monkeypatch: pytest.MonkeyPatch
+):
+    monkeypatch.setenv(TTL_ENV, "1")
+    key, move = {"Idempotency-Key": uuid.uuid4().hex}, {"translation": [0, 0, 1]}
+    with ThreadService(fake_session) as service, service.client() as client:
+        first = client.post("/api/commands/move_hand", json=move, headers=key).json()["seq"]
+        assert client.post("/api/commands/move_hand", json=move, headers=key).json()["seq"] == first  # fresh
+        time.sleep(1.2)
+        again = client.post("/api/commands/move_hand", json=move, headers=key, params={"wait": 10}).json()["seq"]
+        assert again != first  # expired: no longer dedups, a new task
+        assert client.post("/api/commands/move_hand", json=move, headers=key).json()["seq"] == again
+        other = client.post("/api/commands/move_hand", json={"translation": [0, 0, 2]}, headers=key)
+        assert other.status_code == 409  # bound to its new request
+
+
+def test_the_ttl_comes_from_the_environment_else_24_hours():
+    assert key_ttl({}) == 24 * 3600
+    assert key_ttl({TTL_ENV: " 90 "}) == 90
+    for wrong in ("0", "-5", "soon", "inf"):
+        with pytest.raises(ValidationError, match=TTL_ENV):
+            key_ttl({TTL_ENV: wrong})

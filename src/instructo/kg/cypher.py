@@ -19,7 +19,7 @@ Graph shape:
     (:Observed)-[:OF]->(:Entity)   (:Observed)-[:NEXT]->(:Observed)   (:Entity)-[:LATEST]->(:Observed)
     (:Tasked {skill: 'undo'})-[:UNDID]->(:Tasked)        (the undone task also carries undone_by: the undo's seq)
     (:Counter {name})-[:COUNT {value}]->(the same Counter)   the 'element' and 'task' counters
-    (:RequestKey {key, fingerprint, request, created})   an idempotency key's binding
+    (:RequestKey {key, fingerprint, request, created})   an idempotency key's binding, until it expires
 
 A Tasked event's ``session`` is the session (or service client) that sent it.
 
@@ -46,6 +46,7 @@ INDEXES = (
     ("Tasked", "frame"),
     ("Observed", "element_id"),
     ("RequestKey", "key"),
+    ("RequestKey", "created"),
 )
 
 # 'element' numbers every node; 'task' numbers Tasked events densely (1, 2, 3, ...) so that the
@@ -371,7 +372,15 @@ COUNT_OBSERVATIONS = "MATCH (o:Observed) RETURN count(o)"
 CLAIM_REQUEST_KEY = """
 MERGE (r:RequestKey {key: $key})
 ON CREATE SET r.fingerprint = $fingerprint, r.request = $request, r.created = $now
-RETURN r.fingerprint, r.request
+RETURN r.fingerprint, r.request, r.created
+"""
+
+# Bindings made before $before (epoch s) have expired: deleted, so that their keys bind anew.
+EXPIRE_REQUEST_KEYS = """
+MATCH (r:RequestKey)
+WHERE r.created < $before
+DELETE r
+RETURN count(r)
 """
 
 # --- frames ------------------------------------------------------------------------------------

@@ -4,16 +4,36 @@
 A part of the graph store (``GraphStore.request_keys``) on the store's backend:
 
     Idempotency-Key ──► claim(key, fingerprint) ──► (:RequestKey {key, fingerprint, request, created})
+                                                     deleted once older than its ttl (on a later claim)
     request id ──► insert_task(..., request_id) ──► (:Tasked {request_id}) ◄── task(request_id)
+
+A binding expires ``ttl`` seconds after it was made (``DEFAULT_KEY_TTL``, 24 h, unless the caller
+says otherwise: the service reads ``INSTRUCTO_KEY_TTL``, see ``server/idempotency.py``). Expired
+bindings are deleted lazily, by the next claim of any key; the key is then free to bind another
+request. Tasks keep their ``request_id`` for good: they are history.
 """
 
 from __future__ import annotations
 
+import math
 import time
+from typing import NamedTuple
 
+from instructo.errors import ValidationError
 from instructo.kg import codec, cypher
 from instructo.kg.backend import GraphBackend
 from instructo.kg.records import TaskRecord
+
+DEFAULT_KEY_TTL = 24 * 3600.0
+
+
+class KeyBinding(NamedTuple):
+    """The request a key is bound to: its ``fingerprint``, a description (``request``, e.g.
+    ``POST /api/execute``), and when the binding was made (``created``, epoch s)."""
+
+    fingerprint: str
+    request: str
+    created: float
 
 
 class RequestKeys:
@@ -22,17 +42,27 @@ class RequestKeys:
     def __init__(self, backend: GraphBackend) -> None:
         self._backend = backend
 
-    def claim(self, key: str, fingerprint: str, request: str) -> tuple[str, str]:
+    def claim(
+        self, key: str, fingerprint: str, request: str, *, ttl: float = DEFAULT_KEY_TTL, now: float | None = None
+    ) -> KeyBinding:
         """Bind ``key`` to ``fingerprint`` (and a description, ``request``) unless it is bound already;
-        the (fingerprint, request) it is bound to, atomically (one write: two claims cannot both win)."""
+        the binding it has, atomically (one write: two claims cannot both win).
+
+        Bindings made more than ``ttl`` seconds before ``now`` (epoch s; default: the clock's) are
+        deleted first, so an expired key binds anew. A binding that expires between that delete and
+        the claim (a few milliseconds) still holds for this claim."""
+        if isinstance(ttl, bool) or not isinstance(ttl, int | float) or not (ttl > 0 and math.isfinite(ttl)):
+            raise ValidationError(f"a request key's ttl must be a positive number of seconds, got {ttl!r}")
+        now = time.time() if now is None else codec.finite(now, "now")
         params = {
             "key": codec.name(key, "request key"),
             "fingerprint": codec.name(fingerprint, "fingerprint"),
             "request": codec.text(request, "request"),
-            "now": time.time(),
+            "now": now,
         }
-        (bound, described), *_ = self._backend.query(cypher.CLAIM_REQUEST_KEY, params).rows
-        return str(bound), str(described)
+        self._backend.query(cypher.EXPIRE_REQUEST_KEYS, {"before": now - ttl})
+        (bound, described, created), *_ = self._backend.query(cypher.CLAIM_REQUEST_KEY, params).rows
+        return KeyBinding(str(bound), str(described), float(created))
 
     def task(self, request_id: str) -> TaskRecord | None:
         """The task an ``insert_task(..., request_id=...)`` made, if any."""

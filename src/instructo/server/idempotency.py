@@ -12,6 +12,10 @@ attempt wrote. Two rules keep a key from meaning something else:
 
 The bindings live in the graph (``RequestKey`` nodes, next to the ``Tasked`` events they guard),
 so they survive a restart of the service and hold for every service on the same graph.
+
+- **Expiring**: a binding holds for ``INSTRUCTO_KEY_TTL`` seconds (default 86400, 24 h), then the
+  graph forgets it and the key may stand for a new request. The tasks a binding made are found by
+  the key and the time it was bound, so a key bound anew makes new tasks, not the old ones again.
 """
 
 from __future__ import annotations
@@ -19,11 +23,13 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
-from collections.abc import Callable
+import os
+from collections.abc import Callable, Mapping
 
 from starlette.concurrency import run_in_threadpool
 
-from instructo.errors import InstructoError
+from instructo.errors import InstructoError, ValidationError
+from instructo.kg.request_keys import DEFAULT_KEY_TTL
 from instructo.kg.store import GraphStore
 from instructo.server.asgi import ASGIApp, Message, Receive, Scope, Send
 from instructo.server.logs import client_address, printable
@@ -33,6 +39,21 @@ log = logging.getLogger("instructo.server")
 HEADER = b"idempotency-key"
 MAX_KEY = 200
 _WRITES = ("POST", "PUT", "PATCH", "DELETE")
+TTL_ENV = "INSTRUCTO_KEY_TTL"
+
+
+def key_ttl(environ: Mapping[str, str] | None = None) -> float:
+    """How long (s) a key stays bound: ``$INSTRUCTO_KEY_TTL``, else ``DEFAULT_KEY_TTL`` (24 h)."""
+    text = (os.environ if environ is None else environ).get(TTL_ENV, "").strip()
+    if not text:
+        return DEFAULT_KEY_TTL
+    try:
+        ttl = float(text)
+    except ValueError:
+        ttl = -1.0
+    if not 0 < ttl < float("inf"):
+        raise ValidationError(f"{TTL_ENV} must be a positive number of seconds, got {text!r}")
+    return ttl
 
 
 def fingerprint(method: str, path: str, body: bytes) -> str:
@@ -57,10 +78,13 @@ def scoped_key(token: str, client: str, key: str) -> str:
 
 
 class IdempotencyMiddleware:
-    """Scopes and binds ``Idempotency-Key`` headers (after the token check); 409 for a reused key."""
+    """Scopes and binds ``Idempotency-Key`` headers (after the token check); 409 for a reused key.
 
-    def __init__(self, app: ASGIApp, token: str, store: Callable[[], GraphStore]) -> None:
+    ``ttl``: how long (s) a key stays bound; None: ``key_ttl()`` (``$INSTRUCTO_KEY_TTL``, else 24 h)."""
+
+    def __init__(self, app: ASGIApp, token: str, store: Callable[[], GraphStore], ttl: float | None = None) -> None:
         self.app, self._token, self._store = app, token, store
+        self._ttl = key_ttl() if ttl is None else ttl
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http" or scope.get("method") not in _WRITES:
@@ -85,13 +109,16 @@ class IdempotencyMiddleware:
         method, path = scope["method"], scope.get("path", "")
         scoped = scoped_key(self._token, client_address(scope), key)
         try:
-            bound, first = await run_in_threadpool(
-                self._store().request_keys.claim, scoped, fingerprint(method, path, body), f"{method} {path}"
+            binding = await run_in_threadpool(
+                lambda: self._store().request_keys.claim(
+                    scoped, fingerprint(method, path, body), f"{method} {path}", ttl=self._ttl
+                )
             )
         except InstructoError as exc:
             await _answer(send, 503, "GraphUnavailableError", f"cannot check the Idempotency-Key: {exc}")
             return
-        if bound != fingerprint(method, path, body):
+        if binding.fingerprint != fingerprint(method, path, body):
+            first = binding.request
             log.info("refused a reused Idempotency-Key for %s %s (first used for %s)", method, printable(path), first)
             same = " with another body" if first == f"{method} {path}" else ""
             await _answer(
@@ -102,7 +129,8 @@ class IdempotencyMiddleware:
                 "one request and its retries: send a new key with a new request",
             )
             return
-        replaced = [(k, v) for k, v in headers if k.lower() != HEADER] + [(HEADER, scoped.encode())]
+        request_id = f"{scoped}@{binding.created!r}"  # this binding's: a key bound anew (expired) makes new tasks
+        replaced = [(k, v) for k, v in headers if k.lower() != HEADER] + [(HEADER, request_id.encode())]
         sent = False
 
         async def replay() -> Message:
