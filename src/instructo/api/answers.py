@@ -131,7 +131,7 @@ def state(backend: LocalBackend, asked: Asked) -> dict[str, Any]:
         }
         poses = {s.name: (s.pose.translation, s.pose.orientation, s.held) for s in observation.objects}
     else:
-        latest = backend.store.latest_observations()
+        latest = backend.store.observations.latest()
         agent = latest.get(backend.agent)
         robot = {
             "tip_translation": list(agent.translation) if agent else None,

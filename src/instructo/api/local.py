@@ -156,7 +156,7 @@ class LocalBackend:
     ) -> Any:
         """``session``: the session the command is from (a service's client), else this backend's own."""
         caller = session or self.session_id
-        existing = self.store.task_by_request(request_id) if request_id is not None and spec.tasked else None
+        existing = self.store.request_keys.task(request_id) if request_id is not None and spec.tasked else None
         if existing is not None and spec.returns == "task" and existing.signature == spec.signature(arguments):
             return self.result(existing)  # a retry: the task its first attempt wrote, nothing new
         instruction = self.check(spec, arguments)

@@ -16,8 +16,8 @@ from typing import Any
 from instructo.errors import ValidationError
 from instructo.geometry import Pose
 from instructo.kg import GraphStore
+from instructo.kg.codec import iso_time
 from instructo.kg.records import ObjectRecord, ObservationRecord
-from instructo.kg.store import iso_time
 from instructo.robot.interface import ObjectSpec, Robot
 from instructo.skills.world import CLOSED, RESET, observation_records
 
@@ -30,7 +30,7 @@ def start_world(store: GraphStore, robot: Robot, world: str) -> str | None:
     """Begin ``robot``'s world as ``world`` says (see ``LocalBackend``): the time (ISO) of the
     record it resumed, or None when it starts from its scene (a reset, recorded if the graph knew
     this robot before)."""
-    latest = store.latest_observations()
+    latest = store.observations.latest()
     last = latest.get(robot.agent.name)
     crashed = last is not None and last.source not in (CLOSED, RESET)
     if last is not None and (world == "resume" or (world == "auto" and crashed)):
@@ -64,7 +64,7 @@ def record_world(store: GraphStore, robot: Robot, source: str) -> None:
     """Every entity as the robot reads it now, in the graph with ``source``: RESET (the world
     starts afresh from its scene) or CLOSED (the session ended cleanly, nothing to resume)."""
     reading = robot.observe()
-    store.write_observations(
+    store.observations.write(
         [dataclasses.replace(r, source=source) for r in observation_records(robot.agent.name, reading)]
     )
 
