@@ -28,13 +28,15 @@ def test_validation_errors_write_nothing_and_say_what_is_allowed(session: Sessio
         (lambda: session.do_skill_from_library("Ghost", {}), "no saved skill named 'Ghost'; saved skills: none yet"),
         (lambda: session.execute("import os"), "import statements are not instructions; allowed: pickup_brick"),
         (lambda: session.submit("pickup_brick", {"obj": "red", "speed": 2}), "pickup_brick has no argument 'speed'"),
-        (lambda: session.pickup_brick(), r"pickup_brick needs obj; call it like pickup_brick\(obj, offset\)"),
+        (lambda: session.submit("pickup_brick", {}), r"pickup_brick needs obj; call it like pickup_brick\(obj, offset\)"),
         (lambda: session.submit("fly"), "unknown command 'fly'; allowed: pickup_brick"),
         (lambda: session.submit("pickup_brick", ["red"]), "must be a mapping by name"),
     ]
     for call, message in refused:
         with pytest.raises(ValidationError, match=message):
             call()
+    with pytest.raises(TypeError, match=r"Session.pickup_brick\(\) missing 1 required positional argument: 'obj'"):
+        session.pickup_brick()  # a typed method: Python itself (and mypy, and an IDE) says what is missing
     assert world.store.count_tasks() == before
 
 
@@ -86,7 +88,7 @@ def test_history_becomes_a_skill_applied_to_other_objects(
     history = session.show_last_n_tasks(5)
     out = capsys.readouterr().out
     assert "save_last_n_tasks('AlignBrick', 3)" in out and "succeeded" in out
-    assert isinstance(history, Table) and history.columns[:3] == ["seq", "time", "signature"]
+    assert isinstance(history, Table) and history.columns[:4] == ["seq", "time", "session", "signature"]
     assert [r["signature"] for r in history][-1] == "save_last_n_tasks('AlignBrick', 3)"
     assert set(history[0]) >= {"signature", "status", "reason", "timestamp"}
     run = session.do_skill_from_library("AlignBrick", {"yellow": "blue"})

@@ -24,7 +24,7 @@ from typing import Any
 from instructo.api.backend import Backend
 from instructo.api.commands import COMMANDS
 from instructo.api.local import LocalBackend
-from instructo.api.methods import CommandMethods
+from instructo.api.methods import COMMAND_NAMES, CommandMethods
 from instructo.api.results import Table, TaskResult
 from instructo.api.spec import CommandSpec, CommandTable, Trait
 from instructo.api.text import parse as parse_instructions
@@ -332,3 +332,6 @@ def _method(session: Session, spec: CommandSpec) -> Callable[..., Any]:
     method.__signature__ = spec.python_signature()  # type: ignore[attr-defined]
     return method
 
+
+for _name in COMMAND_NAMES:  # the generated methods are the Session's: so their errors and help say
+    getattr(Session, _name).__qualname__ = f"Session.{_name}"
