@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib.metadata
 import re
+import sysconfig
 import tomllib
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -77,15 +78,24 @@ class Lock:
                     yield dependency
 
 
+#: Where the venv installs packages: what imports add to sys.path later (Ray its thirdparty_files)
+#: is not installed.
+SITE = sorted({sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]})
+
+
+def distributions() -> list[importlib.metadata.Distribution]:
+    return list(importlib.metadata.distributions(path=SITE))
+
+
 def installed() -> dict[str, str]:
-    return {normalized(d.metadata["Name"]): d.version for d in importlib.metadata.distributions()}
+    return {normalized(d.metadata["Name"]): d.version for d in distributions()}
 
 
 def shipped_inside(names: set[str]) -> set[str]:
     """Distributions whose metadata folders come inside the wheels of ``names`` (a ROS 2 wheel
     carries its packages' own egg-info: ros-kilted-rclpy installs rclpy's)."""
     inner: set[str] = set()
-    for distribution in importlib.metadata.distributions():
+    for distribution in distributions():
         if normalized(distribution.metadata["Name"]) in names:
             for file in distribution.files or ():
                 folder = file.parts[0]

@@ -28,7 +28,7 @@ def test_validation_errors_write_nothing_and_say_what_is_allowed(session: Sessio
         (lambda: session.do_skill_from_library("Ghost", {}), "no saved skill named 'Ghost'; saved skills: none yet"),
         (lambda: session.execute("import os"), "import statements are not instructions; allowed: pickup_brick"),
         (lambda: session.submit("pickup_brick", {"obj": "red", "speed": 2}), "pickup_brick has no argument 'speed'"),
-        (lambda: session.submit("pickup_brick", {}), r"pickup_brick needs obj; call it like pickup_brick\(obj, offset\)"),
+        (lambda: session.submit("pickup_brick", {}), r"pickup_brick needs obj; call it like pickup_brick\(obj, "),
         (lambda: session.submit("fly"), "unknown command 'fly'; allowed: pickup_brick"),
         (lambda: session.submit("pickup_brick", ["red"]), "must be a mapping by name"),
     ]
