@@ -285,7 +285,7 @@ def test_last_tasks_of_one_session_and_without_the_undone(scene: GraphStore):
     undo = scene.insert_task(TaskRequest("undo", "undo()", "panda", session="alice"))
     marked = scene.mark_undone(blue.element_id, undo.element_id)
     assert marked.undone and marked.undone_by == undo.seq and marked.updated >= blue.updated
-    assert count(scene, "MATCH (:Tasked {skill: 'undo'})-[:UNDID]->(t:Tasked) RETURN count(t)") == 1
+    assert count(scene, "MATCH (:Tasked {kind: 'control'})-[:UNDID]->(t:Tasked) RETURN count(t)") == 1
     kept = scene.last_tasks(5, include_meta=False, session="alice", include_undone=False)
     assert [t.seq for t in kept] == [red.seq]
     with pytest.raises(ValidationError, match=f"was undone already, by #{undo.seq}"):

@@ -43,7 +43,7 @@ from instructo.api.spec import (
 )
 from instructo.errors import ValidationError
 from instructo.kg.records import SkillKind, SkillRecord
-from instructo.skills.library import Described, built_in
+from instructo.skills.library import Control, Described, built_in
 
 MAX_OFFSET_CM = 30.0
 MAX_TRANSLATION_CM = 100.0
@@ -227,8 +227,14 @@ CONTROL_COMMANDS = (
         strict=False,
         traits=frozenset({Trait.STOPS}),
         skill_kind=SkillKind.CONTROL,
+        control=Control.STOP,
     ),
-    CommandSpec("undo", "Restore the robot and scene to before the last task.", skill_kind=SkillKind.CONTROL),
+    CommandSpec(
+        "undo",
+        "Restore the robot and scene to before the last task.",
+        skill_kind=SkillKind.CONTROL,
+        control=Control.UNDO,
+    ),
 )
 LOOKING_COMMANDS = (
     CommandSpec(
@@ -262,7 +268,7 @@ def library_skills(table: CommandTable) -> tuple[SkillRecord, ...]:
     """The built-in skill library for ``table``: each command's record says what its spec says."""
     return built_in(
         [
-            Described(s.name, s.skill_kind, s.shown_signature(), s.summary)
+            Described(s.name, s.skill_kind, s.shown_signature(), s.summary, s.control)
             for s in table.values()
             if s.skill_kind is not None
         ]

@@ -33,6 +33,7 @@ from instructo import units
 from instructo.api.catalog import ObjectCatalog
 from instructo.errors import ValidationError
 from instructo.kg.records import SkillKind, SkillRecord
+from instructo.skills.library import Control
 
 log = logging.getLogger("instructo")
 
@@ -394,12 +395,15 @@ class CommandSpec:
     traits: frozenset[Trait] = frozenset()
     answer: Answer | None = None
     skill_kind: SkillKind | None = SkillKind.COMPOSITE
+    control: Control | None = None  # a control skill's: what the controller does for it
 
     def __post_init__(self) -> None:
         if not self.name.isidentifier() or self.name.startswith("_") or keyword.iskeyword(self.name):
             raise ValidationError(f"a command name is a public Python name, got {self.name!r}")
         if (self.answer is None) != (self.kind is CommandKind.TASK):
             raise ValidationError(f"{self.name}: a meta or query command has an answer, a task command none")
+        if (self.control is not None) != (self.skill_kind is SkillKind.CONTROL):
+            raise ValidationError(f"{self.name}: a control skill's command says which control it is, others none")
 
     def has(self, trait: Trait) -> bool:
         return trait in self.traits

@@ -35,7 +35,7 @@ from typing import Any
 
 from instructo.controller.bystanders import Bystanders
 from instructo.controller.frames import FrameRecorder
-from instructo.controller.queue import STOP, TaskQueue
+from instructo.controller.queue import TaskQueue
 from instructo.controller.tree import MainTree
 from instructo.controller.undo import UndoHistory
 from instructo.errors import InstructoError, ValidationError
@@ -44,14 +44,14 @@ from instructo.kg.store import GraphStore
 from instructo.robot.interface import PerceivedObject, PerceptionGoal, Robot
 from instructo.skills.clearance import GraphSurroundings
 from instructo.skills.execution import Execution
+from instructo.skills.library import Control, control_of
 from instructo.skills.steps import Step, flatten, validate_step
 from instructo.skills.world import WorldModel
 from instructo.storage.frames import FrameBound, prune
 
 log = logging.getLogger(__name__)
 
-UNDO = "undo"
-__all__ = ["STOP", "UNDO", "ControllerStatus", "TaskController", "TickRecord"]
+__all__ = ["ControllerStatus", "TaskController", "TickRecord"]
 
 
 @dataclass(frozen=True)
@@ -116,7 +116,7 @@ class TaskController:
         self.on_finish = on_finish
         self.world = WorldModel(store.observations, agent, observation_flush_s)
         self.tree = MainTree(robot, GraphSurroundings(store, before_read=self.world.flush), world=self.world)
-        self.queue = TaskQueue(store, agent)
+        self.queue = TaskQueue(store, agent, lambda skill: self.control(skill) is Control.STOP)
         self.history = UndoHistory(robot, undo_depth, undo_dir)
         self.frames = FrameRecorder(robot, self.frames_dir, self._note)
         self.library: dict[str, SkillRecord] = {}
@@ -181,6 +181,10 @@ class TaskController:
     def recover(self) -> list[TaskRecord]:
         """Fail the tasks a dead controller left running; queue what is queued; set the cursor."""
         return self.queue.recover()
+
+    def control(self, skill: str) -> Control | None:
+        """What the controller does for a control skill (its library record says), None for other skills."""
+        return control_of(self.library.get(skill))
 
     def reload_library(self) -> None:
         self.library = {skill.name: skill for skill in self.store.library()}
@@ -269,7 +273,7 @@ class TaskController:
     def _set_up(self, task: TaskRecord) -> None:
         """Read the task's context by path traversal (agent, skill parameters, objects and their
         latest observations) and set up its steps for the tree."""
-        if task.skill == UNDO:
+        if self.control(task.skill) is Control.UNDO:
             undone = self.history.undo()
             try:  # the record says so: (undo)-[:UNDID]->(task), and the task's undone_by
                 self.store.mark_undone(undone.element_id, task.element_id)

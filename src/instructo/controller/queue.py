@@ -9,20 +9,21 @@ from __future__ import annotations
 
 import collections
 import time
+from collections.abc import Callable
 
 from instructo.errors import ValidationError
 from instructo.kg.records import TaskRecord, TaskStatus
 from instructo.kg.store import GraphStore
 
-STOP = "stop"
 INTERRUPTED = "interrupted: the controller stopped while this task was running"
 
 
 class TaskQueue:
     """Queued Tasked events of one agent, oldest first, and how far polling has read."""
 
-    def __init__(self, store: GraphStore, agent: str) -> None:
-        self.store, self.agent = store, agent
+    def __init__(self, store: GraphStore, agent: str, is_stop: Callable[[str], bool]) -> None:
+        """``is_stop``: whether a skill (by name) is a stop, which jumps the queue."""
+        self.store, self.agent, self.is_stop = store, agent, is_stop
         self.cursor = 0  # the newest element id polling has seen
         self._tasks: collections.deque[TaskRecord] = collections.deque()
 
@@ -50,7 +51,7 @@ class TaskQueue:
             self.cursor = max(self.cursor, task.element_id)
             if task.status is not TaskStatus.QUEUED:
                 continue
-            if task.skill == STOP:
+            if self.is_stop(task.skill):
                 stops.append(task)
             else:
                 self._tasks.append(task)

@@ -17,7 +17,7 @@ Graph shape:
     (:ForgottenSkill:SkillPart)       a saved skill removed by forget_skill, its tree and edges kept
     (:Tasked)-[:ASSIGNED_TO]->(:Agent)   (:Tasked)-[:USES]->(:Skill)   (:Tasked)-[:ACTS_ON {role}]->(:Object)
     (:Observed)-[:OF]->(:Entity)   (:Observed)-[:NEXT]->(:Observed)   (:Entity)-[:LATEST]->(:Observed)
-    (:Tasked {skill: 'undo'})-[:UNDID]->(:Tasked)        (the undone task also carries undone_by: the undo's seq)
+    (:Tasked {kind: 'control'})-[:UNDID]->(:Tasked)      (an undo; the undone task also carries undone_by: its seq)
     (:Counter {name})-[:COUNT {value}]->(the same Counter)   the 'element' and 'task' counters
     (:RequestKey {key, fingerprint, request, created})   an idempotency key's binding, until it expires
 
@@ -159,6 +159,13 @@ SET s += $props
 RETURN properties(s)
 """
 
+# A built-in skill's words as the command table now says them (its tree stays): never a saved skill.
+REWORD_BUILT_IN_SKILL = """
+MATCH (s:Skill {name: $name}) WHERE s.kind <> 'custom'
+SET s.signature = $signature, s.description = $description, s.params_json = $params_json
+RETURN s.name
+"""
+
 _SKILL_TREE_RETURN = """
 OPTIONAL MATCH (s)-[:HAS_CHILD*1..]->(n:SkillNode)<-[h:HAS_CHILD]-(p)
 RETURN properties(s), collect([p.element_id, h.order, properties(n)])
@@ -259,13 +266,17 @@ ORDER BY t.seq DESC
 LIMIT $n
 """
 
-# One write: the edge and the mark, only if the task is not undone yet and the undo is an undo().
+# One write: the edge and the mark, only if the task is not undone yet and the undo is a control task.
 MARK_UNDONE = """
 MATCH (t:Tasked {element_id: $id}), (u:Tasked {element_id: $undo})
-WHERE t.undone_by IS NULL AND u.skill = 'undo'
+WHERE t.undone_by IS NULL AND u.kind = 'control'
 CREATE (u)-[:UNDID]->(t)
 SET t.undone_by = u.seq, t.updated = $now
 RETURN properties(t)
+"""
+
+TASK_KIND = """
+MATCH (t:Tasked {element_id: $id}) RETURN t.kind
 """
 
 TASK_CONTEXT = """

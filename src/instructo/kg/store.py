@@ -155,6 +155,18 @@ class GraphStore:
 
     # --- skills ----------------------------------------------------------------------------
 
+    def reword_built_in_skill(self, skill: SkillRecord) -> None:
+        """Give a built-in skill the signature, description and parameters ``skill`` has (its tree
+        is kept): a graph made by an older instructo shows what the command table says now."""
+        params = {
+            "name": codec.name(skill.name, "skill name"),
+            "signature": codec.text(skill.signature, "signature"),
+            "description": codec.text(skill.description, "description"),
+            "params_json": codec.to_json(skill.params, "skill params"),
+        }
+        if not self._backend.query(cypher.REWORD_BUILT_IN_SKILL, params).rows:
+            raise ValidationError(f"no built-in skill named {skill.name!r} to reword")
+
     def add_skill(self, skill: SkillRecord) -> SkillRecord:
         """Store a skill and its tree; refuses a name the library already has."""
         if not isinstance(skill.kind, SkillKind):
@@ -419,8 +431,8 @@ class GraphStore:
         if rows:
             return codec.task_record(rows[0][0])
         task, undo = self.task(element_id), self.task(undo_id)  # raise for unknown ids
-        if undo.skill != "undo":
-            raise ValidationError(f"task #{undo.seq} {undo.signature} is not an undo()")
+        if self._backend.query(cypher.TASK_KIND, {"id": undo.element_id}).rows[0][0] != SkillKind.CONTROL.value:
+            raise ValidationError(f"task #{undo.seq} {undo.signature} is not an undo (not a control task)")
         raise ValidationError(f"task #{task.seq} {task.signature} was undone already, by #{task.undone_by}")
 
     def task_context(self, element_id: int) -> TaskContext:

@@ -15,6 +15,7 @@ defaults a call can override.
 
 from __future__ import annotations
 
+import enum
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -180,6 +181,19 @@ BASE_INSTRUCTIONS = (
 TREES = {tree.name: tree for tree in (*COMPOSITE_SKILLS, *BASE_INSTRUCTIONS)}
 
 
+class Control(enum.Enum):
+    """What a control skill makes the controller do; its library record says which (``params["control"]``)."""
+
+    STOP = "stop"  # interrupt the running task, cancel the queued ones, hold still
+    UNDO = "undo"  # restore the world to before the last task
+
+
+def control_of(skill: SkillRecord | None) -> Control | None:
+    """The control a skill stands for (None: not a control skill)."""
+    value = skill.params.get("control") if skill is not None and skill.kind is SkillKind.CONTROL else None
+    return Control(value) if value is not None else None
+
+
 @dataclass(frozen=True)
 class Described:
     """What the command table says of a built-in command's skill: its kind in the library, and the
@@ -189,6 +203,7 @@ class Described:
     kind: SkillKind
     signature: str
     description: str
+    control: Control | None = None
 
 
 def built_in(commands: Sequence[Described]) -> tuple[SkillRecord, ...]:
@@ -205,7 +220,7 @@ def built_in(commands: Sequence[Described]) -> tuple[SkillRecord, ...]:
                 command.kind,
                 command.signature,
                 command.description,
-                params=dict(tree.params) if tree else {},
+                params=dict(tree.params) if tree else ({"control": command.control.value} if command.control else {}),
                 roles=tree.roles if tree else (),
                 children=tree.children if tree else (),
             )
@@ -214,13 +229,21 @@ def built_in(commands: Sequence[Described]) -> tuple[SkillRecord, ...]:
 
 
 def ensure_library(store: GraphStore, built_in_skills: Sequence[SkillRecord]) -> list[SkillRecord]:
-    """Add the built-in skills the graph lacks; return the whole library (user skills too)."""
-    known = {s.name for s in store.library()}
+    """Add the built-in skills the graph lacks, and reword those whose signature, description or
+    parameters it holds otherwise (a graph an older instructo made); return the whole library."""
+    known = {s.name: s for s in store.library()}
     for skill in built_in_skills:
-        if skill.name not in known:
+        stored = known.get(skill.name)
+        if stored is None:
             try:
                 store.add_skill(skill)
             except ValidationError:
                 if store.skill(skill.name) is None:  # not a race with another session: a real error
                     raise
+        elif stored.kind is not SkillKind.CUSTOM and (stored.signature, stored.description, dict(stored.params)) != (
+            skill.signature,
+            skill.description,
+            dict(skill.params),
+        ):
+            store.reword_built_in_skill(skill)
     return store.library()
