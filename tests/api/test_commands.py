@@ -287,3 +287,16 @@ def test_forget_skill_takes_a_saved_skill_and_refuses_a_built_in_one():
         make("forget_skill", "pickup_brick")
     with pytest.raises(ValidationError, match="no saved skill named 'Nope'; saved skills: AlignBrick"):
         make("forget_skill", "Nope")
+
+
+def test_a_translation_under_a_centimetre_on_every_axis_warns_in_cm(caplog: pytest.LogCaptureFixture):
+    with caplog.at_level("WARNING", logger="instructo"):
+        assert make("move_hand", translation=[0, 0, 0.08]).params["translation"] == [0.0, 0.0, 0.0008]
+    assert "translation=[0, 0, 0.08] is in cm" in caplog.text and "that is [0.0, 0.0, 8.0]" in caplog.text
+    caplog.clear()
+    with caplog.at_level("WARNING", logger="instructo"):
+        make("move_hand", translation=[0, 0, 0.5])  # half a centimetre on purpose: still said, once
+        make("move_hand", translation=[0, 0, 3])
+        make("move_hand", translation=[0, 0, 0])
+        make("drop_brick", orientation=[0, 0, 0.5])  # degrees: no such mistake to suspect
+    assert caplog.text.count("is in cm") == 1

@@ -235,3 +235,18 @@ def test_two_clients_of_one_service_keep_their_histories_apart(tmp_path: Path):
         assert [r["seq"] for r in bob.show_last_n_tasks(5, mine=True)] == [2]
         assert [r["seq"] for r in bob.show_last_n_tasks(5)] == [1, 2, 3, 4, 5]  # the shows too
         assert "from tasks #1, #3" in alice.save_last_n_tasks("UpDown", 2).reason
+
+
+def test_the_history_prints_once_in_a_script_and_shows_as_the_value_at_a_prompt(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+):
+    with Session(data_dir=tmp_path, robot=FakeRobot(OBJECTS, ticks=1)) as s:
+        s.move_hand(translation=[0, 0, 5])
+        capsys.readouterr()
+        table = s.show_last_n_tasks(3)
+        assert capsys.readouterr().out.count("move_hand(translation=[0, 0, 5])") == 1  # a script: printed
+        monkeypatch.setattr("sys.ps1", ">>> ", raising=False)
+        again = s.show_last_n_tasks(3)
+        assert capsys.readouterr().out == ""  # the prompt echoes the result: not printed besides
+        assert "move_hand(translation=[0, 0, 5])" in repr(again) and len(again) == len(table) + 1
+

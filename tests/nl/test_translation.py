@@ -70,3 +70,17 @@ def test_the_bench_is_kept_apart_from_the_example_bank():
 def test_code_missing_a_required_argument_is_refused_not_crashed():
     with pytest.raises(ValidationError, match="pickup_brick needs obj"):
         check_calls(["pickup_brick(offset='pink')"], scene())
+
+
+def test_an_unknown_sentence_says_what_can_be_said_and_each_example_is_understood():
+    import re
+
+    from instructo.nl import translate
+
+    vocabulary = scene()
+    answer = translate("more of the same please", vocabulary)
+    assert not answer.calls and "say, for example:" in answer.reason
+    examples = re.findall(r"'([^']+)'", answer.reason.split("say, for example:")[1])
+    assert len(examples) >= 5
+    for example in examples:
+        assert translate(example, vocabulary).calls, f"the example {example!r} is not understood"

@@ -388,7 +388,7 @@ def what_can_be_said(vocabulary: Vocabulary) -> str:
     first, second = colors[0], colors[-1]
     examples = [
         f"pick up the {first} brick",
-        f"put it on the {second} brick",
+        f"put the {first} brick on the {second} one",
         "move the hand 5 cm up",
         "save the last 3 tasks as MySkill",
         "show the last 5 tasks",
