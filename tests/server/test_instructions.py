@@ -126,7 +126,7 @@ def test_undo_and_show_last_n_tasks(api: httpx.Client):
     undone = api.post("/api/commands/undo", params={"wait": 10}).json()
     assert undone["status"] == "succeeded" and undone["reason"].startswith("restored the scene to before task")
     table = api.post("/api/commands/show_last_n_tasks", json={"n": 2}).json()
-    assert table["columns"][:3] == ["seq", "time", "signature"] and len(table["rows"]) == 2
+    assert table["columns"][:4] == ["seq", "time", "session", "signature"] and len(table["rows"]) == 2
 
 
 def test_the_session_header_says_whose_task_it_is(api: httpx.Client):
@@ -134,8 +134,10 @@ def test_the_session_header_says_whose_task_it_is(api: httpx.Client):
     mine = api.post("/api/commands/move_hand", params={"wait": 10}, json={"translation": [0, 0, 2]}, headers=alice)
     assert mine.json()["session"] == "alice-1" and mine.json()["undone_by"] is None
     api.post("/api/commands/move_hand", params={"wait": 10}, json={"translation": [0, 0, -2]}, headers=bob)
-    table = api.post("/api/commands/show_last_n_tasks", json={"n": 5}, headers=alice).json()
+    table = api.post("/api/commands/show_last_n_tasks", json={"n": 5, "mine": True}, headers=alice).json()
     assert [r["seq"] for r in table["rows"]] == [mine.json()["seq"]]
+    everyone = api.post("/api/commands/show_last_n_tasks", json={"n": 2}, headers=alice).json()
+    assert [r["session"] for r in everyone["rows"]] == ["bob-2", "you"]  # his move, then her first show
     before = len(api.get("/api/tasks", params={"n": 1000}).json())
     bad = api.post("/api/commands/move_hand", json={}, headers={"X-Instructo-Session": "no spaces please"})
     assert bad.status_code == 422 and "X-Instructo-Session" in bad.text
