@@ -1,8 +1,9 @@
 """What the estimator knows of an object before it looks: its color, its box and its affordance points.
 
 An ``ObjectModel`` is made from the object's node in the knowledge graph (``ObjectRecord``) or the
-robot's ``ObjectSpec``: the same Table I attributes. The graph stores a color *name*; ``color_rgb``
-turns it into the nominal RGB the segmentation looks for (a ``#rrggbb`` string works too). The box
+robot's ``ObjectSpec``: the same Table I attributes. What the segmentation looks for is the object's
+own ``rgba`` when it has one (the scene file's, stored on the node); its color *name* is for people,
+and only an object without an rgba falls back to ``color_rgb`` of it (a ``#rrggbb`` string works too). The box
 is the axis-aligned bounding box of the mesh points in O (its extents must agree with ``size``), or
 ``size`` centred on O when there are no mesh points.
 """
@@ -78,6 +79,8 @@ class _ObjectAttributes(Protocol):
     def affordances(self) -> tuple[Vector3, ...]: ...
     @property
     def mesh(self) -> tuple[Vector3, ...]: ...
+    @property
+    def rgba(self) -> tuple[float, ...]: ...
 
 
 @dataclass(frozen=True)
@@ -105,10 +108,12 @@ class ObjectModel:
 
     @classmethod
     def from_attributes(cls, attributes: _ObjectAttributes) -> ObjectModel:
-        """From an ``ObjectRecord`` (the graph's Object node) or an ``ObjectSpec``."""
+        """From an ``ObjectRecord`` (the graph's Object node) or an ``ObjectSpec``: the color is the
+        object's own ``rgba`` (its name's nominal color when it has none)."""
+        rgba = tuple(attributes.rgba)
         return cls(
             name=attributes.name,
-            color=color_rgb(attributes.color),
+            color=(rgba[0], rgba[1], rgba[2]) if len(rgba) >= 3 else color_rgb(attributes.color),
             size=as_vector3(attributes.size),
             affordances=tuple(as_vector3(p) for p in attributes.affordances),
             mesh=tuple(as_vector3(p) for p in attributes.mesh),

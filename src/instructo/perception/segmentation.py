@@ -28,11 +28,27 @@ class ColorWindow:
     min_value: float = 0.12
 
     def hue_of(self, rgb: tuple[float, float, float]) -> float:
-        """The nominal hue in degrees; ValueError for a color too grey to segment by hue."""
-        h, s, _ = colorsys.rgb_to_hsv(*rgb)
+        """The nominal hue in degrees; ValueError for a color too grey or too dark to segment by hue."""
+        problem = self.unsegmentable(rgb)
+        if problem:
+            raise ValueError(f"color {tuple(rgb)}: {problem}")
+        return colorsys.rgb_to_hsv(*rgb)[0] * 360.0
+
+    def unsegmentable(self, rgb: tuple[float, float, float] | tuple[float, ...]) -> str | None:
+        """Why pixels of this color (RGB 0..1) would not pass the window, or None when they do."""
+        r, g, b = (float(c) for c in rgb[:3])
+        _, s, v = colorsys.rgb_to_hsv(r, g, b)
         if s < self.min_saturation:
-            raise ValueError(f"color {rgb} is too unsaturated (S = {s:.2f}) to segment by hue")
-        return h * 360.0
+            return f"too unsaturated (saturation {s:.2f}, below {self.min_saturation:g}) to segment by hue"
+        if v < self.min_value:
+            return f"too dark (value {v:.2f}, below {self.min_value:g}) to segment"
+        return None
+
+    def same_hue(self, a: tuple[float, ...], b: tuple[float, ...]) -> bool:
+        """Would the window of color ``a`` take pixels of color ``b`` (hues within the tolerance)?"""
+        ha, hb = (colorsys.rgb_to_hsv(*(float(c) for c in x[:3]))[0] * 360.0 for x in (a, b))
+        gap = abs(ha - hb) % 360.0
+        return min(gap, 360.0 - gap) <= self.hue_tolerance
 
 
 @dataclass(frozen=True)

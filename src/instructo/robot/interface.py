@@ -114,7 +114,8 @@ class PerceivedObject:
     affordances: tuple[Vector3, ...]
     key_point: Vector3  # the affordance farthest from the table along the vertical
     held: bool
-    source: str = "perception"  # "camera" (estimated from images), "simulator" (ground truth), "grasp" (held)
+    # "camera" (estimated from images), "simulator" (ground truth), "grasp" (held), "scene" (a fixture's)
+    source: str = "perception"
     residual: float | None = None  # m: how far the camera's points lie from the fitted box (camera only)
 
 
@@ -145,15 +146,27 @@ class ActionResult(Generic[ValueT_co]):
 
 @dataclass(frozen=True)
 class ObjectSpec:
-    """A manipulable object's static attributes (the paper's Table I), in the object's own frame O."""
+    """An object's static attributes (the paper's Table I), in the object's own frame O.
+
+    ``shape`` is "box", "cylinder" (its axis along O's z: radius ``size[0] / 2``, height
+    ``size[2]``) or "mesh" (``mesh`` then holds its convex hull's vertices). ``size`` is always
+    the extents of the object's bounding box along O's axes and ``centroid`` that box's centre
+    in O. ``color`` is a name for people and English; ``rgba`` (0..1) is the object's own colour,
+    what a camera looks for (empty: unknown, the name's nominal colour then). A ``fixed`` object
+    (a fixture) is welded to the table and never moves; ``places`` are named points in O
+    (referred to as "object.place")."""
 
     name: str
     color: str
-    size: Vector3  # box extents along O's axes, m
-    centroid: Vector3  # in O, m
+    size: Vector3  # bounding-box extents along O's axes, m
+    centroid: Vector3  # the bounding box's centre in O, m
     affordances: tuple[Vector3, ...]  # candidate grasp / reference points in O
-    mesh: tuple[Vector3, ...]  # surface points (corners) in O
+    mesh: tuple[Vector3, ...]  # surface points (corners, rim points or hull vertices) in O
     mass: float = 0.1  # kg
+    shape: str = "box"  # "box" | "cylinder" | "mesh"
+    rgba: tuple[float, ...] = ()  # the object's own colour, 0..1; () unknown
+    fixed: bool = False
+    places: tuple[tuple[str, Vector3], ...] = ()  # (name, point in O, m)
 
 
 @dataclass(frozen=True)
@@ -273,7 +286,7 @@ class Robot(Protocol):
     def perception(self) -> ActionClient[PerceptionGoal, None, PerceivedObject]: ...
 
     def objects(self) -> tuple[ObjectSpec, ...]:
-        """The manipulable objects this robot knows."""
+        """The objects this robot knows: the movable ones and the fixtures (``ObjectSpec.fixed``)."""
         ...
 
     def observe(self) -> Observation:

@@ -10,7 +10,7 @@ ONE_BRICK = """
 name: one_brick
 table: {size: [1.0, 1.0, 0.05], center_xy: [0.35, 0.0], rgba: [0.6, 0.5, 0.4, 1]}
 bricks:
-  - {name: cube, color: white, rgba: [1, 1, 1, 1], size: [0.05, 0.05, 0.05],
+  - {name: cube, color: teal, rgba: [0.1, 0.6, 0.6, 1], size: [0.05, 0.05, 0.05],
      position_xy: [0.5, -0.1], yaw: 0.4}
 camera: {position: [1.2, 0.0, 0.8], target: [0.4, 0.0, 0.0], width: 320, height: 240}
 home_tip: {translation: [0.4, 0.1, 0.35]}

@@ -61,7 +61,7 @@ def test_another_scene_loads_from_its_path(tmp_path):
         """
 table: {size: [1, 1, 0.05], center_xy: [0.4, 0], rgba: [0.5, 0.5, 0.5, 1]}
 bricks:
-  - {name: cube, color: white, rgba: [1, 1, 1, 1], size: [0.05, 0.05, 0.05],
+  - {name: cube, color: teal, rgba: [0.1, 0.6, 0.6, 1], size: [0.05, 0.05, 0.05],
      position_xy: [0.5, 0.1], yaw: 0.3}
 camera: {position: [1, 0, 1], target: [0.4, 0, 0]}
 home_tip: {translation: [0.4, 0, 0.3]}
@@ -78,7 +78,7 @@ grasp: {lock_time: 0.2}
     ("text", "message"),
     [
         ("[1, 2]", "must hold a mapping"),
-        ("table: {}", "KeyError"),
+        ("table: {}", "missing section camera, home_tip"),
         (
             "table: {size: [1, 1, 0.05], center_xy: [0, 0], rgba: [1, 1, 1, 1]}\n"
             "bricks: [{name: a, color: r, rgba: [1,0,0,1], size: [0.04,0.04,0.05], position_xy: [0.5, 0]},"
@@ -127,14 +127,14 @@ def test_a_brick_can_be_turned_on_the_table_in_degrees(tmp_path):
 @pytest.mark.parametrize(
     ("turn", "message"),
     [
-        (", yaw_deg: 400", "yaw_deg must be from -360 to 360 degrees, got 400"),
-        (", yaw_deg: left", "yaw_deg must be a number of degrees, got 'left'"),
-        (", yaw_deg: .nan", "yaw_deg must be a number of degrees"),
-        (", yaw_deg: 30, yaw: 0.5", "give yaw_deg \\(degrees\\) or yaw \\(radians\\), not both"),
+        (", yaw_deg: 400", "yaw_deg: must be from -360 to 360 degrees, got 400"),
+        (", yaw_deg: left", "yaw_deg: must be a number of degrees, got 'left'"),
+        (", yaw_deg: .nan", "yaw_deg: must be a number of degrees"),
+        (", yaw_deg: 30, yaw: 0.5", "yaw_deg: give yaw_deg \\(degrees\\) or yaw \\(radians\\), not both"),
     ],
 )
 def test_a_bad_turn_says_what_is_allowed(tmp_path, turn, message):
     path = tmp_path / "bad-turn.yaml"
     path.write_text(SCENE_WITH_ONE_BRICK.format(turn=turn))
-    with pytest.raises(SceneError, match=f"brick 'red': {message}"):
+    with pytest.raises(SceneError, match=f"object 'red', field {message}"):
         load_scene(path)

@@ -12,6 +12,7 @@ def test_the_public_surface_is_exactly_the_intended_names():
         "GraspSpec",
         "Scene",
         "SceneError",
+        "SceneObject",
         "ToolSpec",
         "TwinConfig",
         "TwinSnapshot",

@@ -11,10 +11,12 @@ at the origin, x forward, y left, z up, table top z = 0); H the Panda's hand
 the end of the suction cup, X_HT = (rotation pi about x, 16 cm along H's z).
 So T's identity orientation means the suction points straight down (-z of
 W) with the hand in the Panda's natural ready yaw: H's x along W's x, the
-fingers' axis along W's y; T's own z points up, away from the object. O is a
-brick's frame at its centre, axes along its edges.
+fingers' axis along W's y; T's own z points up, away from the object. O is an
+object's frame: a box's or cylinder's centre, a mesh file's own origin
+(``scene_objects``).
 
-Modules, one job each: ``scene`` (the scene as data, ``scenes/*.yaml``),
+Modules, one job each: ``scene`` (the scene as data, ``scenes/*.yaml``) and
+``scene_objects`` (its boxes, cylinders and meshes, checked field by field),
 ``panda_model`` (the Panda from example-robot-data, converted and cached),
 ``builder`` (the diagram recipe), ``trajectory`` and ``pose_source``
 (minimum-jerk motion), ``kinematics`` (the arm's own plant: IK and the
@@ -33,6 +35,7 @@ from instructo.robot.twin.scene import (
     GraspSpec,
     Scene,
     SceneError,
+    SceneObject,
     ToolSpec,
     WorkspaceSpec,
     default_scene_path,
@@ -47,6 +50,7 @@ __all__ = [
     "GraspSpec",
     "Scene",
     "SceneError",
+    "SceneObject",
     "ToolSpec",
     "TwinConfig",
     "TwinSnapshot",

@@ -16,18 +16,24 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from pydrake.common import MemoryFile
 from pydrake.geometry import (
     AddCompliantHydroelasticProperties,
     AddContactMaterial,
     AddRigidHydroelasticProperties,
     Box,
+    Convex,
+    Cylinder,
     HalfSpace,
+    InMemoryMesh,
+    Mesh,
     Meshcat,
     MeshcatParams,
     ProximityProperties,
     SceneGraph,
+    Shape,
 )
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.inverse_kinematics import DifferentialInverseKinematicsIntegrator
 from pydrake.multibody.plant import (
     AddMultibodyPlant,
@@ -49,7 +55,8 @@ from instructo.robot.twin.grasp_lock import GraspLock, add_grasp_lock
 from instructo.robot.twin.kinematics import ArmKinematics
 from instructo.robot.twin.panda_model import X_HT, PandaParts, add_panda
 from instructo.robot.twin.pose_source import MinimumJerkPoseSource
-from instructo.robot.twin.scene import BrickSpec, Scene, TableSpec
+from instructo.robot.twin.scene import Scene, SceneError, TableSpec
+from instructo.robot.twin.scene_objects import SceneObject
 from instructo.robot.twin.vacuum import VacuumGripper
 
 __all__ = ["Station", "build_station"]
@@ -82,7 +89,8 @@ class Station:
     plant: MultibodyPlant
     scene_graph: SceneGraph
     panda: PandaParts
-    bricks: tuple[RigidBody, ...]  # in scene order
+    bricks: tuple[RigidBody, ...]  # the movable objects' free bodies, in ``scene.bricks`` order
+    fixtures: tuple[RigidBody, ...]  # the fixed objects' bodies (welded to the world), ``scene.fixtures`` order
     grasp_lock: GraspLock
     pose_source: MinimumJerkPoseSource
     diff_ik: DifferentialInverseKinematicsIntegrator
@@ -121,11 +129,13 @@ def build_station(scene: Scene, config: TwinConfig, panda_urdf: Path) -> Station
         ),
         builder,
     )
-    # 2. Models: the Panda with its tool (gravity compensated), the table, the bricks, the grasp lock.
+    # 2. Models: the Panda with its tool (gravity compensated), the table, the movable objects (free
+    #    bodies), the fixtures (welded where the scene puts them), the grasp lock.
     panda = add_panda(plant, panda_urdf, scene.tool)
     plant.set_gravity_enabled(panda.instance, False)
     _add_table(plant, scene.table)
-    bricks = tuple(_add_brick(plant, brick) for brick in scene.bricks)
+    bricks = tuple(_add_object(plant, obj) for obj in scene.bricks)
+    fixtures = tuple(_add_object(plant, obj) for obj in scene.fixtures)
     grasp_lock = add_grasp_lock(plant, panda.hand, bricks)
     # 3. Actuators: implicit PD position control on every arm joint (gains before Finalize).
     for index in range(plant.num_actuators()):  # GetJointActuatorIndices(instance) is empty before Finalize
@@ -141,6 +151,7 @@ def build_station(scene: Scene, config: TwinConfig, panda_urdf: Path) -> Station
     home_positions = kinematics.solve_ik(scene.home_tip.to_rigid_transform())
     if home_positions is None:
         raise RobotError(f"scene {scene.name!r}: the home tip pose {scene.home_tip} is out of the Panda's reach")
+    _check_places_reachable(scene, kinematics)
     # AddSystem returns the system it was given, typed only as a System: keep the concrete ones
     pose_source = MinimumJerkPoseSource(scene.home_tip, lookahead=config.control_period)
     builder.AddSystem(pose_source)
@@ -163,7 +174,7 @@ def build_station(scene: Scene, config: TwinConfig, panda_urdf: Path) -> Station
         int(panda.hand.index()),
         X_HT(scene.tool),
         [int(body.index()) for body in bricks],
-        [brick.size for brick in scene.bricks],
+        scene.bricks,
         config.control_period,
     )
     builder.AddSystem(vacuum)
@@ -184,6 +195,7 @@ def build_station(scene: Scene, config: TwinConfig, panda_urdf: Path) -> Station
         scene_graph=scene_graph,
         panda=panda,
         bricks=bricks,
+        fixtures=fixtures,
         grasp_lock=grasp_lock,
         pose_source=pose_source,
         diff_ik=diff_ik,
@@ -213,12 +225,56 @@ def _add_table(plant: MultibodyPlant, table: TableSpec) -> None:
     plant.RegisterVisualGeometry(body, RigidTransform(), Box(*table.size), "table", np.array(table.rgba))  # type: ignore[arg-type]
 
 
-def _add_brick(plant: MultibodyPlant, brick: BrickSpec) -> RigidBody:
-    instance = plant.AddModelInstance(brick.name)
-    body = plant.AddRigidBody(brick.name, instance, SpatialInertia.SolidBoxWithMass(brick.mass, *brick.size))
+def _add_object(plant: MultibodyPlant, obj: SceneObject) -> RigidBody:
+    """A box, cylinder or mesh (its convex hull for contact, the mesh itself for the camera); a fixed
+    object is welded to the world where the scene puts it, a movable one is a free body."""
+    instance = plant.AddModelInstance(obj.name)
+    cx, cy, cz = obj.centroid
+    box = SpatialInertia.SolidBoxWithMass(obj.mass, *obj.size)
+    inertia = box.Shift(np.array([-cx, -cy, -cz]))  # type: ignore[arg-type]  # about O, not the box's centre
+    if obj.shape == "cylinder":
+        z = np.array([0.0, 0.0, 1.0])
+        inertia = SpatialInertia.SolidCylinderWithMass(obj.mass, obj.radius, obj.height, z)  # type: ignore[arg-type]
+    body = plant.AddRigidBody(obj.name, instance, inertia)
+    collision, visual = _shapes(obj)
     compliant = ProximityProperties()
-    AddCompliantHydroelasticProperties(min(brick.size) / 2.0, _BRICK_MODULUS, compliant)
+    AddCompliantHydroelasticProperties(min(obj.size) / 2.0, _BRICK_MODULUS, compliant)
     AddContactMaterial(dissipation=_DISSIPATION, friction=_FRICTION, properties=compliant)
-    plant.RegisterCollisionGeometry(body, RigidTransform(), Box(*brick.size), brick.name, compliant)
-    plant.RegisterVisualGeometry(body, RigidTransform(), Box(*brick.size), brick.name, np.array(brick.rgba))  # type: ignore[arg-type]
+    plant.RegisterCollisionGeometry(body, RigidTransform(), collision, obj.name, compliant)
+    plant.RegisterVisualGeometry(body, RigidTransform(), visual, obj.name, np.array(obj.rgba))  # type: ignore[arg-type]
+    if obj.fixed:
+        plant.WeldFrames(plant.world_frame(), body.body_frame(), obj.initial_pose.to_rigid_transform())
     return body
+
+
+def _shapes(obj: SceneObject) -> tuple[Shape, Shape]:
+    """(collision, visual) geometry of an object, in its frame O."""
+    if obj.shape == "cylinder":
+        return Cylinder(obj.radius, obj.height), Cylinder(obj.radius, obj.height)
+    if obj.shape == "mesh" and obj.mesh_data is not None:
+        data = obj.mesh_data
+        hull = InMemoryMesh(mesh_file=MemoryFile(data.hull_obj, ".obj", f"{obj.name}_hull.obj"))
+        visual = InMemoryMesh(mesh_file=MemoryFile(data.obj, ".obj", f"{obj.name}.obj"))
+        return Convex(hull), Mesh(visual)
+    return Box(*obj.size), Box(*obj.size)
+
+
+def _check_places_reachable(scene: Scene, kinematics: ArmKinematics) -> None:
+    """Every place of every object can be reached by the tool pointing straight down (at some turn
+    about the vertical), from the objects' poses in the scene file."""
+    for obj in scene.objects:
+        X_WO = obj.initial_pose
+        for name, p_OP in obj.places:
+            p_WP = X_WO.transform_point(p_OP)
+            turns = (0.0, np.pi / 2, -np.pi / 2, np.pi)
+            if any(
+                kinematics.solve_ik(RigidTransform(RollPitchYaw(0.0, 0.0, turn), list(p_WP))) is not None  # type: ignore[call-overload]
+                for turn in turns
+            ):
+                continue
+            x, y, z = p_WP
+            raise SceneError(
+                f"object {obj.name!r}, field places.{name}: the tool cannot reach {obj.name}.{name} at "
+                f"({x:.3f}, {y:.3f}, {z:.3f}) m pointing down (inverse kinematics found no joint positions "
+                "within the Panda's limits); move the object or the place within the arm's reach"
+            )

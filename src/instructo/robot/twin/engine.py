@@ -74,6 +74,8 @@ class Engine:
         # the brick locked to the tool, read from the plant's weld switches when None (asked several
         # times a control period, changed only here: by the grasp decision, place and restore)
         self._held: tuple[int | None] | None = None
+        # the fixtures never move: where the scene welds them
+        self._fixture_states = tuple(ObjectState(f.name, f.initial_pose, False) for f in s.scene.fixtures)
         inspector = s.scene_graph.model_inspector()
         self._body_of = {  # collision geometry -> the plant body it belongs to
             geometry: s.plant.GetBodyFromFrameId(inspector.GetFrameId(geometry)).index()
@@ -187,7 +189,8 @@ class Engine:
             joint_positions=tuple(float(q) for q in self.arm_positions()),
             suction=self.suction(),
             held_object=None if held is None else names[held],
-            objects=tuple(ObjectState(name, self.brick_pose(index), index == held) for index, name in enumerate(names)),
+            objects=tuple(ObjectState(name, self.brick_pose(index), index == held) for index, name in enumerate(names))
+            + self._fixture_states,
         )
 
     def render(self) -> np.ndarray:

@@ -257,9 +257,16 @@ def run_perception(engine: Engine, handle: ThreadedGoalHandle[None, PerceivedObj
     if not isinstance(goal, PerceptionGoal):
         handle.reject(f"the perception server takes a PerceptionGoal, not {type(goal).__name__}")
         return
-    names = engine.station.scene.brick_names
+    scene = engine.station.scene
+    names = scene.brick_names
+    if goal.object_name in (f.name for f in scene.fixtures):  # calibrated, not seen: where the scene welds it
+        fixture = scene.object(goal.object_name)
+        handle.start()
+        spec = fixture.object_spec
+        handle.succeed(perceive(spec, fixture.initial_pose, False, "scene"), "a fixture: pose from the scene")
+        return
     if goal.object_name not in names:
-        handle.reject(f"unknown object {goal.object_name!r}; known: {', '.join(names)}")
+        handle.reject(f"unknown object {goal.object_name!r}; known: {', '.join(scene.object_names)}")
         return
     index = names.index(goal.object_name)
     handle.start()

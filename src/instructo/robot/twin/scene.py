@@ -1,17 +1,25 @@
 """The twin's scene as typed data: frozen dataclasses loaded from a YAML file.
 
 A scene is everything the builder needs besides the Panda itself: the table,
-the bricks (with the paper's Table I attributes), the fixed workspace camera,
+the objects (boxes, cylinders and meshes with the paper's Table I attributes;
+fixtures welded to the table, with named places), the fixed workspace camera,
 the tool on the hand, the grasp model's parameters, the robot's home tip pose
 and the workspace bounds Cartesian goals must stay in. ``scenes/default.yaml``
 is the paper's six-brick scene; ``load_scene(path)`` loads any other.
 
+    scene file --yaml--> sections --scene_objects.parse_object / parse_brick--> SceneObject
+               --checks (names, overlaps, colours the camera can segment)--> Scene
+
 Frames and units (SI throughout: m, rad, kg, s): world W with the robot base
-at the origin, x forward, y left, z up, table top at z = 0. A brick's frame O
-sits at its centre with its axes along the box's edges; ``size`` is the box's
-extent along O's x, y, z. A brick in a scene file rests upright on the table:
-its initial pose is (x, y, size_z / 2), turned about W's z by its optional
-``yaw_deg`` (degrees, from -360 to 360; or ``yaw`` in radians, not both).
+at the origin, x forward, y left, z up, table top at z = 0. An object rests
+upright on the table at ``position_xy``, turned about W's z by its optional
+``yaw_deg`` (degrees, from -360 to 360; or ``yaw`` in radians, not both); its
+frame O is described in ``scene_objects``. ``bricks:`` entries are a
+shorthand for boxes with the paper's ten Table I affordances; ``objects:``
+entries name their ``shape``. Every mistake is a ``SceneError`` naming the
+file, the object and the field, and saying what is allowed. Whether each
+place can be reached with the tool pointing down is checked when the twin is
+built (it needs the arm's kinematics).
 """
 
 from __future__ import annotations
@@ -28,14 +36,18 @@ import yaml
 
 from instructo.errors import RobotError
 from instructo.geometry import Pose, Vector3, as_vector3
+from instructo.perception import ColorWindow
 from instructo.robot.interface import ObjectSpec
+from instructo.robot.twin.scene_objects import ObjectError, SceneObject, footprints_overlap, parse_brick, parse_object
 
 __all__ = [
+    "SECTIONS",
     "BrickSpec",
     "CameraSpec",
     "GraspSpec",
     "Scene",
     "SceneError",
+    "SceneObject",
     "TableSpec",
     "ToolSpec",
     "WorkspaceSpec",
@@ -62,51 +74,11 @@ class TableSpec:
     rgba: RGBA
 
 
-@dataclass(frozen=True)
-class BrickSpec:
-    """A brick: a box with its Table I attributes, resting upright on the table at ``position_xy``."""
+#: The older name of ``SceneObject`` (every object was a brick then).
+BrickSpec = SceneObject
 
-    name: str
-    color: str
-    rgba: RGBA
-    size: Vector3  # m, along the brick frame O's axes
-    position_xy: tuple[float, float]  # m, in W
-    yaw: float = 0.0  # rad about W's z
-    mass: float = 0.1  # kg
-
-    @property
-    def initial_pose(self) -> Pose:
-        """X_WO at the start: resting on the table."""
-        half = self.yaw / 2.0
-        x, y = self.position_xy
-        return Pose((x, y, self.size[2] / 2.0), (0.0, 0.0, math.sin(half), math.cos(half)))
-
-    @property
-    def object_spec(self) -> ObjectSpec:
-        """The paper's Table I attributes, in the brick's own frame O."""
-        hx, hy, hz = (s / 2.0 for s in self.size)
-        affordances: tuple[Vector3, ...] = (
-            (0.0, 0.0, hz),  # top-face centre: the key point when upright
-            (hx, 0.0, 0.0),  # side-face centres
-            (-hx, 0.0, 0.0),
-            (0.0, hy, 0.0),
-            (0.0, -hy, 0.0),
-            (hx, hy, 0.0),  # midpoints of the vertical edges (Table I's [0.02, 0.02, 0])
-            (-hx, hy, 0.0),
-            (-hx, -hy, 0.0),
-            (hx, -hy, 0.0),
-            (0.0, 0.0, -hz),  # bottom-face centre: the key point when upside down
-        )
-        corners = tuple((sx * hx, sy * hy, sz * hz) for sz, sx, sy in itertools.product((1.0, -1.0), repeat=3))
-        return ObjectSpec(
-            name=self.name,
-            color=self.color,
-            size=self.size,
-            centroid=(0.0, 0.0, 0.0),
-            affordances=affordances,
-            mesh=corners,
-            mass=self.mass,
-        )
+#: The sections a scene file may have.
+SECTIONS = ("name", "table", "bricks", "objects", "camera", "home_tip", "tool", "grasp", "workspace", "targets")
 
 
 @dataclass(frozen=True)
@@ -158,9 +130,11 @@ class WorkspaceSpec:
 
 @dataclass(frozen=True)
 class Scene:
+    """``objects``: every object, in the file's order (its ``bricks:`` first, then its ``objects:``)."""
+
     name: str
     table: TableSpec
-    bricks: tuple[BrickSpec, ...]
+    objects: tuple[SceneObject, ...]
     camera: CameraSpec
     home_tip: Pose  # X_WT the robot starts at
     tool: ToolSpec = field(default_factory=ToolSpec)
@@ -168,18 +142,41 @@ class Scene:
     workspace: WorkspaceSpec = field(default_factory=WorkspaceSpec)
     targets: Mapping[str, tuple[float, float]] = field(default_factory=dict)  # demo goals: brick -> (x, y)
 
-    def brick(self, name: str) -> BrickSpec:
+    @property
+    def bricks(self) -> tuple[SceneObject, ...]:
+        """The movable objects (the twin's free bodies, what the vacuum can hold), in scene order."""
+        return tuple(o for o in self.objects if not o.fixed)
+
+    @property
+    def fixtures(self) -> tuple[SceneObject, ...]:
+        """The fixed objects: welded to the table, never moved, always obstacles."""
+        return tuple(o for o in self.objects if o.fixed)
+
+    def brick(self, name: str) -> SceneObject:
+        """A movable object by name."""
         for brick in self.bricks:
             if brick.name == name:
                 return brick
-        raise SceneError(f"no brick {name!r} in scene {self.name!r}; known: {', '.join(self.brick_names)}")
+        raise SceneError(f"no movable object {name!r} in scene {self.name!r}; known: {', '.join(self.brick_names)}")
+
+    def object(self, name: str) -> SceneObject:
+        """Any object (movable or fixed) by name."""
+        for obj in self.objects:
+            if obj.name == name:
+                return obj
+        raise SceneError(f"no object {name!r} in scene {self.name!r}; known: {', '.join(self.object_names)}")
 
     @property
     def brick_names(self) -> tuple[str, ...]:
         return tuple(brick.name for brick in self.bricks)
 
+    @property
+    def object_names(self) -> tuple[str, ...]:
+        return tuple(obj.name for obj in self.objects)
+
     def object_specs(self) -> tuple[ObjectSpec, ...]:
-        return tuple(brick.object_spec for brick in self.bricks)
+        """Every object's Table I attributes: the movable ones, then the fixtures."""
+        return tuple(o.object_spec for o in self.bricks + self.fixtures)
 
 
 # --- loading ---------------------------------------------------------------------------------
@@ -194,33 +191,88 @@ def load_scene(path: Path | str | None = None) -> Scene:
         raise SceneError(f"cannot read scene file {scene_path}: {exc}") from exc
     if not isinstance(data, dict):
         raise SceneError(f"scene file {scene_path} must hold a mapping")
+    unknown = [k for k in data if k not in SECTIONS]
+    if unknown:
+        raise SceneError(
+            f"scene file {scene_path}: unknown section {', '.join(map(repr, unknown))}; allowed: {', '.join(SECTIONS)}"
+        )
+    missing = [k for k in ("table", "camera", "home_tip") if k not in data]
+    if missing:
+        raise SceneError(f"scene file {scene_path}: missing section {', '.join(missing)}")
+    if "bricks" not in data and "objects" not in data:
+        raise SceneError(f"scene file {scene_path}: no objects; give an objects: list (or bricks:, the paper's boxes)")
     try:
-        scene = _scene_from_dict(data, default_name=scene_path.stem)
+        objects = _objects(data, scene_path.parent)
+        _check_objects(objects)
+        scene = _scene_from_dict(data, objects, default_name=scene_path.stem)
+    except ObjectError as exc:
+        raise SceneError(f"scene file {scene_path}: {exc}") from exc
     except (KeyError, TypeError, ValueError) as exc:
         raise SceneError(f"scene file {scene_path}: {exc!r}") from exc
-    _validate(scene)
+    try:
+        _validate(scene)
+    except SceneError as exc:
+        raise SceneError(f"scene file {scene_path}: {exc}") from exc
     return scene
 
 
-def _scene_from_dict(data: Mapping[str, Any], default_name: str) -> Scene:
+def _objects(data: Mapping[str, Any], folder: Path) -> tuple[SceneObject, ...]:
+    found = []
+    for section, parse in (("bricks", None), ("objects", folder)):
+        entries = data.get(section) or []
+        if not isinstance(entries, list):
+            raise ObjectError(f"{section} must be a list of entries, got {entries!r}")
+        for index, entry in enumerate(entries):
+            found.append(parse_brick(entry, index) if parse is None else parse_object(entry, index, parse))
+    return tuple(found)
+
+
+def _check_objects(objects: Sequence[SceneObject]) -> None:
+    """Unique names, no two objects overlapping, and a colour the camera can segment for every movable one."""
+    seen: set[str] = set()
+    for obj in objects:
+        if obj.name in seen:
+            raise ObjectError(
+                f"object {obj.name!r}, field name: two objects are named {obj.name!r}; names must be unique"
+            )
+        seen.add(obj.name)
+    for a, b in itertools.combinations(objects, 2):
+        if footprints_overlap(a, b):
+            raise ObjectError(
+                f"objects {a.name!r} and {b.name!r} overlap: their outlines on the table intersect "
+                "(every object rests on the table at its position_xy; move one)"
+            )
+    window = ColorWindow()
+    for obj in objects:
+        if obj.fixed:
+            continue  # a fixture's pose comes from the scene: the camera never looks for it
+        problem = window.unsegmentable(obj.rgba[:3])
+        if problem:
+            raise ObjectError(
+                f"object {obj.name!r}, field rgba: the camera cannot segment {list(obj.rgba)}: {problem}; "
+                "give it a saturated, not too dark colour (saturation at least "
+                f"{window.min_saturation:g}, value at least {window.min_value:g}), or make it fixed: true"
+            )
+        for other in objects:
+            if (
+                other.fixed
+                and window.unsegmentable(other.rgba[:3]) is None
+                and window.same_hue(obj.rgba[:3], other.rgba[:3])
+            ):
+                raise ObjectError(
+                    f"object {obj.name!r}, field rgba: its hue is within {window.hue_tolerance:g} degrees of the "
+                    f"fixture {other.name!r}'s, so the camera cannot tell them apart; give one of them another hue"
+                )
+
+
+def _scene_from_dict(data: Mapping[str, Any], objects: tuple[SceneObject, ...], default_name: str) -> Scene:
     table = data["table"]
     home = data["home_tip"]
     camera = data["camera"]
     return Scene(
         name=str(data.get("name", default_name)),
         table=TableSpec(as_vector3(table["size"]), _xy(table["center_xy"]), _rgba(table["rgba"])),
-        bricks=tuple(
-            BrickSpec(
-                name=str(b["name"]),
-                color=str(b["color"]),
-                rgba=_rgba(b["rgba"]),
-                size=as_vector3(b["size"]),
-                position_xy=_xy(b["position_xy"]),
-                yaw=_brick_yaw(b),
-                mass=float(b.get("mass", 0.1)),
-            )
-            for b in data["bricks"]
-        ),
+        objects=objects,
         camera=CameraSpec(
             position=as_vector3(camera["position"]),
             target=as_vector3(camera["target"]),
@@ -245,21 +297,6 @@ def _dataclass_from(cls: type, values: Mapping[str, Any]) -> Any:
     return cls(**converted)
 
 
-def _brick_yaw(brick: Mapping[str, Any]) -> float:
-    """A brick entry's turn about W's z in rad, from ``yaw_deg`` (degrees) or ``yaw`` (rad)."""
-    name = brick.get("name", "?")
-    if "yaw_deg" in brick and "yaw" in brick:
-        raise ValueError(f"brick {name!r}: give yaw_deg (degrees) or yaw (radians), not both")
-    if "yaw_deg" not in brick:
-        return float(brick.get("yaw", 0.0))
-    value = brick["yaw_deg"]
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ValueError(f"brick {name!r}: yaw_deg must be a number of degrees, got {value!r}")
-    if not -360.0 <= value <= 360.0:
-        raise ValueError(f"brick {name!r}: yaw_deg must be from -360 to 360 degrees, got {value}")
-    return math.radians(float(value))
-
-
 def _xy(values: Sequence[float]) -> tuple[float, float]:
     x, y = (float(v) for v in values)
     return (x, y)
@@ -272,24 +309,9 @@ def _rgba(values: Sequence[float]) -> RGBA:
 
 def _validate(scene: Scene) -> None:
     names = scene.brick_names
-    if len(set(names)) != len(names):
-        raise SceneError(f"scene {scene.name!r}: brick names must be unique, got {names}")
-    for brick in scene.bricks:
-        if min(brick.size) <= 0 or brick.mass <= 0:
-            raise SceneError(f"brick {brick.name!r}: size and mass must be positive")
-    for a, b in itertools.combinations(scene.bricks, 2):
-        if _footprints_overlap(a.position_xy, a.size, b.position_xy, b.size):
-            raise SceneError(f"bricks {a.name!r} and {b.name!r} overlap")
     unknown = set(scene.targets) - set(names)
     if unknown:
-        raise SceneError(f"targets name unknown bricks {sorted(unknown)}; known: {', '.join(names)}")
+        raise SceneError(f"targets name unknown movable objects {sorted(unknown)}; known: {', '.join(names)}")
     tool = scene.tool
     if tool.tip_offset <= tool.cup_length or min(tool.rod_radius, tool.cup_radius) <= 0:
         raise SceneError("tool: tip_offset must exceed cup_length and radii must be positive")
-
-
-def _footprints_overlap(a_xy: tuple[float, float], a_size: Vector3, b_xy: tuple[float, float], b_size: Vector3) -> bool:
-    """Conservative: the footprints' circumscribed circles (any yaw) intersect."""
-    ra = math.hypot(a_size[0], a_size[1]) / 2.0
-    rb = math.hypot(b_size[0], b_size[1]) / 2.0
-    return math.dist(a_xy, b_xy) < ra + rb

@@ -234,8 +234,11 @@ class DrakeTwin:
     ) -> None:
         """Put the world back where a record says it was (beyond ``Robot``: what a restarted twin
         does with the graph's latest observations): each named brick at its pose, the arm at
-        ``joint_positions``, and ``held_object`` held by the vacuum. Running goals end PREEMPTED."""
+        ``joint_positions``, and ``held_object`` held by the vacuum. Running goals end PREEMPTED.
+        Fixtures named in ``objects`` stay where the scene welds them."""
         names = self.scene.brick_names
+        fixtures = {f.name for f in self.scene.fixtures}
+        objects = {name: pose for name, pose in objects.items() if name not in fixtures}
         unknown = sorted(set(objects) - set(names))
         if held_object is not None and held_object not in names:
             unknown.append(held_object)

@@ -8,8 +8,10 @@ system decides; ``GraspLock`` carries the decision out in the plant (the
 twin's loop applies it after each control tick, because a system cannot
 change another system's context).
 
-Distances are exact for boxes: the tip point expressed in the brick's frame
-against the box's half extents (zero or negative inside).
+Distances are exact for boxes and cylinders: the tip point expressed in the
+object's frame against the box's half extents or the cylinder's radius and
+half height (zero or negative inside). A mesh counts as its bounding box: exact
+on a flat top face at the top of the mesh, what the suction cup presses on.
 """
 
 from __future__ import annotations
@@ -22,8 +24,9 @@ from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
 from instructo.robot.twin.scene import GraspSpec
+from instructo.robot.twin.scene_objects import SceneObject
 
-__all__ = ["VacuumGripper", "box_distance"]
+__all__ = ["VacuumGripper", "box_distance", "cylinder_distance"]
 
 # Discrete state layout.
 _SUCTION, _CANDIDATE, _SINCE, _HELD, _OFF_SINCE = range(5)
@@ -33,6 +36,14 @@ _NONE = -1.0
 def box_distance(p_BQ: np.ndarray, half_extents: np.ndarray) -> float:
     """Signed distance from point Q to the surface of a box centred at B's origin (m)."""
     q = np.abs(p_BQ) - half_extents
+    outside = float(np.linalg.norm(np.maximum(q, 0.0)))
+    inside = float(min(np.max(q), 0.0))
+    return outside + inside
+
+
+def cylinder_distance(p_BQ: np.ndarray, radius: float, half_height: float) -> float:
+    """Signed distance from point Q to the surface of a cylinder centred at B's origin, axis along B's z (m)."""
+    q = np.array([float(np.hypot(p_BQ[0], p_BQ[1])) - radius, abs(float(p_BQ[2])) - half_height])
     outside = float(np.linalg.norm(np.maximum(q, 0.0)))
     inside = float(min(np.max(q), 0.0))
     return outside + inside
@@ -50,7 +61,7 @@ class VacuumGripper(LeafSystem):
         tip_body_index: int,
         X_HT: RigidTransform,
         brick_body_indices: Sequence[int],
-        brick_sizes: Sequence[Sequence[float]],
+        bricks: Sequence[SceneObject],
         period: float,
     ) -> None:
         super().__init__()
@@ -59,7 +70,9 @@ class VacuumGripper(LeafSystem):
         self._hand = int(tip_body_index)
         self._X_HT = X_HT
         self._bricks = [int(i) for i in brick_body_indices]
-        self._half = [np.asarray(size, dtype=float) / 2.0 for size in brick_sizes]
+        self._half = [np.asarray(brick.size, dtype=float) / 2.0 for brick in bricks]
+        self._centre = [np.asarray(brick.centroid, dtype=float) for brick in bricks]
+        self._cylinder = [brick.shape == "cylinder" for brick in bricks]
         self._poses_port = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
         initial = np.array([0.0, _NONE, 0.0, _NONE, _NONE])
         self._state_index = self.DeclareDiscreteState(BasicVector(initial))  # type: ignore[arg-type]
@@ -110,12 +123,11 @@ class VacuumGripper(LeafSystem):
 
     def _distances(self, poses: Sequence[RigidTransform]) -> np.ndarray:
         p_WT = (poses[self._hand] @ self._X_HT).translation()
-        return np.array(
-            [
-                box_distance(poses[body].inverse() @ p_WT, half)
-                for body, half in zip(self._bricks, self._half, strict=True)
-            ]
-        )
+        distances = []
+        for body, half, centre, cylinder in zip(self._bricks, self._half, self._centre, self._cylinder, strict=True):
+            p_BT = poses[body].inverse() @ p_WT - centre
+            distances.append(cylinder_distance(p_BT, half[0], half[2]) if cylinder else box_distance(p_BT, half))
+        return np.array(distances)
 
     def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
         values = self._values(context).copy()
