@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -9,6 +10,7 @@ from instructo.errors import GraphError, ValidationError
 from instructo.kg import (
     AgentRecord,
     GraphStore,
+    ObjectRecord,
     ObservationRecord,
     SkillKind,
     SkillNode,
@@ -80,9 +82,62 @@ def test_bad_objects_get_a_clear_error_and_write_nothing(store: GraphStore, bad,
 def test_register_scene_is_idempotent(scene: GraphStore):
     agent, objects = scene.register_scene(AgentRecord("panda"), [brick("brick_red", "red"), brick("b4", "x")])
     assert agent.name == "panda" and [o.name for o in objects] == ["brick_red", "b4"]
-    again = scene.register_scene(AgentRecord("panda"), [brick("b4", "x")])
-    assert again[1][0].element_id == objects[1].element_id
-    assert len(scene.objects()) == 4
+    again = scene.register_scene(AgentRecord("panda"), [brick("brick_red", "red"), brick("b4", "x")])
+    assert [o.element_id for o in again[1]] == [o.element_id for o in objects]
+    assert [o.name for o in scene.objects()] == ["brick_red", "b4"]
+
+
+TRAY = ObjectRecord(
+    name="tray",
+    color="grey",
+    size=(0.3, 0.2, 0.02),
+    affordances=((0.0, 0.0, 0.01),),
+    shape="box",
+    rgba=(0.35, 0.35, 0.38, 1.0),
+    fixed=True,
+    places=(("slot1", (-0.1, -0.05, 0.01)), ("slot2", (0.1, 0.05, 0.01))),
+)
+PUCK = ObjectRecord(
+    name="puck", color="red", size=(0.04, 0.04, 0.03), affordances=((0.0, 0.0, 0.015),), shape="cylinder",
+    rgba=(0.85, 0.1, 0.1, 1.0), mass=0.04,
+)  # fmt: skip
+
+
+def test_object_nodes_carry_shape_dimensions_fixed_places_and_affordances(store: GraphStore):
+    store.register_scene(AgentRecord("panda"), [TRAY, PUCK])
+    tray, puck = store.objects()
+    assert tray == dataclasses.replace(TRAY, element_id=tray.element_id)
+    assert tray.place("slot2") == (0.1, 0.05, 0.01) and tray.fixed
+    assert puck.shape == "cylinder" and puck.dimensions == {"radius": 0.02, "height": 0.03}
+    node = store.cypher("MATCH (o:Object {name: 'puck'}) RETURN o.radius, o.height, o.rgba, o.fixed").rows[0]
+    assert node == [0.02, 0.03, [0.85, 0.1, 0.1, 1.0], False]
+
+
+def test_switching_cells_retires_the_objects_the_new_scene_lacks_and_keeps_their_history(store: GraphStore):
+    store.register_scene(AgentRecord("panda"), [brick("red", "red"), brick("cyan", "cyan")])
+    store.observations.write([ObservationRecord("cyan", 1.0, 0.0, (0.5, 0.0, 0.025), (0.0, 0.0, 0.0, 1.0))])
+    _, stored = store.register_scene(AgentRecord("panda"), [brick("red", "red"), TRAY])
+    assert [o.name for o in store.objects()] == ["red", "tray"] == [o.name for o in stored]
+    assert "cyan" not in store.observations.latest()  # no longer known ...
+    assert len(store.observations.history("cyan")) == 1  # ... but its history stays
+    store.add_skill(PICKUP)
+    with pytest.raises(ValidationError, match="cyan"):
+        store.insert_task(TaskRequest("pickup_brick", "pickup_brick()", "panda", objects=(("target", "cyan"),)))
+    # back to the first cell: the same node, known again, with that scene's attributes
+    cyan = store.objects()
+    store.register_scene(AgentRecord("panda"), [brick("red", "red"), brick("cyan", "teal")])
+    again = {o.name: o for o in store.objects()}
+    assert set(again) == {"red", "cyan"} and again["cyan"].color == "teal"
+    assert again["red"].element_id == {o.name: o for o in cyan}["red"].element_id
+
+
+def test_a_scene_with_a_bad_object_writes_nothing(store: GraphStore):
+    store.register_scene(AgentRecord("panda"), [brick("red", "red")])
+    before = store.cypher("MATCH (n) RETURN count(n)").rows
+    with pytest.raises(ValidationError, match="unknown shape 'sphere'"):
+        store.register_scene(AgentRecord("panda"), [dataclasses.replace(PUCK, shape="sphere")])
+    assert store.cypher("MATCH (n) RETURN count(n)").rows == before
+    assert [o.name for o in store.objects()] == ["red"]
 
 
 # --- skills ----------------------------------------------------------------------------------

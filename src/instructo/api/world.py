@@ -79,4 +79,8 @@ def object_record(spec: ObjectSpec) -> ObjectRecord:
         affordances=spec.affordances,
         mesh=spec.mesh,
         mass=spec.mass,
+        shape=spec.shape,
+        rgba=spec.rgba,
+        fixed=spec.fixed,
+        places=spec.places,
     )

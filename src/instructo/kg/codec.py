@@ -154,6 +154,10 @@ def object_record(p: Mapping[str, Any]) -> ObjectRecord:
         mesh=points(p.get("mesh", [])),
         mass=p["mass"],
         element_id=p["element_id"],
+        shape=p.get("shape", "box"),
+        rgba=tuple(p.get("rgba", ())),
+        fixed=bool(p.get("fixed", False)),
+        places=tuple(zip(p.get("place_names", ()), points(p.get("places", [])), strict=True)),
     )
 
 

@@ -11,7 +11,7 @@ pushes ``WITH x WHERE x IS NULL`` into the OPTIONAL MATCH and lets duplicates th
 
 Graph shape:
 
-    (:Agent:Entity)   (:Object:Entity)
+    (:Agent:Entity)   (:Object:Entity)   (:RetiredObject:Entity)  an object the robot's scene no longer has
     (:Skill)-[:HAS_CHILD {order}]->(:SkillNode)-[:HAS_CHILD {order}]->...   (both also :SkillPart)
     (:SkillNode)-[:INSTANCE_OF]->(:Skill)         (:Skill)-[:LEARNED_FROM {order}]->(:Tasked)
     (:ForgottenSkill:SkillPart)       a saved skill removed by forget_skill, its tree and edges kept
@@ -111,6 +111,36 @@ ADD_OBJECT = _add_entity("Object")
 LIST_AGENTS = "MATCH (a:Agent) RETURN properties(a) ORDER BY a.element_id"
 
 LIST_OBJECTS = "MATCH (o:Object) RETURN properties(o) ORDER BY o.element_id"
+
+# An object node's shape: name, color (for people), rgba, shape, size (its bounding box; radius and
+# height too for a cylinder), centroid, affordances and mesh (flat points), mass, fixed, and its places
+# as place_names plus places (flat points, in the same order).
+
+# A known object's attributes, as its robot's scene describes them now (a scene file edited since).
+UPDATE_OBJECT = """
+MATCH (o:Object {name: $name})
+SET o += $props
+RETURN properties(o)
+"""
+
+# Switching cells: the objects not in the robot's scene (names $keep) are retired; their node, edges and
+# observations stay (the history), but no query that lists or resolves objects finds them.
+RETIRE_OBJECTS = """
+MATCH (o:Object)
+WHERE NOT o.name IN $keep
+REMOVE o:Object
+SET o:RetiredObject
+RETURN o.name
+"""
+
+# A retired object back in a robot's scene: known again, with the scene's attributes.
+REVIVE_OBJECT = """
+MATCH (o:RetiredObject {name: $name})
+REMOVE o:RetiredObject
+SET o:Object
+SET o += $props
+RETURN properties(o)
+"""
 
 # Each entity's name and kind ('agent' or 'object'): what the observations part checks a batch against.
 ENTITY_KINDS = """
@@ -336,6 +366,7 @@ RETURN count(*)
 
 LATEST_OBSERVATIONS = """
 MATCH (e:Entity)-[:LATEST]->(o:Observed)
+WHERE NOT e:RetiredObject
 RETURN e.name, properties(o)
 """
 

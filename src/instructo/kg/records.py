@@ -56,9 +56,18 @@ class AgentRecord:
     element_id: int | None = None
 
 
+#: The shapes an Object node may have.
+OBJECT_SHAPES = ("box", "cylinder", "mesh")
+
+
 @dataclass(frozen=True)
 class ObjectRecord:
-    """A manipulable object: the paper's Table I. Points are in the object's own frame."""
+    """An object: the paper's Table I. Points are in the object's own frame O (m).
+
+    ``shape`` "box", "cylinder" or "mesh"; ``size`` its bounding box along O's axes (a cylinder's
+    radius is ``size[0] / 2``, its height ``size[2]``: see ``dimensions``). ``color`` is a name for
+    people; ``rgba`` the object's own colour (what the camera looks for; () in graphs older than
+    it). A ``fixed`` object is a fixture (never moved); ``places`` are its named points."""
 
     name: str
     color: str
@@ -68,6 +77,23 @@ class ObjectRecord:
     mesh: tuple[Vector3, ...] = ()
     mass: float = 0.1
     element_id: int | None = None
+    shape: str = "box"
+    rgba: tuple[float, ...] = ()
+    fixed: bool = False
+    places: tuple[tuple[str, Vector3], ...] = ()
+
+    @property
+    def dimensions(self) -> dict[str, float]:
+        """The shape's own dimensions, m: a box's x, y, z; a cylinder's radius and height; a mesh's
+        bounding box."""
+        x, y, z = self.size
+        if self.shape == "cylinder":
+            return {"radius": x / 2.0, "height": z}
+        return {"x": x, "y": y, "z": z}
+
+    def place(self, name: str) -> Vector3 | None:
+        """The point in O of the place called ``name`` (unqualified: "slot1"), or None."""
+        return next((point for place, point in self.places if place == name), None)
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ part of its own, on the same backend, reached as an attribute of the store:
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 import uuid
@@ -30,6 +31,7 @@ from instructo.kg.frames import FrameMarks
 from instructo.kg.observations import Observations
 from instructo.kg.records import (
     ALLOWED_TRANSITIONS,
+    OBJECT_SHAPES,
     AgentRecord,
     ContextObject,
     ObjectRecord,
@@ -112,17 +114,7 @@ class GraphStore:
         return codec.agent_record(rows[0][0])
 
     def add_object(self, obj: ObjectRecord) -> ObjectRecord:
-        if not isinstance(obj.mass, int | float) or not obj.mass > 0:
-            raise ValidationError(f"object mass must be a positive number of kg, got {obj.mass!r}")
-        props = {
-            "name": codec.name(obj.name, "object name"),
-            "color": codec.name(obj.color, "object color"),
-            "size": codec.vector(obj.size, 3, "size"),
-            "centroid": codec.vector(obj.centroid, 3, "centroid"),
-            "affordances": codec.flat_points(obj.affordances, "affordances"),
-            "mesh": codec.flat_points(obj.mesh, "mesh"),
-            "mass": float(obj.mass),
-        }
+        props = _object_props(obj)
         rows = self._backend.query(cypher.ADD_OBJECT, {"name": obj.name, "props": props}).rows
         if not rows:
             raise self._duplicate_entity(obj.name)
@@ -131,11 +123,32 @@ class GraphStore:
     def register_scene(
         self, agent: AgentRecord, objects: Iterable[ObjectRecord]
     ) -> tuple[AgentRecord, list[ObjectRecord]]:
-        """Add the agent and objects the graph does not know yet; keep the ones it does."""
+        """Make the graph's objects the robot's scene: add the agent and the objects the graph does not
+        know, bring the known ones' attributes up to date (a retired one is known again), and retire
+        every other object (switching cells: its node and history stay, but it is no longer listed,
+        resolved or observed). Every object is checked before anything is written."""
+        given = list(objects)
+        props = {o.name: _object_props(o) for o in given}  # raises before any write
+        names = [o.name for o in given]
+        if len(set(names)) != len(names):
+            raise ValidationError(f"the scene names an object twice: {names}")
         known_agents = {a.name: a for a in self.agents()}
         known_objects = {o.name: o for o in self.objects()}
         stored_agent = known_agents.get(agent.name) or self.add_agent(agent)
-        stored = [known_objects.get(o.name) or self.add_object(o) for o in objects]
+        self._backend.query(cypher.RETIRE_OBJECTS, {"keep": names})
+        self.observations.forget_entities()
+        stored = []
+        for obj in given:
+            if obj.name in known_objects:
+                if dataclasses.replace(known_objects[obj.name], element_id=None) == dataclasses.replace(
+                    obj, element_id=None
+                ):
+                    stored.append(known_objects[obj.name])
+                    continue
+                rows = self._backend.query(cypher.UPDATE_OBJECT, {"name": obj.name, "props": props[obj.name]}).rows
+            else:
+                rows = self._backend.query(cypher.REVIVE_OBJECT, {"name": obj.name, "props": props[obj.name]}).rows
+            stored.append(codec.object_record(rows[0][0]) if rows else self.add_object(obj))
         return stored_agent, stored
 
     def agents(self) -> list[AgentRecord]:
@@ -447,3 +460,28 @@ class GraphStore:
 
     def count_tasks(self) -> int:
         return int(self._backend.query(cypher.COUNT_TASKS).rows[0][0])
+
+
+def _object_props(obj: ObjectRecord) -> dict[str, Any]:
+    """An Object node's properties (see cypher.py), checked."""
+    if not isinstance(obj.mass, int | float) or not obj.mass > 0:
+        raise ValidationError(f"object mass must be a positive number of kg, got {obj.mass!r}")
+    if obj.shape not in OBJECT_SHAPES:
+        raise ValidationError(f"object {obj.name!r}: unknown shape {obj.shape!r}; known: {', '.join(OBJECT_SHAPES)}")
+    props: dict[str, Any] = {
+        "name": codec.name(obj.name, "object name"),
+        "color": codec.name(obj.color, "object color"),
+        "size": codec.vector(obj.size, 3, "size"),
+        "centroid": codec.vector(obj.centroid, 3, "centroid"),
+        "affordances": codec.flat_points(obj.affordances, "affordances"),
+        "mesh": codec.flat_points(obj.mesh, "mesh"),
+        "mass": float(obj.mass),
+        "shape": obj.shape,
+        "rgba": codec.vector(obj.rgba, 4, "rgba") if obj.rgba else [],
+        "fixed": bool(obj.fixed),
+        "place_names": [codec.name(place, "place name") for place, _ in obj.places],
+        "places": codec.flat_points([point for _, point in obj.places], "places"),
+    }
+    if obj.shape == "cylinder":
+        props["radius"], props["height"] = props["size"][0] / 2.0, props["size"][2]
+    return props
