@@ -1,3 +1,5 @@
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -45,3 +47,12 @@ def test_key_point_is_the_highest_affordance_first_listed_on_a_tie():
     assert key_point(((0, 0, 0.5), (1, 1, 1.0))) == (1, 1, 1.0)
     with pytest.raises(ValueError):
         key_point(())
+
+
+def test_the_camera_looks_for_the_objects_own_rgba_not_its_colour_name():
+    from instructo.robot.interface import ObjectSpec
+
+    # a "magenta" brick whose rgba is some 18 degrees of hue off the named magenta
+    spec = ObjectSpec("m", "magenta", (0.04, 0.04, 0.05), (0, 0, 0), ((0, 0, 0.025),), (), rgba=(0.9, 0.1, 0.45, 1.0))
+    assert ObjectModel.from_attributes(spec).color == (0.9, 0.1, 0.45)
+    assert ObjectModel.from_attributes(dataclasses.replace(spec, rgba=())).color == NAMED_COLORS["magenta"]
