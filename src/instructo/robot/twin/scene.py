@@ -140,7 +140,7 @@ class Scene:
     tool: ToolSpec = field(default_factory=ToolSpec)
     grasp: GraspSpec = field(default_factory=GraspSpec)
     workspace: WorkspaceSpec = field(default_factory=WorkspaceSpec)
-    targets: Mapping[str, tuple[float, float]] = field(default_factory=dict)  # demo goals: brick -> (x, y)
+    targets: Mapping[str, tuple[float, float]] = field(default_factory=dict)  # demo goals: object -> (x, y) in W
 
     @property
     def bricks(self) -> tuple[SceneObject, ...]:
@@ -182,9 +182,30 @@ class Scene:
 # --- loading ---------------------------------------------------------------------------------
 
 
+def shipped_scenes() -> list[str]:
+    """The names of the cells instructo ships (``scenes/*.yaml``): ``default``, ``tray``."""
+    return sorted(p.stem for p in default_scene_path().parent.glob("*.yaml"))
+
+
+def scene_file(path: Path | str | None) -> Path:
+    """The file a scene argument names: a path, or the name of a shipped cell (``"tray"``)."""
+    if path is None:
+        return default_scene_path()
+    given = Path(path)
+    if given.suffix or given.exists():
+        return given
+    shipped = default_scene_path().parent / f"{given.name}.yaml"
+    if shipped.exists():
+        return shipped
+    raise SceneError(
+        f"no scene file {given} and no shipped cell named {given.name!r}; shipped: {', '.join(shipped_scenes())}"
+    )
+
+
 def load_scene(path: Path | str | None = None) -> Scene:
-    """Load a scene file (default: the paper's scene); raises SceneError saying what is wrong."""
-    scene_path = Path(path) if path is not None else default_scene_path()
+    """Load a scene file, or a shipped cell by name (default: the paper's scene); raises SceneError
+    saying what is wrong."""
+    scene_path = scene_file(path)
     try:
         data = yaml.safe_load(scene_path.read_text())
     except (OSError, yaml.YAMLError) as exc:
@@ -284,8 +305,24 @@ def _scene_from_dict(data: Mapping[str, Any], objects: tuple[SceneObject, ...], 
         tool=_dataclass_from(ToolSpec, data.get("tool", {})),
         grasp=_dataclass_from(GraspSpec, data.get("grasp", {})),
         workspace=_dataclass_from(WorkspaceSpec, data.get("workspace", {})),
-        targets={str(k): _xy(v) for k, v in (data.get("targets") or {}).items()},
+        targets={str(k): _target(v, objects) for k, v in (data.get("targets") or {}).items()},
     )
+
+
+def _target(value: Any, objects: Sequence[SceneObject]) -> tuple[float, float]:
+    """A demo goal: (x, y) in W, or a place, ``"tray.slot1"``, where that place is in W at the start."""
+    if not isinstance(value, str):
+        return _xy(value)
+    owner, _, place = value.partition(".")
+    found = next((o for o in objects if o.name == owner), None)
+    if found is None or not place:
+        raise ValueError(f"target {value!r}: a place is 'object.place', of an object of this scene")
+    try:
+        point = found.place(place)
+    except KeyError as exc:
+        raise ValueError(f"target {value!r}: {exc.args[0]}") from None
+    x, y, _ = found.initial_pose.to_rigid_transform().multiply(point)
+    return (float(x), float(y))
 
 
 def _dataclass_from(cls: type, values: Mapping[str, Any]) -> Any:
