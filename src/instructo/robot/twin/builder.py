@@ -21,6 +21,7 @@ from pydrake.geometry import (
     AddContactMaterial,
     AddRigidHydroelasticProperties,
     Box,
+    CollisionFilterDeclaration,
     HalfSpace,
     Meshcat,
     MeshcatParams,
@@ -124,7 +125,7 @@ def build_station(scene: Scene, config: TwinConfig, panda_urdf: Path) -> Station
     # 2. Models: the Panda with its tool (gravity compensated), the table, the bricks, the grasp lock.
     panda = add_panda(plant, panda_urdf, scene.tool)
     plant.set_gravity_enabled(panda.instance, False)
-    _add_table(plant, scene.table)
+    table = _add_table(plant, scene.table)
     bricks = tuple(_add_brick(plant, brick) for brick in scene.bricks)
     grasp_lock = add_grasp_lock(plant, panda.hand, bricks)
     # 3. Actuators: implicit PD position control on every arm joint (gains before Finalize).
@@ -134,8 +135,19 @@ def build_station(scene: Scene, config: TwinConfig, panda_urdf: Path) -> Station
             continue
         kp = _STIFFNESS[int(actuator.joint().name()[-1]) - 1]
         actuator.set_controller_gains(PdControllerGains(p=kp, d=2.0 * np.sqrt(kp * _EFFECTIVE_INERTIA)))
-    # 4. Finalize the plant.
+    # 4. Finalize the plant. The arm does not collide with itself (its convex links overlap at the
+    #    joints, and the hand's tool box overlaps the flange), nor its links with the table: the
+    #    table's half-space overlaps every link's bounding box, so each link would be tested against
+    #    it every step (measured: real-time factor 7.1 -> 4.8), and the goal's checks and the path
+    #    check keep the arm off the table. The tool (on the hand) still touches the table.
     plant.Finalize()
+    panda_bodies = [plant.get_body(index) for index in plant.GetBodyIndices(panda.instance)]
+    links = plant.CollectRegisteredGeometries([body for body in panda_bodies if body != panda.hand])
+    scene_graph.collision_filter_manager().Apply(
+        CollisionFilterDeclaration()
+        .ExcludeWithin(plant.CollectRegisteredGeometries(panda_bodies))
+        .ExcludeBetween(links, plant.CollectRegisteredGeometries([table]))
+    )
     # 5. Controllers: minimum-jerk pose source -> differential IK -> (q, v) -> the arm's PD.
     kinematics = ArmKinematics(panda_urdf, scene.tool, config.control_period)
     home_positions = kinematics.solve_ik(scene.home_tip.to_rigid_transform())
@@ -196,7 +208,7 @@ def build_station(scene: Scene, config: TwinConfig, panda_urdf: Path) -> Station
     )
 
 
-def _add_table(plant: MultibodyPlant, table: TableSpec) -> None:
+def _add_table(plant: MultibodyPlant, table: TableSpec) -> RigidBody:
     instance = plant.AddModelInstance("table")
     body = plant.AddRigidBody("table", instance, SpatialInertia.SolidBoxWithMass(20.0, *table.size))
     x, y = table.center_xy
@@ -211,6 +223,7 @@ def _add_table(plant: MultibodyPlant, table: TableSpec) -> None:
     X_BTop = RigidTransform([0.0, 0.0, table.size[2] / 2.0])  # type: ignore[call-overload]
     plant.RegisterCollisionGeometry(body, X_BTop, HalfSpace(), "table", rigid)
     plant.RegisterVisualGeometry(body, RigidTransform(), Box(*table.size), "table", np.array(table.rgba))  # type: ignore[arg-type]
+    return body
 
 
 def _add_brick(plant: MultibodyPlant, brick: BrickSpec) -> RigidBody:

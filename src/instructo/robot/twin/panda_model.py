@@ -16,10 +16,12 @@ loser throws its copy away. Nothing here is committed to the repository.
 What the rewrite changes, and why:
 
 - mesh paths point at the converted OBJ files;
-- collision geometry is removed from every link: the arm has no collision
-  geometry in the twin (the paper's controller does no collision avoidance,
-  and arm meshes against six bricks would cost real-time factor); the tool
-  geometry the builder adds to the hand is what touches bricks;
+- the arm's links (``panda_link0`` .. ``panda_link7``) keep their collision geometry as one convex
+  piece each: the URDF's own collision STL (already convex), its hull written as
+  ``meshes/collision/<link>.obj`` and declared convex (``drake:declare_convex``) with rigid
+  hydroelastic properties and the bricks' friction, so an arm that meets an object pushes it;
+  ``ARM_LINKS`` lists them with names for people (``ARM_LINK_LABELS``). The hand and the fingers
+  lose theirs: the tool geometry the builder adds to the hand stands for them;
 - the two finger joints become fixed joints at full opening (4 cm each), so
   the fingers stay clear of a 4 x 4 cm brick under the suction cup;
 - a ``<transmission>`` per arm joint, so Drake creates actuators; Drake then
@@ -60,18 +62,35 @@ from instructo.robot.twin.scene import ToolSpec
 
 __all__ = [
     "ARM_JOINTS",
+    "ARM_LINKS",
+    "ARM_LINK_LABELS",
     "FINGER_OPENING",
     "X_HT",
     "PandaModel",
     "PandaParts",
     "add_panda",
     "default_cache_dir",
+    "link_hull",
     "prepare_panda_model",
     "source_urdf_path",
 ]
 
-CONVERTER_VERSION = "1"
+CONVERTER_VERSION = "2"  # 2: the arm's links keep their (convex) collision geometry
 ARM_JOINTS: tuple[str, ...] = tuple(f"panda_joint{i}" for i in range(1, 8))
+ARM_LINKS: tuple[str, ...] = tuple(f"panda_link{i}" for i in range(8))
+# What a refusal calls each link: "the forearm (panda_link5) would hit pillar ..."
+ARM_LINK_LABELS: dict[str, str] = {
+    "panda_link0": "the base",
+    "panda_link1": "the shoulder",
+    "panda_link2": "the upper shoulder",
+    "panda_link3": "the upper arm",
+    "panda_link4": "the elbow",
+    "panda_link5": "the forearm",
+    "panda_link6": "the wrist",
+    "panda_link7": "the flange",
+}
+_DRAKE_NS = "http://drake.mit.edu"
+ET.register_namespace("drake", _DRAKE_NS)
 FINGER_OPENING = 0.04  # m, each finger's travel from the hand's centre plane (the URDF's upper limit)
 _FINGER_JOINT_SIGNS = {"panda_finger_joint1": 1.0, "panda_finger_joint2": -1.0}
 _PACKAGE_PREFIX = "package://example-robot-data/"
@@ -143,18 +162,22 @@ def _convert(source: Path, out: Path) -> None:
     robot = tree.getroot()
     (out / "meshes").mkdir()
     converted: dict[str, str] = {}
+    (out / "meshes" / "collision").mkdir()
     for link in robot.findall("link"):
         for collision in link.findall("collision"):
             link.remove(collision)
-        for mesh in link.iter("mesh"):
-            filename = mesh.get("filename", "")
-            if not filename.startswith(_PACKAGE_PREFIX):
-                raise RobotError(f"unexpected mesh reference {filename!r}")
-            if filename not in converted:
-                stem = Path(filename).stem
-                _write_obj(share / filename[len(_PACKAGE_PREFIX) :], out / "meshes", stem)
-                converted[filename] = f"meshes/{stem}.obj"
-            mesh.set("filename", converted[filename])
+            if link.get("name") in ARM_LINKS:
+                link.append(_convex_collision(collision, share, out))
+        for visual in link.findall("visual"):
+            for mesh in visual.iter("mesh"):
+                filename = mesh.get("filename", "")
+                if not filename.startswith(_PACKAGE_PREFIX):
+                    raise RobotError(f"unexpected mesh reference {filename!r}")
+                if filename not in converted:
+                    stem = Path(filename).stem
+                    _write_obj(share / filename[len(_PACKAGE_PREFIX) :], out / "meshes", stem)
+                    converted[filename] = f"meshes/{stem}.obj"
+                mesh.set("filename", converted[filename])
     for joint in robot.findall("joint"):
         for element in joint.findall("safety_controller"):
             joint.remove(element)
@@ -168,6 +191,40 @@ def _convert(source: Path, out: Path) -> None:
     for joint_name in ARM_JOINTS:
         robot.append(_transmission(joint_name))
     tree.write(out / "panda.urdf", encoding="unicode", xml_declaration=True)
+
+
+def _convex_collision(collision: ET.Element, share: Path, out: Path) -> ET.Element:
+    """The collision element again, its mesh the convex hull of the shipped STL as an OBJ, declared
+    convex, with rigid hydroelastic contact and the bricks' friction and dissipation."""
+    import trimesh  # imported here: only the first run converts
+
+    mesh = collision.find("geometry/mesh")
+    filename = mesh.get("filename", "") if mesh is not None else ""
+    if mesh is None or not filename.startswith(_PACKAGE_PREFIX):
+        raise RobotError(f"unexpected collision geometry {ET.tostring(collision, encoding='unicode')!r}")
+    shipped = trimesh.load(share / filename[len(_PACKAGE_PREFIX) :], force="mesh")
+    assert isinstance(shipped, trimesh.Trimesh)  # force="mesh" makes one mesh of any mesh file
+    hull = shipped.convex_hull
+    stem = Path(filename).stem
+    lines = [f"# convex hull of example-robot-data collision/{Path(filename).name}, by instructo"]
+    lines += [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in np.asarray(hull.vertices, dtype=float)]
+    lines += [f"f {a} {b} {c}" for a, b, c in np.asarray(hull.faces, dtype=np.int64) + 1]
+    (out / "meshes" / "collision" / f"{stem}.obj").write_text("\n".join(lines) + "\n")
+    mesh.set("filename", f"meshes/collision/{stem}.obj")
+    ET.SubElement(mesh, f"{{{_DRAKE_NS}}}declare_convex")
+    properties = ET.SubElement(collision, f"{{{_DRAKE_NS}}}proximity_properties")
+    ET.SubElement(properties, f"{{{_DRAKE_NS}}}rigid_hydroelastic")
+    ET.SubElement(properties, f"{{{_DRAKE_NS}}}mu_static", value="0.8")
+    ET.SubElement(properties, f"{{{_DRAKE_NS}}}mu_dynamic", value="0.6")
+    ET.SubElement(properties, f"{{{_DRAKE_NS}}}hunt_crossley_dissipation", value="3.0")
+    return collision
+
+
+def link_hull(urdf: Path, link: str) -> np.ndarray:
+    """The convex collision piece of one of ``ARM_LINKS`` in its link frame: vertices (N x 3), m."""
+    path = urdf.parent / "meshes" / "collision" / f"{link.removeprefix('panda_')}.obj"
+    rows = [line.split()[1:4] for line in path.read_text().splitlines() if line.startswith("v ")]
+    return np.array(rows, dtype=float)
 
 
 def _fix_finger(joint: ET.Element, offset_y: float) -> None:
