@@ -170,14 +170,53 @@ class ToolPart:
 
 
 @dataclass(frozen=True)
+class ArmLink:
+    """One link of the arm as the path check sees it: ``hull``, the vertices of its convex collision
+    piece in the link's own frame L (m); ``name``, the model's link name; ``label``, what a message
+    calls it ("the forearm (panda_link5)")."""
+
+    name: str
+    label: str
+    hull: tuple[Vector3, ...]
+
+
+@dataclass(frozen=True)
+class ArmPath:
+    """Where the arm's links go along a planned tip path: at sample k the tip has travelled
+    ``along[k]`` m and link i (in ``ArmModel.links`` order) is at ``X_WL[k, i]`` (4 x 4, in W)."""
+
+    along: tuple[float, ...]
+    X_WL: np.ndarray  # (samples, links, 4, 4)
+
+
+@runtime_checkable
+class ArmModel(Protocol):
+    """The arm's links and where they go along a tip path, for checking the whole arm before a move
+    (a robot that cannot say leaves ``AgentSpec.arm`` None: then only the tool is checked).
+    ``link_path`` may be called from any thread."""
+
+    @property
+    def links(self) -> tuple[ArmLink, ...]: ...
+
+    def link_path(
+        self, joint_positions: tuple[float, ...], poses: tuple[Pose, ...], speed: float, angular_speed: float
+    ) -> ArmPath:
+        """The links' poses along the straight minimum-jerk legs through ``poses`` (X_WT, the first
+        where the tip is now, at ``joint_positions``), as the robot's controller would follow them."""
+        ...
+
+
+@dataclass(frozen=True)
 class AgentSpec:
     """The robot's static attributes (the paper's Table II); ``tool``: the tool's geometry, for
-    checking paths against the scene before they are sent (empty: unknown)."""
+    checking paths against the scene before they are sent (empty: unknown); ``arm``: the arm's
+    links and their path, for checking the whole arm too (None: unknown)."""
 
     name: str
     joint_names: tuple[str, ...]
     tool_frame: str = "suction_tip"
     tool: tuple[ToolPart, ...] = ()
+    arm: ArmModel | None = field(default=None, compare=False, repr=False)
 
 
 @dataclass(frozen=True)

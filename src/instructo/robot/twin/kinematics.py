@@ -90,9 +90,14 @@ class ArmKinematics:
 
     def dry_run(self, q0: np.ndarray, path: PosePath, settle_steps: int = 20) -> DryRun:
         """Integrate differential IK along ``path`` from ``q0`` at the controller's period."""
+        return self.joint_path(q0, path, settle_steps)[1]
+
+    def joint_path(self, q0: np.ndarray, path: PosePath, settle_steps: int = 20) -> tuple[np.ndarray, DryRun]:
+        """The dry run, and the joint positions at every period of it (``q0`` first; steps + 1 x 7)."""
         q = np.array(q0, dtype=float)
         steps = int(np.ceil(path.duration / self.period)) + settle_steps
         stuck = False
+        qs = [q]
         for k in range(1, steps + 1):
             X_desired = path.rigid_transform(path.t0 + k * self.period)  # what the pose source feeds the controller
             self.plant.SetPositions(self.context, q)  # type: ignore[arg-type]
@@ -101,5 +106,6 @@ class ArmKinematics:
                 q = q + self.period * result.joint_velocities
             else:
                 stuck = True
+            qs.append(q)
         reached = Pose.from_rigid_transform(self.tip_pose(q))
-        return DryRun(q, reached.distance_to(path.goal), reached.angle_to(path.goal), stuck)
+        return np.array(qs), DryRun(q, reached.distance_to(path.goal), reached.angle_to(path.goal), stuck)

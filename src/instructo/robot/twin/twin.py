@@ -62,6 +62,7 @@ from instructo.robot.interface import (
     PerceivedObject,
     PerceptionGoal,
 )
+from instructo.robot.twin.arm import PandaArm
 from instructo.robot.twin.builder import Station, build_station
 from instructo.robot.twin.config import TwinConfig
 from instructo.robot.twin.engine import Engine, TwinSnapshot
@@ -110,7 +111,11 @@ class DrakeTwin:
         model = prepare_panda_model(self.config.cache_path)
         self.model_converted = model.converted  # True: this start converted the Panda's meshes
         self._agent = AgentSpec(
-            name="panda", joint_names=ARM_JOINTS, tool_frame="suction_tip", tool=tool_parts(self.scene.tool)
+            name="panda",
+            joint_names=ARM_JOINTS,
+            tool_frame="suction_tip",
+            tool=tool_parts(self.scene.tool),
+            arm=PandaArm(model.urdf, self.scene.tool),
         )
         self._cartesian: _Server[CartesianGoal, CartesianFeedback, Pose] = _Server(self, "cartesian")
         self._gripper: _Server[GripperGoal, GripperFeedback, str] = _Server(self, "gripper")
