@@ -1,4 +1,4 @@
-"""Check before acting: sweep the tool and the held object along a planned tip path against the scene.
+"""Check before acting: sweep the tool, the held object and the arm along a planned path against the scene.
 
 Before a Cartesian goal is sent, the tool (its parts in the tool frame T, from the robot's
 ``AgentSpec.tool``) and the object it holds (a box, where it sits on the tool now) are swept
@@ -8,6 +8,12 @@ per check (the moving parts on one frame, the obstacles anchored), queried with
 ``ComputeSignedDistancePairwiseClosestPoints`` at poses sampled along the path every 5 mm
 and 3 degrees. A minimum-jerk move follows the straight line (and the great arc of
 orientations) whatever its timing, so sampling the geometric path covers it.
+
+The arm (when the robot's ``AgentSpec.arm`` says where its links go): once the tool's sweep is
+free, every link's convex piece is swept along the joint path of the robot's own dry run
+(``ArmModel.link_path``) against the same obstacles and the table, in a second SceneGraph with
+one frame per link. Its hits name the link: "the forearm (panda_link5) would hit pillar 12 cm
+into the move". Clear travel also rises over the object a link would hit.
 
     check_goal(goal, tip, tool, held, obstacles, travel) -> Checked(goal, sweep, ...)
       direct path free ─────────────────────► the goal as it is
@@ -24,23 +30,31 @@ counts if the move makes it deeper. All lengths in m, angles in rad, poses X_WT 
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import math
+import threading
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, replace
+from typing import ClassVar
 
 import numpy as np
+from pydrake.common import MemoryFile
 from pydrake.common.eigen_geometry import Quaternion as DrakeQuaternion
 from pydrake.geometry import (
     Box as DrakeBox,
 )
 from pydrake.geometry import (
+    CollisionFilterDeclaration,
+    Convex,
     Cylinder,
     FramePoseVector,
     GeometryFrame,
     GeometryId,
     GeometryInstance,
+    GeometrySet,
+    InMemoryMesh,
     ProximityProperties,
     SceneGraph,
 )
@@ -49,7 +63,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from instructo.errors import InstructoError, SkillError
 from instructo.geometry import Pose, Vector3
 from instructo.kg.store import GraphStore
-from instructo.robot.interface import CartesianGoal, Observation, ToolPart
+from instructo.robot.interface import ArmLink, ArmModel, CartesianGoal, Observation, ToolPart
 from instructo.skills.steps import TRAVELS
 
 __all__ = [
@@ -76,6 +90,7 @@ SAMPLE_STEP = 0.005  # m of tip travel between checked poses
 SAMPLE_ANGLE = math.radians(3.0)  # rad of tip rotation between checked poses
 _TABLE_SIZE = (10.0, 10.0, 0.5)  # m: the table as a box whose top face is z = 0 (wider than any reach)
 _QUERY_RANGE = 0.05  # m: distances beyond this are not needed (reported clearance is capped there)
+_ARM_QUERY_RANGE = 0.0  # m: the arm's sweep looks for penetration only (its clearance is not reported)
 
 
 class PathBlockedError(SkillError):
@@ -104,7 +119,7 @@ class Held:
 class Hit:
     """The first pose along a path where a moving part is inside an obstacle."""
 
-    mover: str  # "the tool" | "the held red brick"
+    mover: str  # "the tool" | "the held red brick" | "the forearm (panda_link5)"
     obstacle: str  # an object's name, or "the table"
     along: float  # m of tip travel from the start of the path
     depth: float  # m inside
@@ -231,31 +246,42 @@ def check_goal(
     held: Held | None,
     obstacles: Sequence[Box],
     travel: str = "clear",
+    arm: ArmModel | None = None,
+    joint_positions: tuple[float, ...] = (),
 ) -> Checked:
     """``goal`` if its path from ``tip`` is free, else (``travel="clear"``) the goal through
-    waypoints over the obstacles; raises ``PathBlockedError`` naming what it would hit and where."""
+    waypoints over the obstacles; raises ``PathBlockedError`` naming what it would hit and where.
+    With ``arm`` (and the arm's ``joint_positions`` now) the arm's links are swept too."""
     if travel not in TRAVELS:
         raise SkillError(f"travel must be one of {', '.join(map(repr, TRAVELS))}, got {travel!r}")
     started = time.perf_counter()
     query = _Query(tool, held, obstacles)
-    direct = query.sweep((tip, *goal.waypoints, goal.target))
+
+    def sweep_all(poses: tuple[Pose, ...]) -> Sweep:
+        tool_sweep = query.sweep(poses)
+        if tool_sweep.hit is not None or arm is None or not joint_positions:
+            return tool_sweep
+        path = arm.link_path(joint_positions, poses, goal.speed, goal.angular_speed)
+        with _ArmQuery.of(arm).among(obstacles) as arm_query:
+            hit, samples = arm_query.sweep(path.along, path.X_WL)
+        return replace(tool_sweep, hit=hit, samples=tool_sweep.samples + samples)
+
+    direct = sweep_all((tip, *goal.waypoints, goal.target))
     if direct.hit is None:
         return Checked(goal, direct, direct, time.perf_counter() - started)
     if travel == "direct" or goal.stop_on_grasp or goal.waypoints:
         how = "travel='direct' goes straight" if travel == "direct" else "a guarded move goes straight"
         raise PathBlockedError(f"{direct.hit} ({how}; nothing moved)")
-    waypoints = _over(tip, goal.target, query, obstacles)
+    waypoints = _over(tip, goal.target, query, obstacles, also=direct.hit.obstacle)
     if not waypoints:
         raise PathBlockedError(f"{direct.hit} (at its end: no way over it; nothing moved)")
-    cleared = query.sweep((tip, *waypoints, goal.target))
+    cleared = sweep_all((tip, *waypoints, goal.target))
     if cleared.hit is not None:
         raise PathBlockedError(f"{direct.hit}, and the way over it is blocked too: {cleared.hit} (nothing moved)")
     return Checked(replace(goal, waypoints=waypoints), cleared, direct, time.perf_counter() - started)
 
 
-def sweep(
-    poses: Sequence[Pose], *, tool: Sequence[ToolPart], held: Held | None, obstacles: Sequence[Box]
-) -> Sweep:
+def sweep(poses: Sequence[Pose], *, tool: Sequence[ToolPart], held: Held | None, obstacles: Sequence[Box]) -> Sweep:
     """Sweep the tool and the held object along the straight legs between ``poses`` (X_WT)."""
     return _Query(tool, held, obstacles).sweep(tuple(poses))
 
@@ -346,9 +372,104 @@ class _Query:
         return max((float(np.hypot(*(R @ c)[:2]).max()) for c, _ in self.moving), default=0.0)
 
 
-def _over(start: Pose, target: Pose, query: _Query, obstacles: Sequence[Box]) -> tuple[Pose, ...]:
+class _ArmQuery:
+    """One SceneGraph: each arm link's convex piece on a frame of its own, the obstacles and the
+    table anchored; the links do not collide with each other. The links' part is made once per
+    arm (Drake computes each convex piece's hull when it is registered: about 40 ms); each check
+    registers its obstacles in it, sweeps, and removes them again (``with``), one check at a time."""
+
+    _cache: ClassVar[dict[int, _ArmQuery]] = {}
+
+    @classmethod
+    def of(cls, arm: ArmModel) -> _ArmQuery:
+        query = cls._cache.get(id(arm))
+        if query is None or query.arm is not arm:
+            query = cls._cache[id(arm)] = cls(arm)
+        return query
+
+    def __init__(self, arm: ArmModel) -> None:
+        self.arm = arm
+        self.lock = threading.Lock()
+        self.scene_graph = scene_graph = SceneGraph()
+        self.source = scene_graph.RegisterSource("arm clearance")
+        self.frames = [scene_graph.RegisterFrame(self.source, GeometryFrame(link.name)) for link in arm.links]
+        self.names: dict[GeometryId, str] = {}
+        links = GeometrySet()
+        for link, frame in zip(arm.links, self.frames, strict=True):
+            instance = GeometryInstance(RigidTransform(), _convex(link), link.name)
+            instance.set_proximity_properties(ProximityProperties())
+            gid = scene_graph.RegisterGeometry(self.source, frame, instance)
+            links.Add(gid)
+            self.names[gid] = link.label
+        self.movers = set(self.names.values())
+        scene_graph.collision_filter_manager().Apply(CollisionFilterDeclaration().ExcludeWithin(links))
+        self.port = scene_graph.get_source_pose_port(self.source)
+        self.context = scene_graph.CreateDefaultContext()
+
+    @contextlib.contextmanager
+    def among(self, obstacles: Sequence[Box]) -> Iterator[_ArmQuery]:
+        """The query with ``obstacles`` and the table in it, for the duration of the ``with``."""
+        with self.lock:
+            X_WTable = RigidTransform(np.array([0.0, 0.0, -_TABLE_SIZE[2] / 2.0]))  # type: ignore[arg-type]
+            anchored = [(box.pose.to_rigid_transform(), box.size, box.name) for box in obstacles]
+            added = []
+            try:
+                for X, size, name in (*anchored, (X_WTable, _TABLE_SIZE, TABLE)):
+                    instance = GeometryInstance(X, DrakeBox(*size), name)
+                    instance.set_proximity_properties(ProximityProperties())
+                    gid = self.scene_graph.RegisterAnchoredGeometry(self.source, instance)
+                    added.append(gid)
+                    self.names[gid] = name
+                self.context = self.scene_graph.CreateDefaultContext()
+                yield self
+            finally:
+                for gid in added:
+                    self.scene_graph.RemoveGeometry(self.source, gid)
+                    del self.names[gid]
+
+    def sweep(self, along: Sequence[float], X_WL: np.ndarray) -> tuple[Hit | None, int]:
+        """The first hit along the links' path (a contact at the start counts only if it deepens),
+        and how many samples were checked."""
+        baseline: dict[tuple[str, str], float] = {}
+        for k in range(len(along)):
+            poses = FramePoseVector()
+            for frame, X in zip(self.frames, X_WL[k], strict=True):
+                poses.set_value(frame, RigidTransform(X))
+            self.port.FixValue(self.context, poses)
+            query = self.scene_graph.get_query_output_port().Eval(self.context)
+            found: dict[tuple[str, str], float] = {}
+            for pair in query.ComputeSignedDistancePairwiseClosestPoints(_ARM_QUERY_RANGE):  # type: ignore[attr-defined]
+                a, b = self.names[pair.id_A], self.names[pair.id_B]
+                key = (a, b) if a in self.movers else (b, a)
+                found[key] = min(found.get(key, math.inf), float(pair.distance))
+            if k == 0:
+                baseline = found
+            worst: tuple[float, tuple[str, str]] | None = None
+            for key, distance in found.items():
+                allowed = min(baseline.get(key, 0.0), 0.0) - TOUCH_TOLERANCE
+                if distance < allowed and (worst is None or distance < worst[0]):
+                    worst = (distance, key)
+            if worst is not None:
+                distance, (mover, obstacle) = worst
+                return Hit(mover, obstacle, along[k], -distance), k + 1
+        return None, len(along)
+
+
+_CONVEX: dict[tuple[str, int], Convex] = {}  # a link's hull as a Drake shape, made once per link
+
+
+def _convex(link: ArmLink) -> Convex:
+    key = (link.name, hash(link.hull))
+    if key not in _CONVEX:
+        obj = "\n".join(f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in link.hull) + "\n"
+        _CONVEX[key] = Convex(InMemoryMesh(mesh_file=MemoryFile(obj, ".obj", link.name)))
+    return _CONVEX[key]
+
+
+def _over(start: Pose, target: Pose, query: _Query, obstacles: Sequence[Box], also: str = "") -> tuple[Pose, ...]:
     """Waypoints that rise above the obstacles near the straight way from ``start`` to ``target``
-    (with ``CLEAR_MARGIN``), travel at that height, and descend to ``target``; () if none help."""
+    (and above ``also``, the one an arm link would hit, wherever it is; with ``CLEAR_MARGIN``),
+    travel at that height, and descend to ``target``; () if none help."""
     rotations = [start.to_rigid_transform().rotation(), target.to_rigid_transform().rotation()]
     below = max(query.lowest_below_tip(R) for R in rotations)
     reach = max(query.reach(R) for R in rotations) + CLEAR_MARGIN
@@ -359,7 +480,7 @@ def _over(start: Pose, target: Pose, query: _Query, obstacles: Sequence[Box]) ->
         corners = _corners(np.array(box.size) / 2.0, box.pose.to_rigid_transform())
         low, high = corners[:2].min(axis=1), corners[:2].max(axis=1)
         gap = np.linalg.norm(np.maximum(np.maximum(low - way, way - high), 0.0), axis=1).min()
-        if gap <= reach:
+        if gap <= reach or box.name == also:
             height = max(height, float(corners[2].max()) + CLEAR_MARGIN + below)
     if height <= max(start.translation[2], target.translation[2]) + 1e-4:
         return ()  # nothing near the way stands higher: going over it is the direct path

@@ -261,6 +261,8 @@ class SkillSlot:
             held=held,
             obstacles=surroundings.obstacles(exclude),
             travel=travel,
+            arm=view.robot.agent.arm,
+            joint_positions=view.observation.joint_positions,
         )
         return self.checked.goal
 
