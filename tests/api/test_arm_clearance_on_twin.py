@@ -106,3 +106,22 @@ def test_the_checks_coarse_dry_run_stays_within_a_centimetre_of_the_controllers(
         j = int(np.argmin(np.abs(np.array(b.along) - along)))
         worst = np.abs(a.X_WL[k, :, :3, 3] - b.X_WL[j, :, :3, 3]).max()
         assert worst < 0.01, (k, worst)
+
+
+def test_a_task_whose_tool_passes_but_whose_forearm_would_hit_the_tray_cells_pillar_is_refused(tmp_path: Path):
+    """Through a Session on the shipped tray cell: the tool's straight way passes 18 cm from the
+    pillar (a fixture), the forearm would cross it; nothing moves, and the refusal names the link."""
+    from instructo import Session
+
+    with Session(data_dir=tmp_path, scene="tray", world="fresh", echo=False) as session:
+        before = session.state()
+        refused = session.move_hand(translation=[-40, 60, -10], travel="direct")
+        assert refused.status == "failed"
+        assert "the forearm (panda_link5) would hit pillar" in refused.reason and "nothing moved" in refused.reason
+        assert "the tool would hit" not in refused.reason
+        after = session.state()
+        assert math.dist(after["robot"]["tip_translation"], before["robot"]["tip_translation"]) < 1e-3
+        assert after["objects"]["pillar"]["centroid"] == before["objects"]["pillar"]["centroid"]
+        cleared = session.move_hand(translation=[-40, 60, -10])  # clear travel finds no way over it either
+        assert cleared.status == "failed" and "pillar" in cleared.reason and "(nothing moved)" in cleared.reason
+        assert session.move_hand(translation=[0, 10, 0]).ok  # a move the arm can make still runs
