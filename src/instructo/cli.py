@@ -43,6 +43,11 @@ def build_parser() -> argparse.ArgumentParser:
         "instructions as the skill AlignBrick, apply it to the other two. Writes frames, a contact sheet "
         "and a report (Markdown and HTML).",
     )
+    demo.add_argument(
+        "--scene",
+        default="default",
+        help="the shipped cell to run its experiment on: default (the paper's AlignBrick) or tray (PlacePuck)",
+    )
     demo.add_argument("--out", default="demo-output", help="where to write the report (default demo-output/)")
     demo.add_argument("--data-dir", help="data folder: graph, caches, frames (default ./.instructo)")
     demo.add_argument("--meshcat", action="store_true", help="open a live 3-D view on localhost")
@@ -149,19 +154,25 @@ def _graph_location_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _run_demo(args: argparse.Namespace) -> int:
     from instructo.api.session import Session
-    from instructo.demo import run_align_brick, write_report
+    from instructo.demo import EXPERIMENTS, run_experiment, write_report
 
+    experiment = EXPERIMENTS.get(args.scene)
+    if experiment is None:
+        raise _usage(f"--scene {args.scene!r}: the shipped cells with a demo are {', '.join(EXPERIMENTS)}")
     print("Starting the twin and the knowledge graph (the first run converts the Panda model) ...")
-    # The demo starts from the paper's scene whatever the graph last recorded (a reset, recorded).
-    with Session(data_dir=args.data_dir, meshcat=args.meshcat, realtime=args.realtime, world="fresh") as session:
+    # The demo starts from its cell's scene whatever the graph last recorded (a reset, recorded).
+    scene = None if experiment.name == "default" else experiment.name
+    with Session(
+        data_dir=args.data_dir, scene=scene, meshcat=args.meshcat, realtime=args.realtime, world="fresh"
+    ) as session:
         if session.meshcat_url:
             print(f"3-D view: {session.meshcat_url}")
-        run = run_align_brick(session)
+        run = run_experiment(session, experiment)
     paths = write_report(run, args.out)
     for brick in run.bricks:
         verdict = "ok" if brick.ok else "MISSED"
         tilt = math.degrees(brick.tilt)
-        print(f"  {brick.name:7s} {brick.error * 100:5.2f} cm from its goal, tilt {tilt:4.1f} deg: {verdict}")
+        print(f"  {brick.name:11s} {brick.error * 100:5.2f} cm from its goal, tilt {tilt:4.1f} deg: {verdict}")
     print(f"Report: {paths['html']} (and {paths['markdown'].name}, {paths['contact_sheet'].name})")
     verdict = "Done" if run.ok else "FAILED"
     print(f"{verdict}: {run.wall_time:.0f} s wall time, real-time factor {run.real_time_factor:.2f}")

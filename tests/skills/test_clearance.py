@@ -97,3 +97,29 @@ def test_the_held_box_comes_from_the_robots_reading_and_obstacles_leave_it_out()
     held = clearance.held_box(reading, surroundings)
     assert held is not None and held.X_TB.translation == pytest.approx((0.0, 0.0, -0.025))
     assert [b.name for b in surroundings.obstacles({"red"})] == ["yellow"]
+
+
+def test_the_arms_exact_query_is_skipped_only_where_no_link_can_touch_anything():
+    """The bounding-box test before the arm's exact sweep: it may say 'maybe' too often, never 'no' wrongly."""
+    import numpy as np
+
+    from instructo.geometry import Pose
+    from instructo.robot.interface import ArmLink
+    from instructo.skills.clearance import Box, _links_may_touch
+
+    cube = tuple((x, y, z) for x in (-0.05, 0.05) for y in (-0.05, 0.05) for z in (-0.05, 0.05))
+
+    class Arm:
+        links = (ArmLink("base", "the base", cube), ArmLink("link", "the link", cube))
+
+    def path(*link_positions: tuple[float, float, float]) -> np.ndarray:
+        X = np.tile(np.eye(4), (len(link_positions), 2, 1, 1))
+        X[:, 0, :3, 3] = (0.0, 0.0, 0.0)  # the base stands on the table (half of it below its top)
+        X[:, 1, :3, 3] = link_positions
+        return X
+
+    pillar = Box("pillar", (0.06, 0.06, 0.6), Pose((0.0, 0.35, 0.3), (0.0, 0.0, 0.0, 1.0)))
+    assert not _links_may_touch(Arm(), path((0.3, 0.0, 0.5), (0.2, 0.1, 0.5)), [pillar])
+    assert _links_may_touch(Arm(), path((0.3, 0.0, 0.5), (0.05, 0.30, 0.5)), [pillar])  # passes through it
+    assert _links_may_touch(Arm(), path((0.3, 0.0, 0.5), (0.3, 0.0, 0.04)), [pillar])  # below the table top
+    assert not _links_may_touch(Arm(), path((0.3, 0.0, 0.5), (0.3, 0.0, 0.052)), [])  # just above it

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from instructo.demo.align_brick import DemoRun
+from instructo.demo.experiment import DemoRun
 
 CAPTION_HEIGHT = 34
 
@@ -66,9 +66,9 @@ def write_report(run: DemoRun, out_dir: str | Path) -> dict[str, Path]:
 
 def _markdown(run: DemoRun, frames: list[str]) -> str:
     lines = [
-        "# AlignBrick: the paper's experiment on the Drake twin",
+        f"# {run.experiment.title}",
         "",
-        f"Result: **{'all tall bricks at their goals' if run.ok else 'NOT all goals met'}** "
+        f"Result: **{'every object at its goal' if run.ok else 'NOT all goals met'}** "
         f"in {run.wall_time:.1f} s wall time for {run.robot_time:.1f} s of robot time "
         f"(real-time factor {run.real_time_factor:.2f}).",
         "",
@@ -80,9 +80,9 @@ def _markdown(run: DemoRun, frames: list[str]) -> str:
         lines.append(f"| {s.index} | `{s.instruction}` | {s.status} | {s.duration:.1f} | {s.reason} |")
     lines += [
         "",
-        "## Tall bricks against their goals (10 cm to the right of their short partners)",
+        f"## {run.experiment.goal_caption} (within {run.experiment.tolerance * 1000:g} mm)",
         "",
-        "| brick | goal x, y (m) | final x, y, z (m) | error (cm) | tilt (deg) | ok |",
+        "| object | goal x, y (m) | final x, y, z (m) | error (cm) | tilt (deg) | ok |",
         "|---|---|---|---|---|---|",
     ]
     for b in run.bricks:
@@ -109,10 +109,12 @@ def _html(run: DemoRun, frames: list[str]) -> str:
         for b in run.bricks
     )
     figures = "".join(f"<figure><img src='{n}' alt='{n}'></figure>" for n in frames)
-    verdict = "all tall bricks at their goals" if run.ok else "NOT all goals met"
+    verdict = "every object at its goal" if run.ok else "NOT all goals met"
+    title = html.escape(run.experiment.title)
+    caption = html.escape(f"{run.experiment.goal_caption} (within {run.experiment.tolerance * 1000:g} mm)")
     note = f"<p class='note'>{html.escape(run.skill_note)}</p>" if run.skill_note else ""
     return f"""<!doctype html>
-<html lang="en"><head><meta charset="utf-8"><title>instructo: AlignBrick</title>
+<html lang="en"><head><meta charset="utf-8"><title>instructo: {html.escape(run.experiment.skill)}</title>
 <style>
 body {{ font-family: system-ui, sans-serif; margin: 2rem auto; max-width: 1100px; color: #222; }}
 table {{ border-collapse: collapse; margin: 1rem 0; }} td, th {{ border: 1px solid #ccc; padding: .3rem .6rem; }}
@@ -120,13 +122,13 @@ table {{ border-collapse: collapse; margin: 1rem 0; }} td, th {{ border: 1px sol
 figure {{ display: inline-block; margin: .3rem; }} img {{ max-width: 340px; border: 1px solid #ddd; }}
 .note {{ background: #fff7e0; padding: .5rem; }}
 </style></head><body>
-<h1>AlignBrick: the paper's experiment on the Drake twin</h1>
+<h1>{title}</h1>
 <p><b>{verdict}</b> in {run.wall_time:.1f} s wall time for {run.robot_time:.1f} s of robot time
 (real-time factor {run.real_time_factor:.2f}).</p>{note}
 <h2>Instructions</h2>
 <table><tr><th>#</th><th>instruction</th><th>status</th><th>duration (s)</th><th>reason</th></tr>{rows}</table>
-<h2>Tall bricks against their goals</h2>
-<table><tr><th>brick</th><th>goal x, y (m)</th><th>final x, y, z (m)</th><th>error (cm)</th><th>tilt (deg)</th>
+<h2>{caption}</h2>
+<table><tr><th>object</th><th>goal x, y (m)</th><th>final x, y, z (m)</th><th>error (cm)</th><th>tilt (deg)</th>
 <th>ok</th></tr>{bricks}</table>
 <h2>Frames</h2>{figures}
 </body></html>

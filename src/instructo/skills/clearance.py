@@ -262,6 +262,8 @@ def check_goal(
         if tool_sweep.hit is not None or arm is None or not joint_positions:
             return tool_sweep
         path = arm.link_path(joint_positions, poses, goal.speed, goal.angular_speed)
+        if not _links_may_touch(arm, path.X_WL, obstacles):
+            return replace(tool_sweep, samples=tool_sweep.samples + len(path.along))
         with _ArmQuery.of(arm).among(obstacles) as arm_query:
             hit, samples = arm_query.sweep(path.along, path.X_WL)
         return replace(tool_sweep, hit=hit, samples=tool_sweep.samples + samples)
@@ -453,6 +455,31 @@ class _ArmQuery:
                 distance, (mover, obstacle) = worst
                 return Hit(mover, obstacle, along[k], -distance), k + 1
         return None, len(along)
+
+
+_HULLS: dict[int, list[np.ndarray]] = {}  # each arm's link hulls as (n, 3) arrays, by id(arm)
+
+
+def _links_may_touch(arm: ArmModel, X_WL: np.ndarray, obstacles: Sequence[Box]) -> bool:
+    """Whether any link's bounding box, anywhere along the path, comes within ``TOUCH_TOLERANCE`` of
+    an obstacle's or below the table top (the base link excepted: it stands on it). When none does,
+    no link can hit anything, and the exact query (milliseconds a sample) is not needed."""
+    hulls = _HULLS.get(id(arm))
+    if hulls is None or len(hulls) != len(arm.links):
+        hulls = _HULLS[id(arm)] = [np.asarray(link.hull, dtype=float) for link in arm.links]
+    low = np.empty((X_WL.shape[0], len(hulls), 3))
+    high = np.empty_like(low)
+    for i, hull in enumerate(hulls):
+        points = np.einsum("kab,nb->kna", X_WL[:, i, :3, :3], hull) + X_WL[:, i, None, :3, 3]
+        low[:, i], high[:, i] = points.min(axis=1), points.max(axis=1)
+    if (low[:, 1:, 2] < -TOUCH_TOLERANCE).any():
+        return True
+    for box in obstacles:
+        corners = _corners(np.asarray(box.size, dtype=float) / 2.0, box.pose.to_rigid_transform())
+        box_low, box_high = corners.min(axis=1) - TOUCH_TOLERANCE, corners.max(axis=1) + TOUCH_TOLERANCE
+        if ((low <= box_high) & (high >= box_low)).all(axis=-1).any():
+            return True
+    return False
 
 
 _CONVEX: dict[tuple[str, int], Convex] = {}  # a link's hull as a Drake shape, made once per link
