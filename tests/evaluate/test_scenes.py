@@ -51,3 +51,15 @@ def test_a_jitter_too_large_for_the_table_is_refused():
         perturb(0, seed=0, jitter=5.0, turn=0.0)
     with pytest.raises(ValidationError, match="scenes"):
         scene_variants(0, seed=0, jitter=0.01, turn=0.0)
+
+
+def test_the_tray_cells_variants_move_the_pucks_only_and_keep_them_off_the_fixtures(tmp_path):
+    from instructo.robot.twin.scene import load_scene, scene_file
+
+    base = load_scene(scene_file("tray"))
+    for index in range(8):
+        variant = perturb(index, seed=3, jitter=0.03, turn=0.3, base=scene_file("tray"))
+        assert sorted(b.name for b in variant.bricks) == sorted(o.name for o in base.bricks)  # no fixture moved
+        written = load_scene(variant.write(tmp_path / f"v{index}.yaml"))  # the mesh file found from elsewhere
+        assert {f.name: f.position_xy for f in written.fixtures} == {f.name: f.position_xy for f in base.fixtures}
+        assert not overlapping(base, variant) and {o.shape for o in written.objects} == {"box", "cylinder", "mesh"}

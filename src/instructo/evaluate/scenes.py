@@ -1,4 +1,5 @@
-"""Seeded, randomized variants of a scene: every brick moved and turned a little, none overlapping.
+"""Seeded, randomized variants of a scene: every movable object moved and turned a little, none
+overlapping another or a fixture (fixtures stay where the scene puts them: they are calibrated).
 
 Scene ``i`` of seed ``s`` depends on nothing but ``(s, i)`` and the base scene, so every
 backend (and every process) makes the same scene ``i``. A variant is written as a scene YAML
@@ -75,10 +76,13 @@ class ScenePerturbation:
         }
 
     def scene_data(self) -> dict[str, Any]:
-        """The base scene file's data with every brick moved and turned (``yaw_deg``)."""
+        """The base scene file's data with every movable object moved and turned (``yaw_deg``);
+        a mesh file is named by its absolute path (the variant is written elsewhere)."""
         data: dict[str, Any] = yaml.safe_load(self.base.read_text())
         moves = {b.name: b for b in self.bricks}
-        for brick in data["bricks"]:
+        for brick in [*data.get("bricks", []), *data.get("objects", [])]:
+            if "mesh" in brick:
+                brick["mesh"] = str((self.base.parent / str(brick["mesh"])).resolve())
             move = moves.get(str(brick["name"]))
             if move is None:
                 continue
@@ -133,10 +137,11 @@ def scene_variants(
 
 
 def _placed(scene: Scene, perturbation: ScenePerturbation) -> list[tuple[str, tuple[float, float], float]]:
-    """(name, centre xy, circumscribed radius of the footprint) of every brick after the perturbation."""
+    """(name, centre xy, circumscribed radius of the footprint) of every movable object after the
+    perturbation, then of every fixture (where the scene has it)."""
     moves: Mapping[str, BrickPerturbation] = {b.name: b for b in perturbation.bricks}
     placed = []
-    for brick in scene.bricks:
+    for brick in (*scene.bricks, *scene.fixtures):
         move = moves.get(brick.name)
         x, y = brick.position_xy
         if move is not None:
@@ -146,7 +151,7 @@ def _placed(scene: Scene, perturbation: ScenePerturbation) -> list[tuple[str, tu
 
 
 def off_table(scene: Scene, perturbation: ScenePerturbation) -> list[str]:
-    """Bricks whose footprint (any yaw) is not wholly on the table top."""
+    """Objects whose footprint (any yaw) is not wholly on the table top."""
     (cx, cy), (sx, sy) = scene.table.center_xy, scene.table.size[:2]
     return [
         name
@@ -156,10 +161,12 @@ def off_table(scene: Scene, perturbation: ScenePerturbation) -> list[str]:
 
 
 def overlapping(scene: Scene, perturbation: ScenePerturbation) -> list[tuple[str, str]]:
-    """Pairs of bricks whose footprints' circumscribed circles (any yaw) come within ``CLEARANCE``."""
+    """Pairs of a moved object and another object whose footprints' circumscribed circles (any yaw)
+    come within ``CLEARANCE`` (two fixtures are where the scene file says, and it was checked)."""
     placed = _placed(scene, perturbation)
+    fixed = {f.name for f in scene.fixtures}
     return [
         (a, b)
         for (a, pa, ra), (b, pb, rb) in itertools.combinations(placed, 2)
-        if math.dist(pa, pb) < ra + rb + CLEARANCE
+        if not (a in fixed and b in fixed) and math.dist(pa, pb) < ra + rb + CLEARANCE
     ]
