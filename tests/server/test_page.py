@@ -255,4 +255,6 @@ def test_the_camera_pane_shows_the_robot_moving_while_a_task_runs(page, twin_api
     assert len({sample[2] for _, sample in frames.values()}) >= 3  # and the pictures differ: it moves
     assert all("live" in sample[3] and "move_hand" in sample[3] for _, sample in frames.values())
     until(page, f"document.querySelector('#frame').dataset.seq === '{first + 3}'")
+    # an image has no size until its picture has loaded (a loaded machine takes a moment): then it shows
+    until(page, "document.querySelector('#frame').complete && document.querySelector('#frame').naturalWidth > 0")
     assert page.is_visible("#frame") and not page.is_visible("#live")  # at rest: the picture after the task
