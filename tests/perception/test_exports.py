@@ -12,6 +12,7 @@ def test_the_public_surface_is_exactly_the_intended_names():
         "BoxFit",
         "CameraIntrinsics",
         "ColorWindow",
+        "CylinderFit",
         "Estimate",
         "LocateParams",
         "NAMED_COLORS",
@@ -19,6 +20,7 @@ def test_the_public_surface_is_exactly_the_intended_names():
         "RgbdFrame",
         "color_rgb",
         "fit_box",
+        "fit_cylinder",
         "key_point",
         "locate",
     ]

@@ -125,3 +125,14 @@ def test_what_the_robot_held_after_its_sighting_is_known():
     robot.held = "red"
     model(robot.observe())
     assert model.held_since("red", sighting.timestamp)
+
+
+def test_last_seen_is_each_objects_sighting_or_else_its_latest_record():
+    sighting = ObservationRecord("red", 1.0, 1.0, (0.6, 0.0, 0.025), (0.0, 0.0, 0.0, 1.0), source="camera")
+    moved = dataclasses.replace(sighting, timestamp=2.0, translation=(0.3, 0.2, 0.025), source=ROBOT)
+    reset = ObservationRecord("blue", 0.5, 0.0, (0.4, -0.1, 0.015), (0.0, 0.0, 0.0, 1.0), source="reset")
+    store = Store({"red": moved, "blue": reset}, sightings={"red": sighting})
+    last = world(store).last_seen()
+    assert set(last) == {"red", "blue"}  # never the robot itself
+    assert last["red"].translation == sighting.translation  # what the camera saw, not the robot's reading
+    assert last["blue"].translation == reset.translation  # never sighted: where the scene put it

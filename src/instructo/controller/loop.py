@@ -168,7 +168,8 @@ class TaskController:
         where the camera last saw it. Returns the objects it could not locate, with why."""
         missed, reading = {}, self.robot.observe()  # nothing moves while it looks
         for spec in self.robot.objects():
-            result = self.robot.perception.send_goal(PerceptionGoal(spec.name)).result(timeout)
+            goal = PerceptionGoal(spec.name, last_seen=tuple(sorted(self.world.last_seen().items())))
+            result = self.robot.perception.send_goal(goal).result(timeout)
             if result is not None and result.succeeded and isinstance(result.value, PerceivedObject):
                 self.world.sighted(result.value, reading)
             else:

@@ -8,8 +8,10 @@
 Inputs (``frame``): ``color`` H x W x 3 uint8 RGB and ``depth`` H x W float32 metres (z in the camera
 frame, 0/NaN/inf for no reading), registered to each other; pinhole ``CameraIntrinsics``; ``X_WC``
 the camera's pose in the world (4 x 4). Camera frame C: +z out of the lens, +x right, +y down.
-The object (``ObjectModel``): its color (RGB, or from the graph's color name), its box size,
-mesh points and affordances in its own frame O, as the graph's Object node stores them.
+The object (``ObjectModel``): its color (RGB, or from the graph's color name), its shape (box or
+cylinder), size, mesh points and affordances in its own frame O, as the graph's Object node stores
+them. Optionally the objects that look like it and where each was last seen (``last_seen``, from
+the graph): the camera tells them apart by it, and a cylinder (whose yaw it cannot see) keeps its yaw.
 
 Output: an ``Estimate`` (pose X_WO, affordances and key point in W, yaw, tilt, residual, visible
 fraction, confidence), or an ``instructo.errors.PerceptionError`` whose ``kind`` is ``not_visible``,
@@ -21,10 +23,13 @@ robot interface; the twin turns an ``Estimate`` into the interface's ``Perceived
 
 Modules: ``frame`` (the inputs), ``model`` (the object and its key point), ``segmentation`` (color
 mask and regions), ``backprojection`` (pixels to points), ``box_fit`` (the box's pose from points),
-``locate`` (the whole estimator and its checks), ``overlay`` (a picture of what it saw).
+``cylinder_fit`` (a cylinder's axis and top disc from points), ``assignment`` (objects of one colour and
+shape told apart by where each was last seen), ``locate`` (the whole estimator and its checks),
+``overlay`` (a picture of what it saw).
 """
 
 from instructo.perception.box_fit import BoxFit, fit_box
+from instructo.perception.cylinder_fit import CylinderFit, fit_cylinder
 from instructo.perception.frame import CameraIntrinsics, RgbdFrame
 from instructo.perception.locate import Estimate, LocateParams, locate
 from instructo.perception.model import NAMED_COLORS, ObjectModel, color_rgb, key_point
@@ -35,12 +40,14 @@ __all__ = [
     "BoxFit",
     "CameraIntrinsics",
     "ColorWindow",
+    "CylinderFit",
     "Estimate",
     "LocateParams",
     "ObjectModel",
     "RgbdFrame",
     "color_rgb",
     "fit_box",
+    "fit_cylinder",
     "key_point",
     "locate",
 ]

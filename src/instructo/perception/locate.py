@@ -1,18 +1,25 @@
 """``locate``: one object's pose from one RGB-D frame, or a ``PerceptionError`` that says why not.
 
-    color --hue window--> mask --connected regions--> group by 3-D distance --> back-project
-          --> box fit (size, mesh) --> checks (points, outline seen, residual) --> Estimate
+    color --hue window--> mask --connected regions--> group by 3-D distance --> which group is it
+          --> back-project --> box or cylinder fit (size, mesh) --> checks (points, outline seen,
+          residual) --> Estimate
 
 A plain function of the frame (images, intrinsics, camera pose) and the object's model: no
 simulator inside, so the same call runs on a RealSense frame. It never guesses:
 
 - ``not_visible``: no region of the object's color, or too few points with depth to fit;
 - ``ambiguous``: two regions of its color farther apart than the object is long, or one region
-  whose points no single box of its size explains (two objects of that color touching);
+  whose points no single box of its size explains (two objects of that color touching); with
+  ``lookalikes`` (other objects of its colour, shape and size) each group of regions goes to the
+  object whose last sighting (``last_seen``, from the graph) is nearest (``assignment``), and it is
+  ambiguous when those sightings do not tell which is which: the message names the two;
 - ``occluded``: the fitted box's outline in the image is covered by its pixels less than
   ``min_visible_fraction`` (something in front hides it);
-- ``bad_fit``: the points lie farther from the box's surface than ``max_rms``, or too many of its
-  pixels fall outside the fitted box's outline.
+- ``bad_fit``: the points lie farther from the box's (cylinder's) surface than ``max_rms``, or too
+  many of its pixels fall outside the fitted outline.
+
+A cylinder's yaw is undefined (``Estimate.symmetry`` "axial"): its orientation is the one
+``last_seen`` gives it, tilted onto the fitted axis, or the identity.
 
 Objects whose pose is known otherwise (the one held by the vacuum) can be passed as ``exclude``:
 their outlines are cut out of the mask first.
@@ -21,7 +28,7 @@ their outlines are cut out of the mask first.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import cv2
@@ -30,8 +37,10 @@ from scipy.spatial.transform import Rotation
 
 from instructo.errors import PerceptionError
 from instructo.geometry import Pose, Vector3, as_vector3
+from instructo.perception.assignment import assign
 from instructo.perception.backprojection import back_project
 from instructo.perception.box_fit import BoxFit, fit_box
+from instructo.perception.cylinder_fit import CylinderFit, fit_cylinder
 from instructo.perception.frame import RgbdFrame
 from instructo.perception.model import ObjectModel, key_point, pose_matrix
 from instructo.perception.segmentation import ColorWindow, Region, color_mask, regions
@@ -54,6 +63,7 @@ class LocateParams:
     min_inlier_fraction: float = 0.85
     max_unexplained_fraction: float = 0.15  # of its pixels, outside the fitted box's outline
     max_rms: float = 0.002  # m, of the inliers
+    assignment_margin: float = 0.02  # m: look-alikes' last sightings must tell them apart by this much
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,16 +71,19 @@ class Estimate:
     """Where the camera sees an object, all in the world frame W (m, rad)."""
 
     name: str
-    pose: Pose  # X_WO; the box's symmetric equivalent nearest the identity
+    pose: Pose  # X_WO; the box's symmetric equivalent nearest the identity; a cylinder's last known yaw
     affordances: tuple[Vector3, ...]
     key_point: Vector3  # the affordance farthest from the table
-    yaw: float  # rad about W's z of O's x axis (for an upright box: in [-pi/4, pi/4] when square)
+    yaw: float  # rad about W's z of O's x axis (for an upright box: in [-pi/4, pi/4] when square); see symmetry
     tilt: float  # rad between O's z axis and W's z (0: upright)
     residual: float  # m: RMS distance of the inlier points to the box's surface
     inlier_fraction: float
     visible_fraction: float  # of the box's outline in the image, covered by its pixels
     n_points: int
     mask: np.ndarray = field(repr=False)  # H x W bool: the pixels used
+    # "box": the orientation up to the box's symmetries; "axial": a cylinder, whose yaw is undefined
+    # (turning it about its axis changes nothing seen): ``yaw`` is the one it last had, or 0
+    symmetry: str = "box"
 
     @property
     def confidence(self) -> float:
@@ -78,9 +91,14 @@ class Estimate:
         return float(self.visible_fraction * self.inlier_fraction * math.exp(-self.residual / 0.001))
 
     def summary(self) -> str:
+        yaw = (
+            f"yaw undefined (a cylinder; kept {math.degrees(self.yaw):.1f} deg)"
+            if self.symmetry == "axial"
+            else f"yaw {math.degrees(self.yaw):.1f} deg"
+        )
         return (
             f"camera: residual {self.residual * 1000:.2f} mm, {self.visible_fraction:.0%} of its outline seen, "
-            f"{self.n_points} points, yaw {math.degrees(self.yaw):.1f} deg, tilt {math.degrees(self.tilt):.1f} deg"
+            f"{self.n_points} points, {yaw}, tilt {math.degrees(self.tilt):.1f} deg"
         )
 
 
@@ -90,10 +108,17 @@ def locate(
     *,
     exclude: Sequence[tuple[ObjectModel, Pose]] = (),
     params: LocateParams | None = None,
+    lookalikes: Sequence[ObjectModel] = (),
+    last_seen: Mapping[str, Pose] | None = None,
 ) -> Estimate:
-    """Locate ``model`` in ``frame``; raises PerceptionError (with ``kind``) when it cannot say for sure."""
+    """Locate ``model`` in ``frame``; raises PerceptionError (with ``kind``) when it cannot say for sure.
+
+    ``lookalikes``: other objects that may be in view (those of the same colour, shape and size are
+    told apart from it by ``last_seen``: where the graph last saw each object, by name)."""
     p = params if params is not None else LocateParams()
     name = model.name
+    seen_before = {} if last_seen is None else last_seen
+    alike = [o.name for o in lookalikes if o.name != name and model.looks_like(o, p.window.same_hue)]
     mask = color_mask(frame.color, model.color, p.window)
     for other, X_WO in exclude:
         mask &= ~outline(frame, other, X_WO)
@@ -112,7 +137,10 @@ def locate(
             kind="not_visible",
         )
     groups = _group(window, found, model.diagonal)
-    if len(groups) > 1:
+    if alike:
+        last = {n: (seen_before[n].translation if n in seen_before else None) for n in (name, *alike)}
+        groups = [groups[assign(name, [c for _, _, c in groups], last, p.assignment_margin)]]
+    elif len(groups) > 1:
         where = "; ".join(f"({c[0]:.2f}, {c[1]:.2f}, {c[2]:.2f})" for _, _, c in groups[:4])
         raise PerceptionError(
             f"{name!r} is ambiguous: {len(groups)} separate regions of its color, around {where} m; "
@@ -133,7 +161,14 @@ def locate(
             f"{name!r} is not visible enough: {len(points)} points with depth, a fit needs {p.min_points}",
             kind="not_visible",
         )
-    fit = fit_box(points, model, frame.camera_position_W, inlier_distance=p.inlier_distance, rim_points_W=rim)
+    fit: BoxFit | CylinderFit
+    if model.shape == "cylinder":
+        prior = pose_matrix(seen_before[name])[0] if name in seen_before else None
+        fit = fit_cylinder(
+            points, model, frame.camera_position_W, inlier_distance=p.inlier_distance, rim_points_W=rim, R_prior=prior
+        )
+    else:
+        fit = fit_box(points, model, frame.camera_position_W, inlier_distance=p.inlier_distance, rim_points_W=rim)
     X_WO = _pose(fit)
     seen = outline(frame, model, X_WO)
     visible = float((group_mask & seen).sum() / max(int(seen.sum()), 1))
@@ -150,16 +185,17 @@ def locate(
         if visible < p.min_visible_fraction:
             raise _occluded(name, visible, p)
         raise PerceptionError(
-            f"{name!r} does not fit its box: {fit.inlier_fraction:.0%} of its {fit.n_points} points lie within "
-            f"{p.inlier_distance * 1000:.0f} mm of it (needs {p.min_inlier_fraction:.0%}) and {unexplained:.0%} of "
-            f"its pixels outside it (tolerated: {p.max_unexplained_fraction:.0%})",
+            f"{name!r} does not fit its {model.shape}: {fit.inlier_fraction:.0%} of its {fit.n_points} points lie "
+            f"within {p.inlier_distance * 1000:.0f} mm of it (needs {p.min_inlier_fraction:.0%}) and "
+            f"{unexplained:.0%} of its pixels outside it (tolerated: {p.max_unexplained_fraction:.0%})",
             kind="bad_fit",
         )
     if visible < p.min_visible_fraction:
         raise _occluded(name, visible, p)
     if fit.rms > p.max_rms:
         raise PerceptionError(
-            f"{name!r} does not fit its box: residual {fit.rms * 1000:.1f} mm (tolerated: {p.max_rms * 1000:.1f} mm)",
+            f"{name!r} does not fit its {model.shape}: residual {fit.rms * 1000:.1f} mm "
+            f"(tolerated: {p.max_rms * 1000:.1f} mm)",
             kind="bad_fit",
         )
     affordances_W = np.asarray(model.affordances, dtype=float) @ fit.R_WO.T + fit.p_WO
@@ -177,15 +213,17 @@ def locate(
         visible_fraction=visible,
         n_points=fit.n_points,
         mask=group_mask & seen,
+        symmetry="axial" if model.shape == "cylinder" else "box",
     )
 
 
 def outline(frame: RgbdFrame, model: ObjectModel, X_WO: Pose) -> np.ndarray:
-    """H x W bool: the image of ``model``'s box at X_WO (the convex hull of its projected corners)."""
+    """H x W bool: the image of ``model`` at X_WO (the convex hull of its projected outline points: a box's
+    corners, a cylinder's rims)."""
     k = frame.intrinsics
     result = np.zeros((k.height, k.width), dtype=np.uint8)
     R_WO, p_WO = pose_matrix(X_WO)
-    corners_W = model.corners_O @ R_WO.T + p_WO
+    corners_W = model.outline_points_O @ R_WO.T + p_WO
     R_WC, p_WC = frame.X_WC[:3, :3], frame.X_WC[:3, 3]
     corners_C = (corners_W - p_WC) @ R_WC
     if np.any(corners_C[:, 2] <= 1e-3):
@@ -217,7 +255,7 @@ def _group(frame: RgbdFrame, found: list[Region], reach: float) -> list[tuple[np
     return sorted(result, key=lambda r: -len(r[1]))
 
 
-def _pose(fit: BoxFit) -> Pose:
+def _pose(fit: BoxFit | CylinderFit) -> Pose:
     q = _quaternion(fit.R_WO)
     return Pose(as_vector3([float(v) for v in fit.p_WO]), q)
 

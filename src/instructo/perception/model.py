@@ -1,17 +1,21 @@
 """What the estimator knows of an object before it looks: its color, its box and its affordance points.
 
 An ``ObjectModel`` is made from the object's node in the knowledge graph (``ObjectRecord``) or the
-robot's ``ObjectSpec``: the same Table I attributes. What the segmentation looks for is the object's
-own ``rgba`` when it has one (the scene file's, stored on the node); its color *name* is for people,
-and only an object without an rgba falls back to ``color_rgb`` of it (a ``#rrggbb`` string works too). The box
-is the axis-aligned bounding box of the mesh points in O (its extents must agree with ``size``), or
-``size`` centred on O when there are no mesh points.
+robot's ``ObjectSpec``: the same Table I attributes, its ``shape`` among them ("box", "cylinder":
+its axis along O's z, radius ``size[0] / 2``; a mesh is fitted as its bounding box). What the
+segmentation looks for is the object's own ``rgba`` when it has one (the scene file's, stored on
+the node); its color *name* is for people, and only an object without an rgba falls back to
+``color_rgb`` of it (a ``#rrggbb`` string works too). The box is the axis-aligned bounding box of
+the mesh points in O (its extents must agree with ``size``), or ``size`` centred on O when there
+are no mesh points.
 """
 
 from __future__ import annotations
 
 import functools
 import itertools
+import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -20,7 +24,11 @@ from scipy.spatial.transform import Rotation
 
 from instructo.geometry import Pose, Vector3, as_vector3
 
-__all__ = ["NAMED_COLORS", "ObjectModel", "color_rgb", "key_point", "pose_matrix"]
+__all__ = ["NAMED_COLORS", "SHAPES", "ObjectModel", "color_rgb", "key_point", "pose_matrix"]
+
+#: The shapes the estimator fits (a scene's mesh is fitted as its bounding box).
+SHAPES = ("box", "cylinder")
+_OUTLINE_RIM_POINTS = 48
 
 #: Nominal sRGB (0..1) of the color names objects carry in the graph: the bricks of the paper's scene.
 NAMED_COLORS: dict[str, tuple[float, float, float]] = {
@@ -81,18 +89,22 @@ class _ObjectAttributes(Protocol):
     def mesh(self) -> tuple[Vector3, ...]: ...
     @property
     def rgba(self) -> tuple[float, ...]: ...
+    @property
+    def shape(self) -> str: ...
 
 
 @dataclass(frozen=True)
 class ObjectModel:
-    """A box-shaped object: ``color`` nominal RGB 0..1, ``size`` extents along O's axes (m), ``mesh``
-    surface points and ``affordances`` in O (m)."""
+    """An object the camera looks for: ``color`` nominal RGB 0..1, ``size`` extents along O's axes (m),
+    ``mesh`` surface points and ``affordances`` in O (m); ``shape`` "box" (a mesh is fitted as its
+    bounding box) or "cylinder" (axis along O's z, radius ``size[0] / 2``, height ``size[2]``)."""
 
     name: str
     color: tuple[float, float, float]
     size: Vector3
     affordances: tuple[Vector3, ...]
     mesh: tuple[Vector3, ...] = ()
+    shape: str = "box"
 
     def __post_init__(self) -> None:
         if len(self.size) != 3 or min(self.size) <= 0:
@@ -101,6 +113,10 @@ class ObjectModel:
             raise ValueError(f"object {self.name!r} needs at least one affordance point")
         if len(self.color) != 3 or not all(0.0 <= c <= 1.0 for c in self.color):
             raise ValueError(f"object {self.name!r}: color must be RGB in 0..1, got {self.color}")
+        if self.shape not in SHAPES:
+            raise ValueError(f"object {self.name!r}: unknown shape {self.shape!r}; known: {', '.join(SHAPES)}")
+        if self.shape == "cylinder" and not math.isclose(self.size[0], self.size[1], abs_tol=1e-6):
+            raise ValueError(f"object {self.name!r}: a cylinder's size must be [2 r, 2 r, height], got {self.size}")
         if self.mesh:
             extent = np.ptp(np.asarray(self.mesh, dtype=float), axis=0)
             if not np.allclose(extent, self.size, atol=1e-4):
@@ -117,6 +133,21 @@ class ObjectModel:
             size=as_vector3(attributes.size),
             affordances=tuple(as_vector3(p) for p in attributes.affordances),
             mesh=tuple(as_vector3(p) for p in attributes.mesh),
+            shape="cylinder" if attributes.shape == "cylinder" else "box",
+        )
+
+    @property
+    def radius(self) -> float:
+        """A cylinder's radius (m): half its extent along O's x."""
+        return float(self.size[0]) / 2.0
+
+    def looks_like(self, other: ObjectModel, same_hue: Callable[[tuple[float, ...], tuple[float, ...]], bool]) -> bool:
+        """Would the camera take ``other`` for this object: the same shape and size (within 1 mm) and a
+        colour ``same_hue`` (a ``ColorWindow``'s) does not tell apart?"""
+        return (
+            self.shape == other.shape
+            and bool(np.allclose(self.size, other.size, atol=1e-3))
+            and same_hue(self.color, other.color)
         )
 
     @property
@@ -139,11 +170,24 @@ class ObjectModel:
         return np.asarray(self.box_center_O + signs * self.half_size)
 
     @property
+    def outline_points_O(self) -> np.ndarray:
+        """Points in O whose convex hull is the object's hull: a box's corners, or 48 points on each of a
+        cylinder's two rims (the convex hull of their images is the cylinder's silhouette)."""
+        if self.shape != "cylinder":
+            return self.corners_O
+        angles = np.linspace(0.0, 2.0 * math.pi, _OUTLINE_RIM_POINTS, endpoint=False)
+        ring = np.column_stack([np.cos(angles), np.sin(angles), np.zeros_like(angles)]) * self.radius
+        h = self.half_size[2]
+        up = np.array([0.0, 0.0, h])
+        return np.asarray(self.box_center_O + np.concatenate([ring + up, ring - up]))
+
+    @property
     def diagonal(self) -> float:
         return float(np.linalg.norm(self.size))
 
     def symmetries(self) -> tuple[np.ndarray, ...]:
-        """The rotations S (3 x 3, in O) that map the box onto itself: R_WO and R_WO S look the same."""
+        """The rotations S (3 x 3, in O) that map the box onto itself: R_WO and R_WO S look the same.
+        A cylinder has these and every turn about its axis besides (its yaw is undefined)."""
         return _box_symmetries(tuple(float(s) for s in self.size))
 
 

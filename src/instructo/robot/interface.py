@@ -83,9 +83,14 @@ class GripperGoal:
 
 @dataclass(frozen=True)
 class PerceptionGoal:
-    """Locate an object: its pose, its affordance points and its key point, in the world frame."""
+    """Locate an object: its pose, its affordance points and its key point, in the world frame.
+
+    ``last_seen``: where the world model last had objects (name, X_WO), as data for the camera: objects
+    of one colour and shape are told apart by it, and a cylinder keeps the yaw it had (the camera
+    cannot see a cylinder's yaw). Empty: nothing known."""
 
     object_name: str
+    last_seen: tuple[tuple[str, Pose], ...] = ()
 
 
 # --- feedback and results --------------------------------------------------------------------

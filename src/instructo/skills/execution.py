@@ -233,7 +233,7 @@ class SkillSlot:
         if self._goal is None:
             step, execution = self._require()
             if self.base_skill == PERCEPTION:
-                self._goal = targets.perception_goal(step.data, execution.roles)
+                self._goal = targets.perception_goal(step.data, execution.roles, view.world.last_seen())
             elif self.base_skill == GRIPPER:
                 self._goal = targets.gripper_goal(step.data)
             elif self.base_skill == CARTESIAN:

@@ -23,8 +23,13 @@ OBLIQUE_TILT = math.radians(30.0)
 VERTICAL_ONLY = 0.01  # m: a move this close to straight down or up sweeps nothing sideways; no need to clear
 
 
-def perception_goal(data: Mapping[str, Any], roles: Mapping[str, str]) -> PerceptionGoal:
-    return PerceptionGoal(object_name=object_for_role(data["object"], roles))
+def perception_goal(
+    data: Mapping[str, Any], roles: Mapping[str, str], last_seen: Mapping[str, Pose] | None = None
+) -> PerceptionGoal:
+    """The goal of a Perception step; ``last_seen``: where the world model last had each object (the
+    camera tells objects of one colour and shape apart by it)."""
+    seen = tuple(sorted((last_seen or {}).items()))
+    return PerceptionGoal(object_name=object_for_role(data["object"], roles), last_seen=seen)
 
 
 def gripper_goal(data: Mapping[str, Any]) -> GripperGoal:

@@ -7,6 +7,7 @@ write-through cache::
 
     robot.subscribe ──► WorldModel.__call__ ─┐            ┌─► latest(entity), robot
     tick's reading  ──► WorldModel.note ─────┼─► cache ───┤   sighting(name) ─► located(name, model)
+                                             │    │       │   last_seen() ─► a Perception goal's data
     Perception step ──► WorldModel.sighted ──┘    │       └─ a miss reads the graph (path traversal)
                                                   └─ pending ─► flush ─► Observations.write (the graph's)
 
@@ -186,6 +187,19 @@ class WorldModel:
         if found is not None:
             with self._lock:
                 self._sightings.setdefault(name, found)
+        return found
+
+    def last_seen(self) -> dict[str, Pose]:
+        """Where each object was last seen (its latest sighting; an object never sighted: its latest
+        record of any source, such as the scene's at a reset), by name: what a Perception goal
+        carries, so the camera can tell objects of one colour and shape apart."""
+        with self._lock:
+            names = [name for name in self._latest if name != self.agent]
+        found: dict[str, Pose] = {}
+        for name in names:
+            record = self.sighting(name) or self.latest(name)
+            if record is not None:
+                found[name] = Pose(record.translation, record.orientation)
         return found
 
     def held_since(self, name: str, timestamp: float) -> bool:

@@ -252,7 +252,8 @@ def run_perception(engine: Engine, handle: ThreadedGoalHandle[None, PerceivedObj
 
     With ``perception="camera"`` the pose comes from the workspace camera's color and depth images, except
     for the brick the vacuum holds: its pose is known from the grasp (the tool's pose and the lock), and
-    its outline is cut out of the images when another brick is located."""
+    its outline is cut out of the images when another brick is located. Objects of the brick's colour and
+    shape are told apart by the goal's ``last_seen`` (where the world model last had them)."""
     goal = handle.goal
     if not isinstance(goal, PerceptionGoal):
         handle.reject(f"the perception server takes a PerceptionGoal, not {type(goal).__name__}")
@@ -282,8 +283,15 @@ def run_perception(engine: Engine, handle: ThreadedGoalHandle[None, PerceivedObj
     exclude = []
     if held is not None:
         exclude.append((ObjectModel.from_attributes(bricks[held].object_spec), engine.brick_pose(held)))
+    others = [ObjectModel.from_attributes(b.object_spec) for i, b in enumerate(bricks) if i not in (index, held)]
     try:
-        estimate = locate(engine.rgbd(), ObjectModel.from_attributes(spec), exclude=exclude)
+        estimate = locate(
+            engine.rgbd(),
+            ObjectModel.from_attributes(spec),
+            exclude=exclude,
+            lookalikes=others,
+            last_seen=dict(goal.last_seen),
+        )
     except PerceptionError as exc:
         handle.abort(str(exc), code=exc.kind)
         return
