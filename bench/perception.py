@@ -1,9 +1,11 @@
 """Benchmark of camera perception on the Drake twin; prints one JSON object.
 
-Each of ``--scenes`` seeded random scenes moves and turns the six bricks of the default scene (each
-anywhere on a patch of the table in front of the robot, yaw uniform in [-180, 180) degrees, at least
-9 cm apart), builds a twin on it and locates every brick from the workspace camera's color and depth
-images (``perception="camera"``), against the simulator's ground truth:
+Each of ``--scenes`` seeded random scenes moves and turns the six bricks of the default scene and
+adds two upright cylinders (a cyan puck, r 2 cm, 3 cm high, and a magenta post, r 2.5 cm, 6 cm high;
+each object anywhere on a patch of the table in front of the robot, yaw uniform in [-180, 180)
+degrees, at least 9 cm apart), builds a twin on it and locates every object from the workspace
+camera's color and depth images (``perception="camera"``), against the simulator's ground truth.
+The bricks' figures:
 
     position_error_mm   distance of the estimated brick centre from the true one, p50 / p95 / max
     yaw_error_deg       rotation from the true orientation to the estimate, modulo the brick's
@@ -16,6 +18,10 @@ images (``perception="camera"``), against the simulator's ground truth:
     estimate_ms         the estimator alone on an already rendered frame
     render_ms           rendering one 640 x 480 color + depth frame
     failures            locates that ended with a reason instead of a pose, by kind
+
+and the cylinders' (``cylinders``): ``position_error_mm`` (of the centre), ``tilt_error_deg`` (the
+fitted axis against the true one; their yaw is undefined), ``key_point_error_mm`` (the top disc's
+centre), ``locate_ms``, ``estimate_ms`` and ``failures``.
 
 ``--picture PATH`` also writes the segmentation over a camera frame (docs/images/segmentation.png).
 Run with ``.venv/bin/python bench/perception.py``.
@@ -48,15 +54,20 @@ from instructo.robot.twin import DrakeTwin, TwinConfig, default_scene_path
 
 X_RANGE = (0.30, 0.66)  # m: where bricks may be placed (reachable, seen by the camera)
 Y_RANGE = (-0.32, 0.32)
-MIN_SPACING = 0.09  # m between brick centres
+MIN_SPACING = 0.09  # m between object centres
+CYLINDERS = (
+    {"name": "puck", "shape": "cylinder", "radius": 0.02, "height": 0.03, "rgba": [0.10, 0.80, 0.85, 1.0]},
+    {"name": "post", "shape": "cylinder", "radius": 0.025, "height": 0.06, "rgba": [0.90, 0.10, 0.70, 1.0]},
+)
 
 
 def random_scene(seed: int) -> dict[str, Any]:
-    """The default scene with its bricks moved and turned (a scene file's contents)."""
+    """The default scene with its bricks moved and turned and two cylinders added (a scene file's contents)."""
     rng = random.Random(seed)
     scene = yaml.safe_load(default_scene_path().read_text())
+    scene["objects"] = [dict(c) for c in CYLINDERS]
     placed: list[tuple[float, float]] = []
-    for brick in scene["bricks"]:
+    for brick in scene["bricks"] + scene["objects"]:
         while True:
             xy = (rng.uniform(*X_RANGE), rng.uniform(*Y_RANGE))
             if all(math.dist(xy, other) >= MIN_SPACING for other in placed):
@@ -67,6 +78,11 @@ def random_scene(seed: int) -> dict[str, Any]:
     scene["name"] = f"random-{seed}"
     scene.pop("targets", None)
     return scene
+
+
+def tilt_error_deg(q_true: tuple[float, ...], q_est: tuple[float, ...]) -> float:
+    z_true, z_est = (Rotation.from_quat(q).as_matrix()[:, 2] for q in (q_true, q_est))
+    return math.degrees(math.acos(float(np.clip(z_true @ z_est, -1.0, 1.0))))
 
 
 def rotation_error_deg(q_true: tuple[float, ...], q_est: tuple[float, ...], model: ObjectModel) -> float:
@@ -96,6 +112,8 @@ def main() -> None:
     position, yaw, key, locate_ms, locate_cpu_ms, estimate_ms, render_ms = [], [], [], [], [], [], []
     failures: Counter[str] = Counter()
     examples: list[str] = []
+    cylinder: dict[str, list[float]] = {"position": [], "tilt": [], "key": [], "locate_ms": [], "estimate_ms": []}
+    cylinder_failures: Counter[str] = Counter()
     with tempfile.TemporaryDirectory(prefix="instructo-perception-") as folder:
         for i in range(args.scenes):
             path = Path(folder) / f"scene-{i}.yaml"
@@ -109,7 +127,20 @@ def main() -> None:
                     twin.restore(start)  # the scene "changed": the next goal renders a fresh frame
                     t0, cpu0 = time.perf_counter(), time.process_time()
                     result = twin.perception.send_goal(PerceptionGoal(name)).result()
-                    locate_ms.append((time.perf_counter() - t0) * 1000)
+                    elapsed_ms = (time.perf_counter() - t0) * 1000
+                    true_key = max((truth[name].transform_point(a) for a in model.affordances), key=lambda p: p[2])
+                    if model.shape == "cylinder":
+                        cylinder["locate_ms"].append(elapsed_ms)
+                        if not result.succeeded or result.value is None:
+                            cylinder_failures[result.reason.split(":")[0].split(" is ")[-1]] += 1
+                            examples.append(f"scene {i} {name}: {result.reason}")
+                            continue
+                        seen, true = result.value, truth[name]
+                        cylinder["position"].append(1000 * math.dist(seen.pose.translation, true.translation))
+                        cylinder["tilt"].append(tilt_error_deg(true.orientation, seen.pose.orientation))
+                        cylinder["key"].append(1000 * math.dist(result.value.key_point, true_key))
+                        continue
+                    locate_ms.append(elapsed_ms)
                     locate_cpu_ms.append((time.process_time() - cpu0) * 1000)
                     if not result.succeeded or result.value is None:
                         failures[result.reason.split(":")[0].split(" is ")[-1]] += 1
@@ -118,7 +149,6 @@ def main() -> None:
                     seen, true = result.value, truth[name]
                     position.append(1000 * math.dist(seen.pose.translation, true.translation))
                     yaw.append(rotation_error_deg(true.orientation, seen.pose.orientation, model))
-                    true_key = max((true.transform_point(a) for a in model.affordances), key=lambda p: p[2])
                     key.append(1000 * math.dist(seen.key_point, true_key))
                 twin.restore(start)
                 t0 = time.perf_counter()
@@ -128,7 +158,9 @@ def main() -> None:
                     t0 = time.perf_counter()
                     with contextlib.suppress(PerceptionError):
                         locate(frame, model)
-                    estimate_ms.append((time.perf_counter() - t0) * 1000)
+                    (cylinder["estimate_ms"] if model.shape == "cylinder" else estimate_ms).append(
+                        (time.perf_counter() - t0) * 1000
+                    )
                 if args.picture is not None and i == 0:
                     draw_segmentation(frame, list(models.values()), args.picture)
     figures = {
@@ -143,6 +175,15 @@ def main() -> None:
         "render_ms": percentiles(render_ms, 1),
         "failures": dict(failures),
         "failure_examples": examples[:5],
+        "cylinders": {
+            "locates": len(cylinder["locate_ms"]),
+            "position_error_mm": percentiles(cylinder["position"]),
+            "tilt_error_deg": percentiles(cylinder["tilt"]),
+            "key_point_error_mm": percentiles(cylinder["key"]),
+            "locate_ms": percentiles(cylinder["locate_ms"], 1),
+            "estimate_ms": percentiles(cylinder["estimate_ms"], 1),
+            "failures": dict(cylinder_failures),
+        },
         "targets": {"position_p95_mm": 3.0, "yaw_p95_deg": 2.0, "locate_p50_ms": 100.0},
         "machine": {
             "python": platform.python_version(),

@@ -103,10 +103,10 @@ def test_a_hidden_brick_fails_with_a_reason_that_says_so(trouble_twin: DrakeTwin
 
 
 def test_two_bricks_of_one_color_are_ambiguous(trouble_twin: DrakeTwin):
-    for name in ("blue", "green"):
+    for name, other in (("blue", "green"), ("green", "blue")):  # no sightings to tell them apart by
         result = trouble_twin.perception.send_goal(PerceptionGoal(name)).result()
         assert result.status is GoalStatus.ABORTED
-        assert f"'{name}' is ambiguous: 2 separate regions of its color" in result.reason
+        assert f"'{name}' is ambiguous: cannot tell '{name}' and '{other}' apart: 2 regions" in result.reason
 
 
 def test_the_skill_ends_with_the_estimators_reason(trouble_twin: DrakeTwin, tmp_path: Path):
