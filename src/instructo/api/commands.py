@@ -42,7 +42,7 @@ from instructo.api.spec import (
     World,
 )
 from instructo.errors import ValidationError
-from instructo.kg.records import SkillKind, SkillRecord
+from instructo.kg.records import SkillKind, SkillRecord, reference_parts
 from instructo.skills.library import Control, Described, built_in
 
 MAX_OFFSET_CM = 30.0
@@ -77,17 +77,18 @@ TRAVEL = Param(
 
 
 def _run_saved_skill(spec: CommandSpec, world: World, values: Mapping[str, Any], raw: Mapping[str, Any]) -> Instruction:
-    """do_skill_from_library: the saved skill's roles filled by the mapped objects (by name or color)."""
+    """do_skill_from_library: the saved skill's roles filled by the mapped objects (by name or color)
+    and places (a role saved from a place, "tray.slot1", takes a place)."""
     skill: SkillRecord = values["name"]
     mapping: dict[Any, Any] = values["mapping"]
     colors = skill.params.get("role_colors", {})
     fill = {role: role for role in skill.roles}
     for old, new in mapping.items():
         role = _role_for(skill, colors, old)
-        fill[role] = world.catalog.resolve(new, f"object for {old!r}").name
+        fill[role] = _filler(world, skill, role, new, f"{old!r}")
     for role, obj in fill.items():
         if obj == role:
-            world.catalog.resolve(obj, f"object for role {role!r}")
+            _filler(world, skill, role, obj, f"role {role!r}")
     taken: dict[str, str] = {}
     for role, obj in fill.items():
         if obj in taken:
@@ -98,6 +99,20 @@ def _run_saved_skill(spec: CommandSpec, world: World, values: Mapping[str, Any],
     plain = {str(k): str(v) for k, v in mapping.items()}
     signature = spec.signature({"name": raw["name"], "mapping": plain})
     return Instruction(skill.name, signature, {"mapping": plain}, tuple(fill.items()))
+
+
+def _filler(world: World, skill: SkillRecord, role: str, new: Any, what: str) -> str:
+    """What plays ``role``: a place if the role was saved from one, else an object."""
+    if reference_parts(role)[1] is None:
+        return world.catalog.resolve(new, f"object for {what}").name
+    found = world.catalog.reference(new, f"place for {what}")
+    if found.place is None:
+        places = world.catalog.places()
+        shown = ", ".join(places[:4]) + (", ..." if len(places) > 4 else "") if places else "none"
+        raise ValidationError(
+            f"{role!r} is a place in {skill.name}: map it to a place, not {found.name!r}; places: {shown}"
+        )
+    return found.name
 
 
 def _role_for(skill: SkillRecord, colors: Mapping[str, str], old: Any) -> str:
@@ -148,10 +163,18 @@ PAPER_COMMANDS = (
     ),
     CommandSpec(
         "move_by_object",
-        "Put the tip at the object's key point plus ``translation`` (cm, world axes), keeping the\ntip's orientation.",
+        "Put the tip at the object's key point plus ``translation`` (cm, world axes), keeping the\n"
+        "tip's orientation.\n\n"
+        "``obj`` may be a place (an object's name, a dot, the place's name):\n"
+        "``move_by_object('tray.slot2', translation=[0, 0, 5])`` goes 5 cm over the tray's point slot2.",
         (
-            Param("obj", ObjectRef("reference"), shown=Shown.POSITIONAL, doc="the reference object's name or color"),
-            Param("translation", TRANSLATION, ZERO, doc="cm from its key point"),
+            Param(
+                "obj",
+                ObjectRef("reference", places=True),
+                shown=Shown.POSITIONAL,
+                doc="the reference object's name or color, or a place ('tray.slot1')",
+            ),
+            Param("translation", TRANSLATION, ZERO, doc="cm from its key point or place"),
             TRAVEL,
         ),
     ),
@@ -186,10 +209,11 @@ PAPER_COMMANDS = (
     ),
     CommandSpec(
         "do_skill_from_library",
-        "Run a saved skill with its objects substituted: ``{'yellow': 'orange', 'red': 'green'}``.",
+        "Run a saved skill with its objects substituted: ``{'yellow': 'orange', 'red': 'green'}``.\n\n"
+        "Places too, a place for a place: ``{'puck_red': 'puck_blue', 'tray.slot1': 'tray.slot4'}``.",
         (
             Param("name", SavedSkillName(), shown=Shown.POSITIONAL, doc="a saved skill"),
-            Param("mapping", RoleMapping(), None, Shown.POSITIONAL, "objects to substitute, {old: new}"),
+            Param("mapping", RoleMapping(), None, Shown.POSITIONAL, "objects and places to substitute, {old: new}"),
         ),
         build=_run_saved_skill,
         traits=frozenset({Trait.RUNS_SKILL}),

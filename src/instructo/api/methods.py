@@ -81,7 +81,10 @@ class CommandMethods:
         strict: bool = False,
     ) -> TaskResult:
         """Put the tip at the object's key point plus ``translation`` (cm, world axes), keeping the
-        tip's orientation."""
+        tip's orientation.
+
+        ``obj`` may be a place (an object's name, a dot, the place's name):
+        ``move_by_object('tray.slot2', translation=[0, 0, 5])`` goes 5 cm over the tray's point slot2."""
         return cast(
             TaskResult,
             self._command("move_by_object", {"obj": obj, "translation": translation, "travel": travel}, wait, strict),
@@ -114,7 +117,9 @@ class CommandMethods:
     def do_skill_from_library(
         self, name: str, mapping: Mapping[str, str] | None = None, *, wait: bool = True, strict: bool = False
     ) -> TaskResult:
-        """Run a saved skill with its objects substituted: ``{'yellow': 'orange', 'red': 'green'}``."""
+        """Run a saved skill with its objects substituted: ``{'yellow': 'orange', 'red': 'green'}``.
+
+        Places too, a place for a place: ``{'puck_red': 'puck_blue', 'tray.slot1': 'tray.slot4'}``."""
         return cast(
             TaskResult, self._command("do_skill_from_library", {"name": name, "mapping": mapping}, wait, strict)
         )

@@ -149,16 +149,21 @@ class Count:
 
 @dataclass(frozen=True)
 class ObjectRef:
-    """An object by name or color; the task acts on it in ``role``."""
+    """An object by name or color; the task acts on it in ``role``. With ``places``, a place
+    (``"tray.slot1"``: an object's name, a dot, the place's name) as well."""
 
     role: str
+    places: bool = False
     hint: str = "str"
 
     def convert(self, value: Any, name: str, world: World) -> str:
+        if self.places:
+            return world.catalog.reference(value).name
         return world.catalog.resolve(value).name
 
     def schema(self) -> dict[str, Any]:
-        return {"type": "string", "minLength": 1, "description": "an object's name or color"}
+        what = "an object's name or color" + (", or a place ('tray.slot1')" if self.places else "")
+        return {"type": "string", "minLength": 1, "description": what}
 
 
 @dataclass(frozen=True)
@@ -169,6 +174,8 @@ class NewSkillName:
 
     def convert(self, value: Any, name: str, world: World) -> str:
         if not isinstance(value, str) or not _SKILL_NAME.fullmatch(value) or keyword.iskeyword(value):
+            if isinstance(value, str):
+                self._refuse_confusable(value, world)  # "tray.slot1" is a place before it is a bad name
             raise ValidationError(
                 f"a skill name is a letter then letters, digits or _ (at most 64), like 'AlignBrick'; got {value!r}"
             )
@@ -177,26 +184,34 @@ class NewSkillName:
             raise ValidationError(
                 f"the library already has a skill named {value!r} ({library[value].kind.value}); choose another name"
             )
+        self._refuse_confusable(value, world)
+        return value
+
+    @staticmethod
+    def _refuse_confusable(value: str, world: World) -> None:
         confused = confusable(value, world)
         if confused:
             raise ValidationError(
                 f"a skill may not be named {value!r}: that is {confused}, and instructions naming it "
                 "would be ambiguous; choose another name, like 'AlignBrick'"
             )
-        return value
 
     def schema(self) -> dict[str, Any]:
         return {"type": "string", "pattern": f"^{_SKILL_NAME.pattern}$"}
 
 
 def confusable(name: str, world: World) -> str | None:
-    """What ``name`` would be confused with (an object, a color or a command), in words; None if nothing.
+    """What ``name`` would be confused with (an object, a place, a color or a command), in words; None
+    if nothing.
 
     Compared case-insensitively: plain English does not tell 'Blue' from 'blue'."""
     key = name.lower()
     for obj in world.catalog.objects.values():
         if obj.name.lower() == key:
             return f"the name of an object ({obj.name})"
+        place = next((p for p in obj.place_names if key in (p.lower(), f"{obj.name}.{p}".lower())), None)
+        if place is not None:
+            return f"the name of a place ({obj.name}.{place})"
     colors = {o.color.lower(): o.name for o in world.catalog.objects.values()}
     if key in colors:
         return f"a color (of {colors[key]})"

@@ -297,10 +297,10 @@ class TaskController:
             validate_step(step)
         self.history.before(task)
         params = {**context.skill.params, **task.params}
-        roles = {c.role: c.record.name for c in context.objects}
+        roles = {c.role: c.reference for c in context.objects}  # an object's name, or a place's ("tray.slot1")
         objects = {c.role: c.record for c in context.objects}
         assert self._run is not None
-        self._run.bystanders = Bystanders.watch(self.robot.observe(), roles.values())
+        self._run.bystanders = Bystanders.watch(self.robot.observe(), (c.record.name for c in context.objects))
         self.tree.begin(Execution(task.element_id, task.signature, steps, roles, params, objects=objects))
 
     def _steps(self, task: TaskRecord, skill: SkillRecord) -> list[Step]:

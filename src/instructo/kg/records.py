@@ -58,6 +58,16 @@ class AgentRecord:
 
 #: The shapes an Object node may have.
 OBJECT_SHAPES = ("box", "cylinder", "mesh")
+#: A place is named by its object's name, this and the place's own name: "tray.slot1".
+PLACE_SEPARATOR = "."
+
+
+def reference_parts(reference: str) -> tuple[str, str | None]:
+    """The object and the place a reference names: "tray.slot1" -> ("tray", "slot1"), "puck" -> ("puck", None).
+
+    Object and place names never hold the separator (the scene loader refuses them)."""
+    obj, separator, place = reference.partition(PLACE_SEPARATOR)
+    return obj, (place if separator else None)
 
 
 @dataclass(frozen=True)
@@ -94,6 +104,10 @@ class ObjectRecord:
     def place(self, name: str) -> Vector3 | None:
         """The point in O of the place called ``name`` (unqualified: "slot1"), or None."""
         return next((point for place, point in self.places if place == name), None)
+
+    @property
+    def place_names(self) -> tuple[str, ...]:
+        return tuple(place for place, _ in self.places)
 
 
 @dataclass(frozen=True)
@@ -206,9 +220,17 @@ class ObservationRecord:
 
 @dataclass(frozen=True)
 class ContextObject:
+    """An object a task acts on, in ``role``; at its place ``place`` when the task names one."""
+
     role: str
     record: ObjectRecord
     latest: ObservationRecord | None
+    place: str | None = None
+
+    @property
+    def reference(self) -> str:
+        """What the task names: the object ("puck") or its place ("tray.slot1")."""
+        return self.record.name if self.place is None else f"{self.record.name}{PLACE_SEPARATOR}{self.place}"
 
 
 @dataclass(frozen=True)

@@ -41,6 +41,7 @@ from instructo.kg.records import (
     TaskRecord,
     TaskRequest,
     TaskStatus,
+    reference_parts,
 )
 from instructo.kg.request_keys import RequestKeys
 
@@ -265,6 +266,10 @@ class GraphStore:
         roles = {name: codec.name(role, "object role") for role, name in request.objects}
         if len(roles) != len(names):
             raise ValidationError(f"an object may play one role in a task; got {request.objects}")
+        # a place ("tray.slot1") acts on its object's node; the Tasked node's objects keep the place
+        nodes: dict[str, str] = {}
+        for role, name in request.objects:
+            nodes.setdefault(reference_parts(name)[0], role)
         now = time.time()
         request_id = request_id or uuid.uuid4().hex
         props = {
@@ -289,8 +294,8 @@ class GraphStore:
             "request_id": request_id,
             "agent": request.agent,
             "skill": request.skill,
-            "object_names": names,
-            "roles": roles,
+            "object_names": list(nodes),
+            "roles": nodes,
             "props": props,
         }
         codec.check_keys(props, cypher.TASK_PROPERTIES)
@@ -311,7 +316,7 @@ class GraphStore:
         if request.skill not in skills:
             return ValidationError(f"unknown skill {request.skill!r}; the library has {skills}")
         objects = [o.name for o in self.objects()]
-        missing = [name for _, name in request.objects if name not in objects]
+        missing = [name for _, name in request.objects if reference_parts(name)[0] not in objects]
         return ValidationError(f"unknown object(s) {missing}; the graph knows {objects}")
 
     def task(self, element_id: int) -> TaskRecord:
@@ -454,14 +459,17 @@ class GraphStore:
         if not rows:
             raise ValidationError(f"no task with element id {element_id}")
         task_p, agent_p, agent_obs, skill_p, object_rows = rows[0]
-        objects = [
-            ContextObject(role, codec.object_record(obj), codec.observation_record(obs) if obs else None)
-            for role, obj, obs in object_rows
-            if obj
-        ]
         task = codec.task_record(task_p)
-        order = {name: i for i, (_, name) in enumerate(task.objects)}
-        objects.sort(key=lambda c: order.get(c.record.name, len(order)))
+        nodes = {
+            obj["name"]: (codec.object_record(obj), codec.observation_record(obs) if obs else None)
+            for _, obj, obs in object_rows
+            if obj
+        }
+        objects = []  # in the task's order, one per role: a place's role gets its object's node
+        for role, name in task.objects:
+            node, place = reference_parts(name)
+            if node in nodes:
+                objects.append(ContextObject(role, *nodes[node], place=place))
         return TaskContext(
             task=task,
             agent=codec.agent_record(agent_p),

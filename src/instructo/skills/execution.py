@@ -19,7 +19,7 @@ from typing import Any
 
 from instructo.errors import SkillError
 from instructo.geometry import Pose
-from instructo.kg.records import ObjectRecord, ObservationRecord
+from instructo.kg.records import ObjectRecord, ObservationRecord, reference_parts
 from instructo.robot.interface import (
     CartesianGoal,
     GripperGoal,
@@ -171,9 +171,10 @@ class RobotView:
         """The role's object as the camera last saw it, when the camera cannot see it now because
         something is in front of it (the arm, a held brick): only if that sighting came from the
         camera and the robot has not held the object since. With a sentence saying so."""
-        name, model = execution.roles.get(role), execution.objects.get(role)
-        if name is None or model is None or not model.affordances:
+        reference, model = execution.roles.get(role), execution.objects.get(role)
+        if reference is None or model is None or not model.affordances:
             return None
+        name = reference_parts(reference)[0]
         sighting = self.world.sighting(name)
         if sighting is None or sighting.source != "camera" or self.world.held_since(name, sighting.timestamp):
             return None
@@ -184,13 +185,16 @@ class RobotView:
     def located(self, execution: Execution) -> dict[str, PerceivedObject]:
         """Each role this task has located, where the world model's latest sighting of its object
         puts it (with its Object node's affordances); what perception returned when the role's
-        Object node is not known or lists no affordances (a tree driven without a graph)."""
+        Object node is not known or lists no affordances (a tree driven without a graph). A role
+        played by a place has the place's point, in W, as its key point."""
         located = {}
         for role, seen in execution.perceived.items():
+            name, place = reference_parts(execution.roles.get(role, seen.name))
             model, from_world = execution.objects.get(role), None
             if model is not None and model.affordances:
-                from_world = self.world.located(execution.roles.get(role, seen.name), model)
-            located[role] = from_world if from_world is not None else seen
+                from_world = self.world.located(name, model)
+            found = from_world if from_world is not None else seen
+            located[role] = found if place is None else targets.at_place(found, model, place)
         return located
 
 

@@ -2,11 +2,13 @@
 
 Object-centric targets are recomputed from the object's perceived key point
 every time a step runs, never stored as the absolute poses of the day a skill
-was recorded.
+was recorded. A place ("tray.slot1") is located as its object, and its target
+is the place's point carried to where the object is (``at_place``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -16,6 +18,7 @@ from pydrake.math import RollPitchYaw, RotationMatrix
 
 from instructo.errors import SkillError
 from instructo.geometry import Pose
+from instructo.kg.records import ObjectRecord, reference_parts
 from instructo.robot.interface import CartesianGoal, GripperGoal, PerceivedObject, PerceptionGoal
 
 DEFAULT_SPEED = 0.10  # m/s
@@ -24,7 +27,18 @@ VERTICAL_ONLY = 0.01  # m: a move this close to straight down or up sweeps nothi
 
 
 def perception_goal(data: Mapping[str, Any], roles: Mapping[str, str]) -> PerceptionGoal:
-    return PerceptionGoal(object_name=object_for_role(data["object"], roles))
+    """Locate the object playing the step's role (a place's object, for a place: "tray" for "tray.slot1")."""
+    return PerceptionGoal(object_name=reference_parts(object_for_role(data["object"], roles))[0])
+
+
+def at_place(seen: PerceivedObject, model: ObjectRecord | None, place: str) -> PerceivedObject:
+    """``seen`` with its key point moved to its place ``place``: the object's pose X_WO composed with
+    the place's point p_O (from its Object node ``model``), in W. Raises SkillError naming the places."""
+    p_O = model.place(place) if model is not None else None
+    if p_O is None:
+        known = ", ".join(model.place_names) if model is not None and model.places else "none known"
+        raise SkillError(f"unknown place {seen.name}.{place}; {seen.name}'s places: {known}")
+    return dataclasses.replace(seen, key_point=seen.pose.transform_point(p_O))
 
 
 def gripper_goal(data: Mapping[str, Any]) -> GripperGoal:
