@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import uuid
 from collections.abc import Iterator
 from pathlib import Path
@@ -78,9 +79,10 @@ def test_a_puck_put_in_a_slot_is_saved_and_the_skill_puts_the_other_puck_in_anot
     assert horizontal(objects["puck_b"]["centroid"], slot_world("slot2")) < 0.005
     assert horizontal(objects["puck_a"]["centroid"], slot_world("slot1")) < 0.005  # left where it was put
 
-    with pytest.raises(ValidationError, match="'tray.slot1' is a place in PlacePuck: map it to a place, not 'puck_a'"):
+    not_a_place = "'tray.slot1' is a place in PlacePuck: map it to a place, not 'puck_a'"
+    with pytest.raises(ValidationError, match=re.escape(not_a_place)):
         session.do_skill_from_library("PlacePuck", {"tray.slot1": "puck_a"})
-    with pytest.raises(ValidationError, match="unknown place 'tray.slot9'; tray's places: slot1, slot2"):
+    with pytest.raises(ValidationError, match=re.escape("unknown place 'tray.slot9'; tray's places: slot1, slot2")):
         session.do_skill_from_library("PlacePuck", {"tray.slot1": "tray.slot9"})
 
 
@@ -94,14 +96,14 @@ def test_unknown_places_and_skills_named_like_places_are_refused_and_write_nothi
             "shelf.slot1"
         ),
         "'tray.slot1' is a place; object must be an object": lambda: session.pickup_brick("tray.slot1"),
-        "a skill may not be named 'slot1': that is the name of a place \\(tray.slot1\\)": lambda: (
+        "a skill may not be named 'slot1': that is the name of a place (tray.slot1)": lambda: (
             session.save_last_n_tasks("slot1", 1)
         ),
-        "a skill may not be named 'tray.slot2': that is the name of a place \\(tray.slot2\\)": lambda: (
+        "a skill may not be named 'tray.slot2': that is the name of a place (tray.slot2)": lambda: (
             session.save_last_n_tasks("tray.slot2", 1)
         ),
     }
     for message, call in refusals.items():
-        with pytest.raises(ValidationError, match=message):
+        with pytest.raises(ValidationError, match=re.escape(message)):
             call()
     assert store.cypher("MATCH (n) RETURN count(n)").rows[0][0] == nodes

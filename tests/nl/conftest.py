@@ -43,3 +43,17 @@ def scene(held: str | None = None, last: tuple[str, ...] = (), skills: tuple[Ski
     objects = tuple(ObjectRecord(n, n, (0.04, 0.04, h)) for n, h in BRICKS.items())
     saved = skills or (custom_skill("AlignBrick", "yellow", "red"),)
     return Vocabulary(objects=objects, skills=(*BUILT_IN_SKILLS, *saved), last_objects=last, held=held)
+
+
+def tray_cell(held: str | None = None) -> Vocabulary:
+    """A cell of several shapes: a tray (a fixture with places), two short pucks, a tall cylinder, a box."""
+    objects = (
+        ObjectRecord(
+            "tray", "gray", (0.30, 0.20, 0.02), fixed=True, places=(("slot1", (-0.1, 0, 0.01)), ("slot2", (0, 0, 0.01)))
+        ),
+        ObjectRecord("puck_red", "red", (0.04, 0.04, 0.03), shape="cylinder"),
+        ObjectRecord("puck_blue", "blue", (0.04, 0.04, 0.03), shape="cylinder"),
+        ObjectRecord("column", "green", (0.04, 0.04, 0.10), shape="cylinder"),
+        ObjectRecord("crate", "yellow", (0.05, 0.05, 0.05)),
+    )
+    return Vocabulary(objects=objects, skills=BUILT_IN_SKILLS, held=held)

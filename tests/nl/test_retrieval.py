@@ -9,7 +9,7 @@ from instructo.kg.records import ObjectRecord
 from instructo.nl import EmbeddingTranslator, Vocabulary, canonical, check_calls
 from instructo.nl.retrieval import MAX_CHARS
 
-from .conftest import custom_skill, scene
+from .conftest import custom_skill, scene, tray_cell
 
 
 def calls(translator: EmbeddingTranslator, text: str, vocabulary: Vocabulary | None = None) -> list[str]:
@@ -254,3 +254,15 @@ def test_results_are_plain_data(translator: EmbeddingTranslator):
         "confidence": result.confidence,
     }
     assert 0.5 < result.confidence <= 1.0 and result.details["seconds"] < 1.0
+
+
+def test_objects_by_shape_word_and_size_and_the_ask_back_when_several_fit(translator: EmbeddingTranslator):
+    cell = tray_cell()
+    assert same(calls(translator, "pick up the tall cylinder", cell), ["pickup_brick('column', offset=3)"])
+    assert same(calls(translator, "grab the red puck", cell), ["pickup_brick('puck_red', offset=3)"])
+    result = translator.translate("pick up the short cylinder", cell)
+    assert not result.ok and result.why == "ambiguous"
+    assert "2 objects are shortest cylinders: puck_blue, puck_red; which one?" in result.reason
+    assert set(result.candidates) == {"pickup_brick('puck_blue', offset=3)", "pickup_brick('puck_red', offset=3)"}
+    result = translator.translate("pick up the tall one", scene())
+    assert not result.ok and "3 objects are the tallest: orange, purple, yellow" in result.reason

@@ -6,7 +6,7 @@ import pytest
 
 from instructo.nl.slots import parse_slots
 
-from .conftest import custom_skill, scene
+from .conftest import custom_skill, scene, tray_cell
 
 
 @pytest.mark.parametrize(
@@ -68,3 +68,40 @@ def test_pronouns_counts_and_new_names():
     slots = parse_slots("save the last seven tasks as stack two", scene())
     assert (slots.count, slots.skill_name) == (7, "StackTwo")
     assert parse_slots("save it under the name 'Tower'", scene()).skill_name == "Tower"
+
+
+@pytest.mark.parametrize(
+    ("text", "name"),
+    [
+        ("pick up the crate", "crate"),  # by name first
+        ("pick up the red puck", "puck_red"),  # colour and shape word
+        ("pick up the blue one", "puck_blue"),  # colour alone, where one object has it
+        ("pick up the tall cylinder", "column"),  # shape word and size
+        ("pick up the tall one", "column"),  # size alone: the tallest of the movable objects
+        ("pick up the box", "crate"),  # among several shapes a box word is a shape; the tray is a fixture
+        ("grab the red brick", "puck_red"),  # a shape no red object has is a loose word, not a refusal
+    ],
+)
+def test_objects_are_grounded_by_name_colour_shape_word_and_size(text: str, name: str):
+    slots = parse_slots(text, tray_cell())
+    assert [m.name for m in slots.objects] == [name] and not slots.ambiguous_objects and not slots.pronoun
+
+
+@pytest.mark.parametrize(
+    ("text", "names", "described"),
+    [
+        ("pick up the puck", ("column", "puck_blue", "puck_red"), "cylinders"),
+        ("pick up the short cylinder", ("puck_blue", "puck_red"), "shortest cylinders"),
+    ],
+)
+def test_two_objects_that_fit_are_asked_about(text: str, names: tuple[str, ...], described: str):
+    slots = parse_slots(text, tray_cell())
+    assert not slots.objects
+    assert [(a.names, a.described) for a in slots.ambiguous_objects] == [(names, described)]
+
+
+def test_among_boxes_alone_a_box_word_is_the_brick_named_before_and_the_tall_one_is_asked_about():
+    slots = parse_slots("put it on the brick", scene())
+    assert not slots.objects and slots.pronoun
+    tall = parse_slots("pick up the tall one", scene())  # the paper's bricks: three are 10 cm tall
+    assert [(a.names, a.described) for a in tall.ambiguous_objects] == [(("orange", "purple", "yellow"), "the tallest")]

@@ -2,8 +2,8 @@
 
 A language model held to a schema of the graph's names can still answer "tell me a joke"
 with ``pickup_brick('red')``: the schema lets it name only known objects, so it names one.
-Calls are grounded when every object they act on is named in the sentence (by name or
-color) or is what "it" means there, every saved skill and new skill name is in the
+Calls are grounded when every object they act on is named in the sentence (by name, color,
+shape word or size) or is what "it" means there, every saved skill and new skill name is in the
 sentence, and every number is one the sentence says (in cm or degrees), a default, or a
 stacking height from the objects' sizes.
 """
@@ -17,7 +17,7 @@ from typing import Any
 from instructo.api.spec import Trait
 from instructo.api.text import parse
 from instructo.nl.compose import DEFAULT_OFFSET_CM, DEFAULT_SHOW
-from instructo.nl.slots import numbers_in, split_words
+from instructo.nl.slots import numbers_in, parse_slots, split_words
 from instructo.nl.vocabulary import Vocabulary
 from instructo.nl.words import PRONOUNS
 
@@ -28,6 +28,7 @@ def ungrounded(text: str, calls: Sequence[str], vocabulary: Vocabulary) -> str |
     squashed = re.sub(r"[^a-z0-9]", "", text.lower())
     referable = {vocabulary.held, *vocabulary.last_objects[:1]} - {None} if words & (PRONOUNS | {"brick"}) else set()
     named: set[str] = {o.name for o in vocabulary.objects if o.name.lower() in words or o.color.lower() in words}
+    named |= {m.name for m in parse_slots(text, vocabulary).objects}  # by shape and size: "the tall cylinder"
     allowed = _numbers(text, vocabulary) | (
         {1.0} if words & {"last", "previous", "latest"} else set()
     )  # "the last task"

@@ -187,10 +187,10 @@ class EmbeddingTranslator(Translator):
             word = slots.unknown_skills[0]
             names = [s.name for s in vocabulary.custom_skills]
             return self._unknown(clause, word, names, "saved skill", vocabulary, context, suggest)
-        if slots.ambiguous_objects:
-            color, same_color = slots.ambiguous_objects[0]
-            candidates = self._suggest(clause, color, list(same_color), vocabulary, context) if suggest else []
-            reason = f"{len(same_color)} objects are {color}: {', '.join(same_color)}; which one?"
+        if slots.ambiguous_objects:  # asked back, with the calls each of them would make
+            fits = slots.ambiguous_objects[0]
+            candidates = self._suggest(clause, fits.said, list(fits.names), vocabulary, context) if suggest else []
+            reason = f"{len(fits.names)} objects are {fits.described}: {', '.join(fits.names)}; which one?"
             return self.abstain(clause, reason, candidates, why="ambiguous")
         scores = self.scores(clause, slots)
         return self._choose(clause, slots, scores, vocabulary, context, suggest)
@@ -364,6 +364,8 @@ def _alpha(words: Sequence[str]) -> list[str]:
 
 def _graph_word(word: str, vocabulary: Vocabulary) -> bool:
     if any(word == o.name.lower() or word == o.color.lower() for o in vocabulary.objects):
+        return True
+    if slot_words.SHAPE_WORDS.get(word) in {o.shape for o in vocabulary.objects}:
         return True
     return any(word in re.sub(r"(?<=[a-z0-9])(?=[A-Z])", " ", s.name).lower().split() for s in vocabulary.skills) or (
         word in (s.name.lower() for s in vocabulary.skills)

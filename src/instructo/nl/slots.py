@@ -30,6 +30,7 @@ from instructo.nl.words import (
     PRONOUNS,
     REFERENCE_WORDS,
     ROTATION_VERBS,
+    SHAPE_WORDS,
     SIZE_WORDS,
     TURNS,
     UNITS,
@@ -50,6 +51,20 @@ class Mention:
     position: int
     relation: str
     words: str
+    span: tuple[int, int] = (0, 0)  # the words it covers, [start, end): "the tall red puck" all but "the"
+
+    def covers(self, k: int) -> bool:
+        return k == self.position or self.span[0] <= k < self.span[1]
+
+
+@dataclass(frozen=True)
+class Ambiguity:
+    """Words of a clause that fit several objects: ``said`` (as the clause says them), the ``names``
+    that fit, and how they are called (``described``: "red", "cylinders", "the tallest")."""
+
+    said: str
+    names: tuple[str, ...]
+    described: str
 
 
 @dataclass(frozen=True)
@@ -72,7 +87,7 @@ class Slots:
     skill_name: str | None = None  # a new name (save_last_n_tasks)
     unknown_objects: tuple[str, ...] = ()
     unknown_skills: tuple[str, ...] = ()
-    ambiguous_objects: tuple[tuple[str, tuple[str, ...]], ...] = ()
+    ambiguous_objects: tuple[Ambiguity, ...] = ()
     vague: tuple[str, ...] = ()  # words that make a place unclear ("in front of", "next to")
     unknown_words: tuple[str, ...] = field(default=(), compare=False)
 
@@ -197,36 +212,95 @@ def _new_name(original: list[str], words: list[str], used: list[bool]) -> str | 
 
 def _objects(
     words: list[str], used: list[bool], vocabulary: Vocabulary
-) -> tuple[list[Mention], list[str], list[tuple[str, tuple[str, ...]]]]:
+) -> tuple[list[Mention], list[str], list[Ambiguity]]:
+    """Objects by name first; else a phrase of colour, shape word ("the cylinder", "the puck") and size
+    word ("the tall one") that must fit one object; when several fit, they are asked about."""
     names = {o.name.lower(): o.name for o in vocabulary.objects}
-    by_color: dict[str, list[str]] = {}
-    for o in vocabulary.objects:
-        by_color.setdefault(o.color.lower(), []).append(o.name)
+    colors = {o.color.lower() for o in vocabulary.objects}
+    shapes = {o.shape for o in vocabulary.objects}
     found: list[Mention] = []
     unknown: list[str] = []
-    ambiguous: list[tuple[str, tuple[str, ...]]] = []
+    ambiguous: list[Ambiguity] = []
     for k, w in enumerate(words):
         if used[k]:
             continue
         if w in names:
-            name = names[w]
-        elif w in by_color and len(by_color[w]) == 1:
-            name = by_color[w][0]
-        elif w in by_color:
-            chosen = _by_size(words, k, by_color[w], vocabulary)
-            if chosen is None:
-                ambiguous.append((w, tuple(sorted(by_color[w]))))
-                used[k] = True
-                continue
-            name = chosen
-        else:
+            used[k] = True
+            found.append(Mention(names[w], k, _relation(words, k), w))
+            continue
+        phrase = _phrase(words, k, colors, shapes)
+        if phrase is None:
             if _looks_like_an_object(words, k):
                 unknown.append(w)
                 used[k] = True
             continue
-        used[k] = True
-        found.append(Mention(name, k, _relation(words, k), w))
+        start, end, color, shape, size = phrase
+        fitting = _fitting(vocabulary, color, shape, size)
+        if not fitting:
+            continue  # a shape word no object has ("the cylinder" among boxes): not a reference
+        for j in range(start, end):
+            used[j] = True
+        said = " ".join(words[start:end])
+        if len(fitting) > 1:
+            ambiguous.append(Ambiguity(said, tuple(sorted(fitting)), _describe(color, shape, size)))
+            continue
+        found.append(Mention(fitting[0], k, _relation(words, start), said, (start, end)))
     return found, unknown, ambiguous
+
+
+def _phrase(
+    words: list[str], k: int, colors: set[str], shapes: set[str]
+) -> tuple[int, int, str | None, str | None, int] | None:
+    """The object phrase starting at ``k``: (start, end, colour, shape, size sign) or None.
+
+    A size word stands up to two words before a colour or shape word ("the tall red puck"), or
+    before "one" ("the tall one"). Box words (brick, block, ...) name a shape only in a cell of
+    several shapes: among boxes alone "the brick" means the one named before."""
+    w = words[k]
+    size = next((SIZE_WORDS[x] for x in words[max(0, k - 2) : k] if x in SIZE_WORDS), 0)
+    if w in SIZE_WORDS and k + 1 < len(words) and words[k + 1] == "one":
+        return k, k + 2, None, None, SIZE_WORDS[w]
+    color = w if w in colors else None
+    shape_at = k + 1 if color is not None else k
+    shape = _shape_of(words[shape_at], shapes) if shape_at < len(words) else None
+    if color is None and shape is None:
+        return None
+    start = next((j for j in range(max(0, k - 2), k) if words[j] in SIZE_WORDS), k)
+    return start, (shape_at + 1 if shape is not None else k + 1), color, shape, size
+
+
+def _shape_of(word: str, shapes: set[str]) -> str | None:
+    shape = SHAPE_WORDS.get(word)
+    if shape == "box" and len(shapes) < 2:
+        return None
+    return shape
+
+
+def _fitting(vocabulary: Vocabulary, color: str | None, shape: str | None, size: int) -> list[str]:
+    """The objects of ``color`` and ``shape`` (a shape no object of that colour has is a loose word,
+    "the red brick" for a red puck), the tallest or the shortest of them with ``size``; movable ones
+    before fixtures when a phrase without a colour fits both."""
+    objects = list(vocabulary.objects)
+    if color is not None:
+        objects = [o for o in objects if o.color.lower() == color]
+    if shape is not None:
+        shaped = [o for o in objects if o.shape == shape]
+        objects = shaped if shaped or color is None else objects
+    if color is None and any(not o.fixed for o in objects):
+        objects = [o for o in objects if not o.fixed]
+    if size and len(objects) > 1:
+        best = max(o.size[2] * size for o in objects)
+        objects = [o for o in objects if abs(o.size[2] * size - best) < 1e-9]
+    return [o.name for o in objects]
+
+
+def _describe(color: str | None, shape: str | None, size: int) -> str:
+    """How objects that fit a phrase are called: "red", "tall cylinders", "the tallest"."""
+    size_word = "" if not size else ("tallest" if size > 0 else "shortest")
+    if color is None and shape is None:
+        return f"the {size_word}"
+    parts = [*([size_word] if size_word else []), *([color] if color else []), *([f"{shape}s"] if shape else [])]
+    return " ".join(parts)
 
 
 def _looks_like_an_object(words: list[str], k: int) -> bool:
@@ -235,15 +309,6 @@ def _looks_like_an_object(words: list[str], k: int) -> bool:
         return False
     following = words[k + 1] if k + 1 < len(words) else ""
     return (following in NOUNS and following != "one") or (following == "one" and k > 0 and words[k - 1] == "the")
-
-
-def _by_size(words: list[str], k: int, names: list[str], vocabulary: Vocabulary) -> str | None:
-    for w in words[max(0, k - 2) : k]:
-        if w in SIZE_WORDS:
-            heights = sorted(names, key=lambda n: vocabulary.height_cm(n) or 0.0)
-            if len({vocabulary.height_cm(n) for n in names}) == len(names):
-                return heights[-1] if SIZE_WORDS[w] > 0 else heights[0]
-    return None
 
 
 def _relation(words: list[str], k: int) -> str:
@@ -276,11 +341,15 @@ def _pronoun_relation(words: list[str]) -> bool:
 
 def _definite_noun(words: list[str], objects: list[Mention]) -> bool:
     """ "the brick", "that block", "the same one": a reference to a brick named before."""
-    named = {m.position for m in objects}
+    def named(k: int) -> bool:
+        return any(m.covers(k) for m in objects)
+
     for k, w in enumerate(words):
+        if named(k):
+            continue  # "the brick" that names a box among other shapes
         if w in NOUNS - {"one"} or (w == "one" and k > 0 and words[k - 1] in ("same", "that", "this")):
             before = k - 1
-            if before >= 0 and before not in named and words[before] in ("the", "that", "this", "same"):
+            if before >= 0 and not named(before) and words[before] in ("the", "that", "this", "same"):
                 return True
     return False
 

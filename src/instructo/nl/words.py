@@ -191,5 +191,11 @@ SIZE_WORDS = {
     "little": -1,
     "low": -1,
 }
+#: Words for an object's shape (its Object node's ``shape``). Box words name a shape only in a cell of
+#: several shapes (``slots._shape_of``): among boxes alone, "the brick" is the one named before.
+SHAPE_WORDS = {
+    **dict.fromkeys(("cylinder", "cylinders", "puck", "pucks", "disc", "discs", "disk", "disks"), "cylinder"),
+    **dict.fromkeys(("box", "boxes", "cube", "cubes", "block", "blocks", "brick", "bricks"), "box"),
+}
 NAME_MARKERS = {"as", "called", "named", "name"}
 COUNTED_NOUNS = {"task", "step", "instruction", "move", "action", "command", "thing"}
