@@ -152,7 +152,8 @@ def _check_mapping(
     roles: tuple[str, ...], colors: Mapping[str, str], mapping: Mapping[str, str], scene: str | Path | None
 ) -> None:
     """Refuse a mapping that names no role or an object the scene lacks, before any twin starts."""
-    names = set(load_scene(scene).brick_names)
+    cell = load_scene(scene)
+    names = set(cell.brick_names) | {f"{o.name}.{place}" for o in cell.objects for place, _ in o.places}
     keys = set(roles) | set(colors.values())
     for old, new in mapping.items():
         if not isinstance(old, str) or not isinstance(new, str):

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from instructo.errors import ValidationError
-from instructo.geometry import Pose
+from instructo.geometry import Pose, Vector3
 from instructo.kg.records import ObservationRecord
 from instructo.kg.store import GraphStore
 
@@ -78,12 +78,15 @@ class TaughtRelation:
             "angle_tolerance_deg": round(math.degrees(self.angle_tolerance), 3),
         }
 
-    def check(self, fill: Mapping[str, str], poses: Mapping[str, Pose]) -> list[RelationCheck]:
-        """Judge the final ``poses`` (object -> X_WO) of a scene whose roles ``fill`` maps to objects."""
+    def check(
+        self, fill: Mapping[str, str], poses: Mapping[str, Pose], places: Mapping[str, Vector3] | None = None
+    ) -> list[RelationCheck]:
+        """Judge the final ``poses`` (object -> X_WO) of a scene whose roles ``fill`` maps to objects
+        (or places: ``places`` has each place's point in its object's frame, "tray.slot2" -> p_O)."""
         checks = []
         for offset in self.offsets:
             moved, reference = fill.get(offset.moved, offset.moved), fill.get(offset.reference, offset.reference)
-            X_WM, X_WR = poses[moved], poses[reference]
+            X_WM, X_WR = _pose_of(moved, poses, places or {}), _pose_of(reference, poses, places or {})
             now = _relation(X_WM, X_WR)
             position_error = float(np.linalg.norm(np.subtract(now[0], offset.offset)))
             cosine = float(np.clip(np.dot(now[1], offset.up), -1.0, 1.0))
@@ -108,8 +111,9 @@ def taught_relation(store: GraphStore, skill_name: str) -> TaughtRelation:
     first, last = min(tasks, key=lambda t: t.seq), max(tasks, key=lambda t: t.seq)
     before_at = first.started if first.started is not None else first.timestamp
     after_at = _end_of_teaching(store, last.element_id, last.finished)
-    before = {role: _observed(store, role, before_at, "before") for role in skill.roles}
-    after = {role: _observed(store, role, after_at, "after") for role in skill.roles}
+    places = {f"{o.name}.{place}": point for o in store.objects() for place, point in o.places}
+    before = {role: _observed(store, role, before_at, "before", places) for role in skill.roles}
+    after = {role: _observed(store, role, after_at, "after", places) for role in skill.roles}
     moved = [r for r in skill.roles if after[r].distance_to(before[r]) > MOVED_THRESHOLD]
     still = [r for r in skill.roles if r not in moved]
     if not moved or not still:
@@ -133,9 +137,23 @@ def _end_of_teaching(store: GraphStore, last_id: int, finished: float | None) ->
     return max(finished or 0.0, time.time())
 
 
-def _observed(store: GraphStore, entity: str, at: float, when: str) -> Pose:
+def _pose_of(name: str, poses: Mapping[str, Pose], places: Mapping[str, Vector3]) -> Pose:
+    """An object's pose, or a place's: where its object's pose puts the place point, turned as the object."""
+    if name in poses or name not in places:
+        return poses[name]
+    owner = poses[name.split(".", 1)[0]]
+    return Pose(owner.transform_point(places[name]), owner.orientation)
+
+
+def _observed(
+    store: GraphStore, entity: str, at: float, when: str, places: Mapping[str, Vector3] | None = None
+) -> Pose:
     """The entity's pose at ``at``: its newest observation then, else (nothing was observed before the
-    robot first moved) its first one, which a resting object had all along."""
+    robot first moved) its first one, which a resting object had all along. A place (``places``:
+    "tray.slot1" -> its point in its object's frame) is where its object's pose puts it."""
+    if places and entity in places:
+        owner = entity.split(".", 1)[0]
+        return _pose_of(entity, {owner: _observed(store, owner, at, when)}, places)
     record: ObservationRecord | None = store.observations.at(entity, at)
     if record is None and when == "before":
         first = store.observations.history(entity, limit=1)

@@ -26,7 +26,7 @@ from typing import Any
 
 from instructo.evaluate.relation import TaughtRelation
 from instructo.evaluate.scenes import ScenePerturbation
-from instructo.geometry import Pose
+from instructo.geometry import Pose, Vector3
 from instructo.kg.records import SkillRecord
 
 __all__ = ["BYSTANDER_LIMIT", "SceneJob", "run_scene"]
@@ -91,7 +91,8 @@ def _run(job: SceneJob, folder: Path) -> dict[str, Any]:
             result = session.do_skill_from_library(job.skill.name, dict(job.mapping), **dict(job.skill_options))
             after = twin.observe()
             fill = dict(store.task(result.element_id).objects)  # role -> object it played
-            verdict = _judge(job.relation, fill, poses_of(before), poses_of(after), result)
+            places = {f"{o.name}.{place}": point for o in twin.scene.objects for place, point in o.places}
+            verdict = _judge(job.relation, fill, poses_of(before), poses_of(after), result, places)
             verdict["robot_s"] = round(twin.time() - robot_started, 3)
             verdict["fill"] = fill
             if verdict["status"] != "succeeded":
@@ -112,12 +113,14 @@ def _judge(
     before: Mapping[str, Pose],
     after: Mapping[str, Pose],
     result: Any,
+    places: Mapping[str, Vector3] | None = None,
 ) -> dict[str, Any]:
-    """The scene's status, reason and errors: every step succeeded, bystanders still, relation kept."""
+    """The scene's status, reason and errors: every step succeeded, bystanders still, relation kept
+    (to objects, or to places: ``places`` has each place's point in its object's frame)."""
     acted_on = set(fill.values())
     bystanders = {name: after[name].distance_to(before[name]) for name in before if name not in acted_on}
     worst = max(bystanders, key=lambda n: bystanders[n], default=None)
-    checks = relation.check(fill, after)
+    checks = relation.check(fill, after, places)
     errors: dict[str, Any] = {
         "position_cm": round(max(c.position_error for c in checks) * 100, 4) if checks else None,
         "angle_deg": round(math.degrees(max(c.angle_error for c in checks)), 4) if checks else None,

@@ -19,7 +19,7 @@ import numpy as np
 import yaml
 
 from instructo.errors import ValidationError
-from instructo.robot.twin.scene import Scene, default_scene_path, load_scene
+from instructo.robot.twin.scene import Scene, load_scene, scene_file
 
 __all__ = ["BrickPerturbation", "ScenePerturbation", "off_table", "overlapping", "perturb", "scene_variants"]
 
@@ -108,7 +108,7 @@ def perturb(
         raise ValidationError(f"jitter and turn must be finite and >= 0, got {jitter!r}, {turn!r}")
     if isinstance(index, bool) or not isinstance(index, int) or index < 0:
         raise ValidationError(f"scene index must be a whole number >= 0, got {index!r}")
-    base_path = Path(base) if base is not None else default_scene_path()
+    base_path = scene_file(base)  # a path, or a shipped cell by name ("tray")
     scene = load_scene(base_path)
     rng = np.random.default_rng([seed, index])
     for _ in range(MAX_TRIES):
