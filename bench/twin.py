@@ -1,7 +1,9 @@
 """Benchmark of the Drake twin; prints one JSON object.
 
-    real_time_factor       robot seconds per wall second during a 5 s arm move, all bricks resting
-    real_time_factor_cpu   robot seconds per CPU second of this process during that move (steadier than
+    real_time_factor       robot seconds per wall second during a 5 s arm move, all bricks resting: the
+                           median of three such moves (there, back, there again; one alone varied by 30%
+                           from run to run on a quiet machine), each in real_time_factor_moves
+    real_time_factor_cpu   robot seconds per CPU second of this process during those moves (steadier than
                            the wall clock on a shared machine: other processes' load hardly moves it)
     camera_frame_seconds   wall seconds per 640 x 480 color frame (after the first), and the first
     tracking_error_m       tool position error at the end of that move
@@ -116,10 +118,13 @@ def main() -> None:
         target = Pose((0.45, 0.25, 0.40))
         start = twin.observe()
         speed = start.tip.distance_to(target) / MOVE_SECONDS
-        t0, wall0, cpu0 = twin.time(), time.perf_counter(), _cpu_seconds()
-        result = twin.cartesian.send_goal(CartesianGoal(target, speed=speed)).result()
-        wall, robot, cpu = time.perf_counter() - wall0, twin.time() - t0, _cpu_seconds() - cpu0
-        assert result is not None and result.succeeded, result
+        moves = []  # (wall, robot, cpu) of each move
+        for goal in (target, start.tip, target):
+            t0, wall0, cpu0 = twin.time(), time.perf_counter(), _cpu_seconds()
+            result = twin.cartesian.send_goal(CartesianGoal(goal, speed=speed)).result()
+            moves.append((time.perf_counter() - wall0, twin.time() - t0, _cpu_seconds() - cpu0))
+            assert result is not None and result.succeeded, result
+        wall, robot, cpu = sorted(moves, key=lambda m: m[1] / m[0])[1]  # the median move
         moved = max(twin.observe().object(s.name).pose.distance_to(s.pose) for s in start.objects)
         first_frame = time.perf_counter()
         twin.camera_frame()
@@ -133,6 +138,7 @@ def main() -> None:
         config = twin.config
         figures = {
             "real_time_factor": round(robot / wall, 2),
+            "real_time_factor_moves": [round(r / w, 2) for w, r, _ in moves],
             "real_time_factor_cpu": round(robot / cpu, 2),
             "move_robot_seconds": round(robot, 3),
             "move_wall_seconds": round(wall, 3),
