@@ -9,7 +9,7 @@ import time
 import pytest
 
 from instructo import Session, ValidationError
-from instructo.demo.align_brick import tilt_of
+from instructo.demo.experiment import tilt_of
 from instructo.geometry import Pose
 
 
