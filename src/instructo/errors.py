@@ -7,6 +7,7 @@
     ├── RobotError                 the robot (or its twin) could not be built, started or commanded
     │   └── PerceptionError        the camera could not locate an object (not visible, hidden, ambiguous)
     ├── SkillError                 a skill could not be set up from its data (the task fails with this reason)
+    │   └── PlanningError          a goal was refused before anything moved (``kind`` says why, ``facts`` which)
     ├── TaskFailedError            a task did not succeed and the caller asked for strict=True
     └── ServiceError               the remote service (instructo serve) could not be reached or refused us
 
@@ -51,6 +52,23 @@ class PerceptionError(RobotError):
 
 class SkillError(InstructoError):
     """A skill could not be set up or checked; the message is the task's failure reason."""
+
+
+class PlanningError(SkillError):
+    """A goal was refused before any skill ran; the message names the facts and says what is allowed.
+
+    Kinds: ``unreadable`` (goal text that is no fact), ``unknown_object`` (a fact about an object not in
+    the world), ``bad_arity`` (a predicate used with two numbers of arguments), ``bad_action`` (a skill's
+    model is not over its parameters, or two skills share a name), ``no_skill`` (no skill makes the
+    predicate true), ``contradictory`` (goal facts that cannot hold together, like a cycle of ``on``),
+    ``unreachable`` (the planner proved the goal cannot be reached from the state), ``timeout`` (the
+    planner found no plan in time). ``facts`` are the offending facts as text (``on(red, blue)``).
+    """
+
+    def __init__(self, message: str, *, kind: str, facts: tuple[str, ...] = ()) -> None:
+        super().__init__(message)
+        self.kind = kind
+        self.facts = facts
 
 
 class TaskFailedError(InstructoError):
