@@ -44,8 +44,9 @@ MAY_IMPORT: dict[str, frozenset[str]] = {
     "perception": BASE,
     "storage": BASE,  # the frame files on disk
     "kg": BASE,  # the graph: records, the store, its backends
+    "plan": BASE,  # goals into plans over facts and skills' models it is handed (Fast Downward)
     "robot": BASE | {"perception"},  # the interface and its backends (the twin locates with perception)
-    "skills": BASE | {"robot", "kg", "perception"},
+    "skills": BASE | {"robot", "kg", "perception", "plan"},
     "controller": BASE | {"skills", "robot", "kg", "storage"},
     "api": BASE | {"controller", "skills", "robot", "kg", "storage"},  # never nl: English is translated above it
     "remote": BASE | {"api"},
