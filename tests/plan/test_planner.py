@@ -141,3 +141,12 @@ def test_an_action_may_name_an_object_as_a_constant():
 
 def test_two_actions_of_one_name_are_refused():
     assert refusal(("red",), on_table("red"), facts("holding(red)"), (*ACTIONS, ACTIONS[0])).kind == "bad_action"
+
+
+def test_the_package_exports_exactly_its_interface():
+    import instructo.plan
+
+    assert sorted(instructo.plan.__all__) == sorted(
+        ["ACYCLIC", "FORMS", "ActionLike", "Fact", "FactLike", "Plan", "Step", "check", "parse_goal", "plan", "show"]
+    )
+    assert all(hasattr(instructo.plan, name) for name in instructo.plan.__all__)
