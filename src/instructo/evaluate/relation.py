@@ -13,7 +13,6 @@ yaw, so a brick turned in the scene stays turned; the turn is reported, not judg
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -22,8 +21,8 @@ import numpy as np
 
 from instructo.errors import ValidationError
 from instructo.geometry import Pose, Vector3
-from instructo.kg.records import ObservationRecord
 from instructo.kg.store import GraphStore
+from instructo.kg.teaching import observed_at, teaching_window
 
 __all__ = ["MOVED_THRESHOLD", "RelationCheck", "RoleOffset", "TaughtRelation", "taught_relation"]
 
@@ -107,10 +106,7 @@ def taught_relation(store: GraphStore, skill_name: str) -> TaughtRelation:
             f"{skill_name} was not taught from tasks on objects (no learned_from or roles); "
             "only a skill saved with save_last_n_tasks can be evaluated"
         )
-    tasks = [store.task(element_id) for element_id in skill.learned_from]
-    first, last = min(tasks, key=lambda t: t.seq), max(tasks, key=lambda t: t.seq)
-    before_at = first.started if first.started is not None else first.timestamp
-    after_at = _end_of_teaching(store, last.element_id, last.finished)
+    before_at, after_at = teaching_window(store, skill)
     places = {f"{o.name}.{place}": point for o in store.objects() for place, point in o.places}
     before = {role: _observed(store, role, before_at, "before", places) for role in skill.roles}
     after = {role: _observed(store, role, after_at, "after", places) for role in skill.roles}
@@ -127,14 +123,6 @@ def taught_relation(store: GraphStore, skill_name: str) -> TaughtRelation:
         offset, up, yaw = _relation(after[role], after[reference])
         offsets.append(RoleOffset(role, reference, offset, up, yaw))
     return TaughtRelation(skill_name, tuple(offsets))
-
-
-def _end_of_teaching(store: GraphStore, last_id: int, finished: float | None) -> float:
-    """Until the next task started (nothing the skill did moves after its last task), else now."""
-    later = store.poll_tasks(last_id, limit=1)
-    if later and later[0].started is not None:
-        return later[0].started
-    return max(finished or 0.0, time.time())
 
 
 def _pose_of(name: str, poses: Mapping[str, Pose], places: Mapping[str, Vector3]) -> Pose:
@@ -154,12 +142,7 @@ def _observed(
     if places and entity in places:
         owner = entity.split(".", 1)[0]
         return _pose_of(entity, {owner: _observed(store, owner, at, when)}, places)
-    record: ObservationRecord | None = store.observations.at(entity, at)
-    if record is None and when == "before":
-        first = store.observations.history(entity, limit=1)
-        record = first[0] if first else None
-    if record is None:
-        raise ValidationError(f"the graph has no observation of {entity!r} {when} the skill's teaching")
+    record = observed_at(store, entity, at, when)
     x, y, z = record.translation
     qx, qy, qz, qw = record.orientation
     return Pose((x, y, z), (qx, qy, qz, qw))
