@@ -6,7 +6,7 @@
                                      FactTolerances (the one place the tolerances are)
 
 Every pose is the world frame W (m, z up, the table top at z = 0). An object's extent is its
-bounding box in its own frame O (its mesh's points, else ``centroid ± size / 2``) turned into W:
+bounding box in its own frame O (a mesh object's points, else ``centroid ± size / 2``) turned into W:
 
 - ``on(x, y)``: x's bottom is within ``vertical`` of y's top, and x's centre (x, y in W) is over
   y's top face (its footprint in W, grown by ``footprint_margin``);
@@ -162,8 +162,8 @@ def _over(point: Vector3, below: _Extent, tol: FactTolerances) -> bool:
 
 
 def _extent(obj: ObjectRecord, pose: ObservationRecord) -> _Extent:
-    """``obj``'s bounding box (its mesh's points, else centroid ± size / 2, in O) turned into W."""
-    if obj.mesh:
+    """``obj``'s bounding box (a mesh's points, else centroid ± size / 2, in O) turned into W."""
+    if obj.shape == "mesh" and obj.mesh:  # a box's or cylinder's mesh is a few surface points
         corners_O: list[Vector3] = list(obj.mesh)
     else:
         half = [s / 2.0 for s in obj.size]
