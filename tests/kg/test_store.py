@@ -178,6 +178,13 @@ def test_custom_skill_links_the_tasks_it_was_learned_from(scene: GraphStore):
         "MATCH (:Skill {name: 'Twice'})-[:LEARNED_FROM]->(t:Tasked) RETURN t.element_id ORDER BY t.element_id"
     ).rows
     assert [row[0] for row in linked] == [t.element_id for t in tasks]
+    assert stored.model is None
+    model = {"skill": "Twice", "params": ["brick_red"], "pre": ["hand_empty"], "add": [], "delete": []}
+    scene.record_model("Twice", model)
+    again = scene.skill("Twice")
+    assert again is not None and again.model == model and again.children == stored.children
+    with pytest.raises(ValidationError, match="no skill 'Nope'"):
+        scene.record_model("Nope", model)
 
 
 def test_a_forgotten_skill_leaves_the_library_and_its_tasks_keep_their_history(scene: GraphStore):

@@ -191,6 +191,7 @@ def skill_record(p: Mapping[str, Any], node_rows: Sequence[Sequence[Any]]) -> Sk
         element_id=p["element_id"],
         timestamp=p.get("timestamp"),
         evaluation=json.loads(p["evaluation_json"]) if p.get("evaluation_json") else None,
+        model=json.loads(p["model_json"]) if p.get("model_json") else None,
     )
 
 

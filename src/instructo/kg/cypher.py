@@ -223,6 +223,13 @@ SET s.evaluation_json = $evaluation_json, s.last_success_rate = $success_rate, s
 RETURN s.name
 """
 
+# A saved skill's symbolic model (skills/models.py SkillModel.as_dict, a JSON string), learned when saved.
+RECORD_MODEL = """
+MATCH (s:Skill {name: $name})
+SET s.model_json = $model_json
+RETURN s.name
+"""
+
 # --- tasks -------------------------------------------------------------------------------------
 
 # Idempotent on $request_id: a retried insert returns the task it already made.

@@ -140,6 +140,7 @@ class SkillRecord:
     element_id: int | None = None
     timestamp: float | None = None
     evaluation: Mapping[str, Any] | None = None  # the last `instructo evaluate` summary (success_rate, ...)
+    model: Mapping[str, Any] | None = None  # a saved skill's learned model: {skill, params, pre, add, delete}
 
 
 @dataclass(frozen=True)

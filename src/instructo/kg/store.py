@@ -250,6 +250,12 @@ class GraphStore:
         if not self._backend.query(cypher.RECORD_EVALUATION, params).rows:
             raise ValidationError(f"no skill {name!r}; the library has {[s.name for s in self.library()]}")
 
+    def record_model(self, name: str, model: Mapping[str, Any]) -> None:
+        """Keep a saved skill's learned model on its node (``skills.models.SkillModel.as_dict()``)."""
+        params = {"name": codec.name(name, "skill name"), "model_json": codec.to_json(model, "skill model")}
+        if not self._backend.query(cypher.RECORD_MODEL, params).rows:
+            raise ValidationError(f"no skill {name!r}; the library has {[s.name for s in self.library()]}")
+
     # --- tasks -----------------------------------------------------------------------------
 
     def insert_task(self, request: TaskRequest, *, request_id: str | None = None) -> TaskRecord:
