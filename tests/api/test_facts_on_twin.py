@@ -24,3 +24,14 @@ def test_red_stacked_on_blue_gives_its_facts_and_a_learned_model(session: Sessio
     facts = facts_of(store.objects(), store.observations.latest(), session.agent)
     assert {Fact("on", ("red", "blue")), Fact("clear", ("red",)), Fact("hand_empty")} <= facts
     assert Fact("clear", ("blue",)) not in facts and Fact("on_table", ("red",)) not in facts
+    table = session.facts()
+    assert {"on(red, blue)", "clear(red)", "hand_empty"} <= {row["fact"] for row in table}
+    saved = session.save_last_n_tasks("PileBrickOnBrick", 3)
+    assert saved.ok, saved.reason
+    skill = store.skill("PileBrickOnBrick")
+    assert skill is not None and skill.model is not None
+    assert skill.model["add"] == ["on(red, blue)"]
+    assert {"clear(red)", "hand_empty", "on_table(red)", "clear(blue)"} <= set(skill.model["pre"])
+    assert {"clear(blue)", "on_table(red)"} <= set(skill.model["delete"])
+    shown = {row["name"]: row["model"] for row in session.skills()}
+    assert "gives on(red, blue)" in shown["PileBrickOnBrick"]

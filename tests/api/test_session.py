@@ -100,6 +100,14 @@ def test_history_becomes_a_skill_applied_to_other_objects(
     assert "AlignBrick" in [s["name"] for s in session.skills()]
 
 
+def test_facts_are_a_table_of_what_holds_now(session: Session):
+    table = session.facts()
+    assert isinstance(table, Table) and table.columns == ["fact"]
+    shown = {row["fact"] for row in table}
+    assert {"hand_empty", "on_table(red)", "clear(red)", "on_table(blue)", "clear(yellow)"} <= shown
+    assert all(set(row) == {"fact", "predicate", "args"} for row in table)
+
+
 def test_state_tree_and_text(session: Session):
     state = session.state()
     assert set(state) == {"robot", "objects"}

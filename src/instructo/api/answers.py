@@ -7,6 +7,7 @@ the robot, the library as validation reads it) and what was asked (``spec.Asked`
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from datetime import datetime
 from typing import TYPE_CHECKING, Any
@@ -16,6 +17,8 @@ from instructo.api.spec import Asked, Instruction
 from instructo.errors import ValidationError
 from instructo.kg.records import SkillKind, SkillRecord, TaskStatus
 from instructo.skills.custom import skill_from_tasks
+from instructo.skills.facts import facts_of
+from instructo.skills.models import SkillModel, learn_model, taught_facts
 
 if TYPE_CHECKING:
     from instructo.api.local import LocalBackend
@@ -41,12 +44,26 @@ def save_last_n_tasks(backend: LocalBackend, asked: Asked) -> TaskResult:
     colors = {o.name: o.color for o in backend.catalog.objects.values()}
     skill = skill_from_tasks(name, tasks, backend.library, colors=colors)
     stored = backend.store.add_skill(skill)
+    stored = _with_model(backend, stored)
     backend.learned(stored)
     roles = ", ".join(stored.roles)
     reason = f"saved {name} from tasks {', '.join(f'#{t.seq}' for t in tasks)}; roles {roles}"
     record = backend.result(backend.insert(asked.instruction, asked, TaskStatus.SUCCEEDED, reason))
     log.info("saved skill %s (%d tasks, roles %s)", name, len(stored.children), roles)
     return record
+
+
+def _with_model(backend: LocalBackend, skill: SkillRecord) -> SkillRecord:
+    """The saved skill with its model learned from the graph's observations around its teaching and kept
+    on its node; as it was when the graph cannot say (an object never observed), which the log says."""
+    try:
+        before, after = taught_facts(backend.store, skill, backend.agent)
+        model = learn_model(skill, before, after).as_dict()
+        backend.store.record_model(skill.name, model)
+    except ValidationError as exc:
+        log.warning("saved %s without a model: %s", skill.name, exc)
+        return skill
+    return dataclasses.replace(skill, model=model)
 
 
 def forget_skill(backend: LocalBackend, asked: Asked) -> TaskResult:
@@ -111,9 +128,17 @@ def skills(backend: LocalBackend, asked: Asked) -> Table:
                 "roles": list(skill.roles),
                 "success_rate": skill.evaluation.get("success_rate") if skill.evaluation else None,
                 "evaluated_scenes": skill.evaluation.get("scenes") if skill.evaluation else None,
+                "model": SkillModel.from_dict(skill.model).describe() if skill.model else None,
             }
         )
-    return Table(rows, ["name", "kind", "signature", "description", "success_rate"])
+    return Table(rows, ["name", "kind", "signature", "description", "model", "success_rate"])
+
+
+def facts(backend: LocalBackend, asked: Asked) -> Table:
+    """The facts that hold now, from the graph's latest poses (``skills.facts``), sorted."""
+    found = facts_of(backend.store.objects(), backend.store.observations.latest(), backend.agent)
+    rows = [{"fact": str(f), "predicate": f.predicate, "args": list(f.args)} for f in sorted(found)]
+    return Table(rows, ["fact"], title="facts (from the graph's latest poses)")
 
 
 def state(backend: LocalBackend, asked: Asked) -> dict[str, Any]:

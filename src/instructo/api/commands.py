@@ -270,6 +270,15 @@ LOOKING_COMMANDS = (
         skill_kind=None,
     ),
     CommandSpec(
+        "facts",
+        "The facts that hold now, from the graph's latest poses: on(x, y), on_table(x), clear(x),\n"
+        "holding(x) or hand_empty, at(x, place).",
+        kind=CommandKind.QUERY,
+        returns="table",
+        answer=answers.facts,
+        skill_kind=None,
+    ),
+    CommandSpec(
         "state",
         "The robot and every object, as plain data in metres, world frame.",
         kind=CommandKind.QUERY,

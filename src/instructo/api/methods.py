@@ -29,6 +29,7 @@ COMMAND_NAMES = (
     "stop",
     "undo",
     "skills",
+    "facts",
     "state",
 )
 
@@ -145,6 +146,11 @@ class CommandMethods:
     def skills(self) -> Table:
         """The skill library with signatures."""
         return cast(Table, self._command("skills", {}, True, False))
+
+    def facts(self) -> Table:
+        """The facts that hold now, from the graph's latest poses: on(x, y), on_table(x), clear(x),
+        holding(x) or hand_empty, at(x, place)."""
+        return cast(Table, self._command("facts", {}, True, False))
 
     def state(self) -> dict[str, Any]:
         """The robot and every object, as plain data in metres, world frame."""
