@@ -23,12 +23,13 @@ Modules, one job each: ``scene`` (the scene as data, ``scenes/*.yaml``) and
 reachability dry run), ``vacuum`` and ``grasp_lock`` (the paper's grasp
 model and the jump-free lock), ``camera`` (color and depth), ``perception``
 (the ground truth; the camera's estimates come from ``instructo.perception``),
-``goals`` (the three controllers' goals), ``engine`` (the simulator) and ``twin`` (the
-thread and the Robot interface).
+``goals`` (the three controllers' goals), ``faults`` (failures injected on purpose), ``engine``
+(the simulator) and ``twin`` (the thread and the Robot interface).
 """
 
 from instructo.robot.twin.config import TwinConfig
 from instructo.robot.twin.engine import TwinSnapshot
+from instructo.robot.twin.faults import Faults, InjectedFault
 from instructo.robot.twin.scene import (
     BrickSpec,
     CameraSpec,
@@ -47,7 +48,9 @@ __all__ = [
     "BrickSpec",
     "CameraSpec",
     "DrakeTwin",
+    "Faults",
     "GraspSpec",
+    "InjectedFault",
     "Scene",
     "SceneError",
     "SceneObject",

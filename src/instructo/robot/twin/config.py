@@ -75,6 +75,7 @@ from pathlib import Path
 from typing import Literal
 
 from instructo.errors import ValidationError
+from instructo.robot.twin.faults import Faults
 
 __all__ = ["TwinConfig"]
 
@@ -109,6 +110,7 @@ class TwinConfig:
     blocked_error: float = 0.02  # m: tracking error that aborts a move (whatever the cause)
     max_speed: float = 0.5  # m/s: fastest average speed a goal may ask for
     max_angular_speed: float = 3.0  # rad/s
+    faults: Faults | None = None  # failures to inject on purpose (faults.py); None: none, at no cost
 
     def __post_init__(self) -> None:
         for name in (
@@ -133,6 +135,8 @@ class TwinConfig:
             raise ValidationError("TwinConfig.control_period must be a whole multiple of time_step")
         if self.realtime_rate is not None and not (self.realtime_rate > 0):
             raise ValidationError("TwinConfig.realtime_rate must be positive or None (as fast as possible)")
+        if self.faults is not None and not isinstance(self.faults, Faults):
+            raise ValidationError(f"TwinConfig.faults takes a Faults or None, not {type(self.faults).__name__}")
         if self.perception not in ("camera", "simulator"):
             raise ValidationError(
                 f"unknown perception {self.perception!r}; known: camera (from the workspace camera's images), "

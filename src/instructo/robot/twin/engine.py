@@ -25,6 +25,7 @@ from instructo.perception import CameraIntrinsics, RgbdFrame
 from instructo.robot.interface import ObjectState, Observation
 from instructo.robot.twin.builder import Station
 from instructo.robot.twin.config import TwinConfig
+from instructo.robot.twin.faults import FaultInjector
 from instructo.robot.twin.trajectory import MinimumJerkPose, PosePath
 
 __all__ = ["Engine", "TwinSnapshot"]
@@ -74,6 +75,9 @@ class Engine:
         # the brick locked to the tool, read from the plant's weld switches when None (asked several
         # times a control period, changed only here: by the grasp decision, place and restore)
         self._held: tuple[int | None] | None = None
+        # the failures TwinConfig.faults asks for (None: none, and advance does nothing more)
+        faults = config.faults
+        self.faults = FaultInjector(faults) if faults is not None and faults.any else None
         # the fixtures never move: where the scene welds them
         self._fixture_states = tuple(ObjectState(f.name, f.initial_pose, False) for f in s.scene.fixtures)
         inspector = s.scene_graph.model_inspector()
@@ -93,6 +97,18 @@ class Engine:
         period = self.config.control_period
         self.simulator.AdvanceTo((round(self.time / period) + 1) * period)
         self.apply_grasp_decision()
+        faults = self.faults
+        if faults is not None and faults.after_advance(self.time, self.held(), self.station.scene.brick_names):
+            self.let_go()
+
+    def let_go(self) -> None:
+        """The vacuum fails (an injected fault): suction off and the held brick released at once; it falls."""
+        vacuum = self.station.vacuum
+        vacuum.set_suction(self._vacuum_context, False)
+        vacuum.set_held(self._vacuum_context, None)
+        self.apply_grasp_decision()
+        if self.faults is not None:
+            self.faults.took_hold(None)
 
     # --- reading -------------------------------------------------------------------------
 
@@ -273,6 +289,8 @@ class Engine:
             self.station.grasp_lock.attach(context, held)
         self.simulator.Initialize()
         self.hold_here()
+        if self.faults is not None:  # a world put back: what it holds is no new grasp
+            self.faults.took_hold(self.held())
 
     # --- snapshots -----------------------------------------------------------------------
 
@@ -326,6 +344,8 @@ class Engine:
         self.simulator.Initialize()  # the simulator refuses to go on from a clock it did not set
         if self.path().t_end > self.time:  # a motion was under way: its goal is gone, so hold
             self.hold_here()
+        if self.faults is not None:  # a world put back: what it holds is no new grasp
+            self.faults.took_hold(self.held())
 
     def _restore_portable(self, arrays: Mapping[str, np.ndarray]) -> None:
         """Return to a portable state (checked against this twin's first: the same systems and sizes)."""
@@ -350,6 +370,8 @@ class Engine:
         self.simulator.Initialize()
         if self.path().t_end > self.time:
             self.hold_here()
+        if self.faults is not None:  # a world put back: what it holds is no new grasp
+            self.faults.took_hold(self.held())
 
     def _stateful_systems(self) -> list[System]:
         return [

@@ -48,6 +48,7 @@ class CartesianRun:
     handle: ThreadedGoalHandle[CartesianFeedback, Pose]
     path: PosePath | None = None
     touched_at: float | None = None  # robot time a guarded move stopped at contact
+    abort_at: float | None = None  # robot time an injected fault aborts the move (TwinConfig.faults)
     server: str = field(default="cartesian", init=False)
 
     def start(self, engine: Engine) -> None:
@@ -58,6 +59,9 @@ class CartesianRun:
             self.handle.reject(planned)
             return
         self.path = planned
+        if engine.faults is not None:
+            engine.faults.take_drop()  # a brick dropped before this move is not its failure
+            self.abort_at = engine.faults.abort_time(engine.time, planned.t_end - engine.time)
         engine.start_path(planned)
         self.handle.start()
 
@@ -126,6 +130,8 @@ class CartesianRun:
             engine.hold_here()
             handle.preempt("cancelled", tip)
             return
+        if engine.faults is not None and self._injected_failure(engine, now, tip):
+            return
         held = engine.held()
         if handle.goal.stop_on_grasp and held is not None:
             engine.hold_here()
@@ -180,6 +186,20 @@ class CartesianRun:
                 "(pushing against something?)",
                 tip,
             )
+
+    def _injected_failure(self, engine: Engine, now: float, tip: Pose) -> bool:
+        """End the move with an injected fault's reason (the vacuum let go of its brick, or it was drawn to
+        abort here); False when no fault ends it now."""
+        faults, path = engine.faults, self.path
+        assert faults is not None and path is not None
+        reason = faults.take_drop()
+        if reason is None and self.abort_at is not None and now >= self.abort_at - 1e-9:
+            reason = faults.aborted(now, path.progress(now))
+        if reason is None:
+            return False
+        engine.hold_here()
+        self.handle.abort(reason, tip, code="injected")
+        return True
 
     def preempt(self, engine: Engine, reason: str) -> None:
         engine.hold_here()
@@ -274,6 +294,11 @@ def run_perception(engine: Engine, handle: ThreadedGoalHandle[None, PerceivedObj
     bricks = engine.station.scene.bricks
     spec = bricks[index].object_spec
     held = engine.held()
+    if engine.faults is not None and held != index:
+        missed = engine.faults.locate_misses(engine.time, goal.object_name)
+        if missed is not None:
+            handle.abort(missed, code="not_visible")
+            return
     if engine.config.perception == "simulator":
         handle.succeed(perceive(spec, engine.brick_pose(index), held == index), "simulator: ground truth")
         return

@@ -66,6 +66,7 @@ from instructo.robot.twin.arm import PandaArm
 from instructo.robot.twin.builder import Station, build_station
 from instructo.robot.twin.config import TwinConfig
 from instructo.robot.twin.engine import Engine, TwinSnapshot
+from instructo.robot.twin.faults import InjectedFault
 from instructo.robot.twin.goals import CartesianRun, GripperRun, run_perception
 from instructo.robot.twin.panda_model import ARM_JOINTS, prepare_panda_model, tool_parts
 from instructo.robot.twin.scene import Scene, load_scene
@@ -301,6 +302,10 @@ class DrakeTwin:
         """The robot clock now, s (simulated time; it stands still while the twin is idle)."""
         engine = getattr(self, "_engine", None)
         return self._final_time if engine is None else engine.time
+
+    def injected_faults(self) -> tuple[InjectedFault, ...]:
+        """Every fault ``TwinConfig.faults`` made the twin inject so far, in order (empty without faults)."""
+        return self._call(lambda: () if self._engine.faults is None else tuple(self._engine.faults.events))
 
     def depth_frame(self) -> CameraFrame:
         """A fresh depth image from the workspace camera (H x W float32, m; inf out of range)."""
