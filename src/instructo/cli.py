@@ -75,6 +75,13 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--out", default="evaluation-output", metavar="DIR", help="where to write the report")
     evaluate.add_argument("--backend", choices=("processes", "ray"), default="processes", help="where scenes run")
     evaluate.add_argument("--ray-address", metavar="ADDR", help="a Ray cluster (default: a Ray started here)")
+    evaluate.add_argument(
+        "--faults",
+        metavar="SPEC",
+        help="make every scene's twin fail on purpose, seeded per scene: comma-separated vacuum[=S] (let go S s "
+        "after each grasp, default 1), grasp=K (only the K-th grasp), locate=P (a locate misses), abort=P "
+        "(a move aborts part-way), e.g. vacuum=1.5,locate=0.2",
+    )
     _graph_location_arguments(evaluate)
     evaluate.set_defaults(run=_run_evaluate)
 
@@ -180,7 +187,7 @@ def _run_demo(args: argparse.Namespace) -> int:
 
 
 def _run_evaluate(args: argparse.Namespace) -> int:
-    from instructo.evaluate import evaluate
+    from instructo.evaluate import evaluate, parse_faults
 
     try:
         mapping = json.loads(args.mapping)
@@ -188,6 +195,7 @@ def _run_evaluate(args: argparse.Namespace) -> int:
         raise _usage(f"--mapping takes a JSON object, {{old: new}}: {exc}") from None
     if not isinstance(mapping, dict):
         raise _usage(f"--mapping takes a JSON object, {{old: new}}, got {args.mapping!r}")
+    faults = parse_faults(args.faults) if args.faults is not None else None
     print(f"Evaluating {args.skill} {json.dumps(mapping)} in {args.scenes} scenes on {args.backend} ...")
     result = evaluate(
         args.skill,
@@ -203,6 +211,7 @@ def _run_evaluate(args: argparse.Namespace) -> int:
         out=args.out,
         backend=args.backend,
         ray_address=args.ray_address,
+        faults=faults,
     )
     for scene in result["per_scene"]:
         errors = scene.get("errors", {})

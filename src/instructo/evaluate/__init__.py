@@ -7,6 +7,7 @@ worker processes or Ray tasks (backends.py), and the JSON and HTML report (repor
 
 from instructo.evaluate.backends import BACKENDS, default_workers, run_scenes
 from instructo.evaluate.evaluation import LineProgress, evaluate
+from instructo.evaluate.faults import parse_faults, scene_faults
 from instructo.evaluate.relation import RelationCheck, TaughtRelation, taught_relation
 from instructo.evaluate.runner import BYSTANDER_LIMIT, SceneJob, run_scene
 from instructo.evaluate.scenes import BrickPerturbation, ScenePerturbation, perturb, scene_variants
@@ -22,9 +23,11 @@ __all__ = [
     "TaughtRelation",
     "default_workers",
     "evaluate",
+    "parse_faults",
     "perturb",
     "run_scene",
     "run_scenes",
+    "scene_faults",
     "scene_variants",
     "taught_relation",
 ]

@@ -1,7 +1,8 @@
 """``evaluate``: a saved skill run in many seeded, randomized scenes, in parallel, judged and reported.
 
     evaluate("AlignBrick", {"yellow": "orange", "red": "green"}, scenes=6, workers=2, seed=3,
-             jitter=0.02, turn=math.radians(10), data_dir=".instructo", out="evaluation-output")
+             jitter=0.02, turn=math.radians(10), data_dir=".instructo", out="evaluation-output",
+             faults=parse_faults("vacuum=1.5"))  # optional: failures injected, seeded per scene
 
 Reads the skill and the relation it produced when taught from the graph (``data_dir`` or
 ``graph``), makes the scenes (``scenes.py``), runs each on its own twin (``runner.py``) on a
@@ -20,11 +21,13 @@ from typing import Any
 
 from instructo.errors import ValidationError
 from instructo.evaluate.backends import default_workers, run_scenes
+from instructo.evaluate.faults import scene_faults
 from instructo.evaluate.relation import taught_relation
 from instructo.evaluate.report import write_report
 from instructo.evaluate.runner import BYSTANDER_LIMIT, SceneJob
 from instructo.evaluate.scenes import scene_variants
 from instructo.kg import open_store
+from instructo.robot.twin.faults import Faults
 from instructo.robot.twin.scene import load_scene
 
 __all__ = ["LineProgress", "evaluate"]
@@ -73,12 +76,19 @@ def evaluate(
     ray_address: str | None = None,
     twin_options: Mapping[str, Any] | None = None,
     skill_options: Mapping[str, Any] | None = None,
+    faults: Faults | None = None,
     progress: Callable[[int], Any] | None = LineProgress,
     record: bool = True,
 ) -> dict[str, Any]:
     """Evaluate ``skill`` (with ``mapping``, {old: new}) over ``scenes`` seeded scenes; returns the
     figures ``evaluation.json`` holds. ``jitter`` in m, ``turn`` in rad (each brick's largest move and turn).
-    ``progress``: made with the number of scenes, then ``update``d with each outcome (None: quiet)."""
+    ``progress``: made with the number of scenes, then ``update``d with each outcome (None: quiet).
+    ``faults``: failures every scene's twin injects (``parse_faults``), seeded per scene by its seed and
+    index, so a run is reproducible; None: none."""
+    if faults is not None and not isinstance(faults, Faults):
+        raise ValidationError(f"faults takes a Faults (see parse_faults) or None, not {type(faults).__name__}")
+    if twin_options and "faults" in twin_options:
+        raise ValidationError("give faults as evaluate(faults=...), not in twin_options (they are seeded per scene)")
     count = workers if workers is not None else default_workers()
     with open_store(graph, data_dir=data_dir) as store:
         record_skill = store.skill(skill)
@@ -97,6 +107,7 @@ def evaluate(
             relation,
             twin_options=dict(twin_options or {}),
             skill_options=dict(skill_options or {}),
+            faults=scene_faults(faults, seed=variant.seed, index=variant.index),
         )
         for variant in variants
     ]
@@ -137,6 +148,7 @@ def evaluate(
         "wall_s": round(wall, 3),
         "scenes_per_minute": round(60.0 * len(outcomes) / wall, 3) if wall > 0 else 0.0,
         "twin_options": dict(twin_options or {}),
+        "faults": faults.as_dict() if faults is not None else None,  # each scene's own seed: per_scene
     }
     paths = write_report(evaluation, frames, out)
     evaluation["report"] = str(paths["html"])

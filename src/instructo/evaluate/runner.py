@@ -7,6 +7,8 @@ PNG bytes when the scene failed), so the same function serves a local pool and a
 Each scene's twin is the twin's default (camera perception, 10 ms steps) unless ``twin_options``
 (``TwinConfig`` fields, e.g. ``perception='simulator'``) say otherwise; ``skill_options`` go to
 ``do_skill_from_library`` (e.g. ``travel='direct'``; the default is the checked, clear travel).
+``faults`` (``robot/twin/faults.py``, seeded for this scene by ``evaluate/faults.py``) make the
+twin fail on purpose; the outcome records them and every fault the twin injected.
 Bystander warnings a task result carries are kept in the outcome when present. The bystander check here does not rely
 on them: it compares every other object's pose before and after the skill.
 """
@@ -28,6 +30,7 @@ from instructo.evaluate.relation import TaughtRelation
 from instructo.evaluate.scenes import ScenePerturbation
 from instructo.geometry import Pose, Vector3
 from instructo.kg.records import SkillRecord
+from instructo.robot.twin.faults import Faults
 
 __all__ = ["BYSTANDER_LIMIT", "SceneJob", "run_scene"]
 
@@ -46,6 +49,7 @@ class SceneJob:
     skill_options: Mapping[str, Any] = field(default_factory=dict)  # extra do_skill_from_library arguments
     work_dir: str | None = None  # parent of the scene's data folder (default: the system's temp dir)
     keep: bool = False  # keep the scene's data folder (graph, frames) after the run
+    faults: Faults | None = None  # failures the scene's twin injects, seeded for this scene (None: none)
 
 
 def run_scene(job: SceneJob) -> dict[str, Any]:
@@ -60,6 +64,8 @@ def run_scene(job: SceneJob) -> dict[str, Any]:
         "reason": "",
         "errors": {},
     }
+    if job.faults is not None:
+        outcome["faults"] = job.faults.as_dict()
     try:
         outcome |= _run(job, folder)
     except Exception as exc:  # one broken scene must not end the evaluation
@@ -79,7 +85,7 @@ def _run(job: SceneJob, folder: Path) -> dict[str, Any]:
     from instructo.robot.twin import DrakeTwin, TwinConfig
 
     scene_file = job.perturbation.write(folder / "scene.yaml")
-    twin = DrakeTwin(TwinConfig(scene=scene_file, **dict(job.twin_options)))
+    twin = DrakeTwin(TwinConfig(scene=scene_file, faults=job.faults, **dict(job.twin_options)))
     try:
         with Session(data_dir=folder / "data", robot=twin, echo=False) as session:
             store = session.local.store
@@ -95,6 +101,10 @@ def _run(job: SceneJob, folder: Path) -> dict[str, Any]:
             verdict = _judge(job.relation, fill, poses_of(before), poses_of(after), result, places)
             verdict["robot_s"] = round(twin.time() - robot_started, 3)
             verdict["fill"] = fill
+            if job.faults is not None:
+                verdict["injected"] = [
+                    {"time": round(f.time, 3), "kind": f.kind, "detail": f.detail} for f in twin.injected_faults()
+                ]
             if verdict["status"] != "succeeded":
                 verdict["frame_png"] = _png(twin.camera_frame().image)
             return verdict
