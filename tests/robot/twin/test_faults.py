@@ -137,3 +137,18 @@ def test_an_injected_abort_fails_the_goal_part_way_with_the_injected_reason(faul
     assert twin.wait_until_idle(TIMEOUT)
     assert twin.observe().tip.distance_to(result.value) < 0.005  # holding there
     assert [e.kind for e in twin.injected_faults()] == ["abort"]
+
+
+@pytest.mark.parametrize("faulted", [Faults(vacuum_release_after=0.1)], indirect=True)
+def test_a_drop_between_goals_fails_the_next_move_once_unless_a_gripper_goal_came_first(faulted):
+    twin = faulted
+    top, _, _ = pick(twin, "red")  # let go 0.1 s on: while the twin settles after the descent
+    assert twin.wait_until_idle(TIMEOUT) and twin.observe().held_object is None
+    first = move(twin, offset(top, dz=0.10))
+    assert first.status is GoalStatus.ABORTED and first.reason == f"fault: the vacuum let go of 'red' {INJECTED}"
+    assert move(twin, offset(top, dz=0.10)).succeeded  # reported once
+    top, _, _ = pick(twin, "red")  # again: the grasp is let go of, then the program switches suction off
+    assert twin.wait_until_idle(TIMEOUT) and twin.observe().held_object is None
+    assert grip(twin, False).succeeded
+    assert move(twin, offset(top, dz=0.10)).succeeded
+    assert [e.kind for e in twin.injected_faults()] == ["vacuum", "vacuum"]

@@ -9,6 +9,7 @@ touched only from the simulation thread::
     Engine.advance --> FaultInjector.after_advance   the vacuum lets go (suction off, the brick falls)
     CartesianRun.start --> abort_time                 a Cartesian goal is drawn to abort part-way
     CartesianRun.tick  --> take_drop                  ... and the move carrying the dropped brick aborts
+    GripperRun.start   --> take_drop                  (a gripper goal since the drop: no move aborts for it)
     run_perception --> locate_misses                  a locate is drawn to fail "not visible"
 
 Each kind draws from its own random stream seeded by ``(seed, kind)``, so the same ``Faults`` on
@@ -109,6 +110,7 @@ class FaultInjector:
             self._held, self._release_at = held, None
             if held is not None:
                 self.grasps += 1
+                self._dropped = None  # held again: an earlier drop is no later move's failure
                 k = self.faults.vacuum_release_on_grasp
                 if after is not None and (k is None or k == self.grasps):
                     self._release_at = now + after

@@ -60,7 +60,6 @@ class CartesianRun:
             return
         self.path = planned
         if engine.faults is not None:
-            engine.faults.take_drop()  # a brick dropped before this move is not its failure
             self.abort_at = engine.faults.abort_time(engine.time, planned.t_end - engine.time)
         engine.start_path(planned)
         self.handle.start()
@@ -188,8 +187,8 @@ class CartesianRun:
             )
 
     def _injected_failure(self, engine: Engine, now: float, tip: Pose) -> bool:
-        """End the move with an injected fault's reason (the vacuum let go of its brick, or it was drawn to
-        abort here); False when no fault ends it now."""
+        """End the move with an injected fault's reason (the vacuum let go of its brick during this move, or
+        before it and no gripper goal came since; or it was drawn to abort here); False when none ends it now."""
         faults, path = engine.faults, self.path
         assert faults is not None and path is not None
         reason = faults.take_drop()
@@ -221,6 +220,8 @@ class GripperRun:
             self.handle.reject(f"timeout must be a positive number of seconds, got {goal.timeout}")
             return
         self.t0 = engine.time
+        if engine.faults is not None:
+            engine.faults.take_drop()  # the program sets the vacuum anew: an earlier drop is no move's failure
         engine.set_suction(goal.suction)
         self.handle.start()
         self._publish(engine)
