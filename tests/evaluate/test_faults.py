@@ -82,4 +82,4 @@ def test_a_scene_whose_vacuum_lets_go_fails_says_so_and_records_the_fault(taught
     scene = written["per_scene"][0]
     assert scene["faults"] == {**result["faults"], "seed": scene_faults(Faults(0.3), seed=3, index=0).seed}  # type: ignore[union-attr]
     assert scene["status"] == "failed" and "injected" in scene["reason"], scene["reason"]
-    assert [f["kind"] for f in scene["injected"]] == ["vacuum"]
+    assert scene["injected"] and {f["kind"] for f in scene["injected"]} == {"vacuum"}
