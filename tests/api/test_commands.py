@@ -176,7 +176,7 @@ def test_a_new_spec_appears_in_every_surface_with_its_type(tmp_path):
         assert inspect.signature(function).return_annotation == "TaskResult"
         assert [c.name for c in parse("wave_hand(height=7)", table)] == ["wave_hand"]
         with pytest.raises(ValidationError, match="unknown command 'wave_hand'"):
-            parse("wave_hand(height=7)")  # not in the default table
+            parse("wave_hand(height=7)", COMMANDS)  # not in the default table
         assert check_calls(["wave_hand(height=7)"], vocabulary) == ("wave_hand(height=7)",)
         assert canonical(["wave_hand()"], table) == canonical(["wave_hand(height=5)"], table)
         with pytest.raises(ValidationError, match="height must be from 1 to 20 cm, got 50"):

@@ -4,18 +4,19 @@ import re
 
 import pytest
 
+from instructo.api.commands import COMMANDS
 from instructo.api.text import Call, format_calls, parse
 from instructo.errors import ValidationError
 
 
 def test_calls_with_literal_arguments_are_parsed():
-    calls = parse("pickup_brick('red', offset=3); move_by_object('blue', translation=[0, 0, -5])\nstop()")
+    calls = parse("pickup_brick('red', offset=3); move_by_object('blue', translation=[0, 0, -5])\nstop()", COMMANDS)
     assert calls == [
         Call("pickup_brick", ("red",), {"offset": 3}),
         Call("move_by_object", ("blue",), {"translation": [0, 0, -5]}),
         Call("stop"),
     ]
-    assert parse("do_skill_from_library('AlignBrick', {'yellow': 'orange'})")[0].bound() == {
+    assert parse("do_skill_from_library('AlignBrick', {'yellow': 'orange'})", COMMANDS)[0].bound() == {
         "name": "AlignBrick",
         "mapping": {"yellow": "orange"},
     }
@@ -48,14 +49,14 @@ def test_calls_with_literal_arguments_are_parsed():
 )
 def test_anything_but_a_command_call_is_refused(text: str, message: str):
     with pytest.raises(ValidationError, match=re.escape(message)):
-        parse(text)
+        parse(text, COMMANDS)
 
 
 @pytest.mark.parametrize("text", ["import os", "os.system('x')", "pickup_brick(color)", "for i in x: stop()"])
 def test_refusals_name_the_allowed_commands(text: str):
     with pytest.raises(ValidationError, match=re.escape("allowed: pickup_brick(obj, offset), drop_brick(")):
-        parse(text)
+        parse(text, COMMANDS)
 
 
 def test_negative_numbers_are_literals():
-    assert parse("move_hand(translation=[0, -10, 0])")[0].kwargs == {"translation": [0, -10, 0]}
+    assert parse("move_hand(translation=[0, -10, 0])", COMMANDS)[0].kwargs == {"translation": [0, -10, 0]}

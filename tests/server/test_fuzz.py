@@ -129,7 +129,7 @@ BAD_VALUES: list[Any] = [
 
 def _refused_by_the_parser(text: str) -> bool:
     try:
-        parse(text)
+        parse(text, COMMANDS)
     except ValidationError:
         return True
     return False
@@ -172,7 +172,7 @@ def _never_runs(text: str) -> bool:
     """Keyword calls with a bad value: refused by the parser, or by the command's own check."""
     if _refused_by_the_parser(text):
         return True
-    (call,) = parse(text)
+    (call,) = parse(text, COMMANDS)
     value = next(iter(call.kwargs.values()))
     # every value in BAD_VALUES is wrong for every argument it can be given as (the baseline checks it)
     return value in BAD_VALUES
@@ -255,7 +255,7 @@ def test_translate_never_fails_and_never_runs_anything(baseline: httpx.Client, b
     response = baseline.post("/api/translate", content=json.dumps(body), headers={"Content-Type": "application/json"})
     if response.status_code == 200:
         answer = response.json()
-        assert all(len(parse(call)) == 1 for call in answer["calls"])  # whatever it means, it parses
+        assert all(len(parse(call, COMMANDS)) == 1 for call in answer["calls"])  # whatever it means, it parses
         assert answer["calls"] or answer["reason"]
     else:
         assert_refused(response)

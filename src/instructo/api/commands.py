@@ -17,7 +17,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from instructo.api import answers
+from instructo.api import answers, goals
 from instructo.api.catalog import ObjectCatalog
 from instructo.api.spec import (
     MAX_HISTORY,
@@ -36,6 +36,7 @@ from instructo.api.spec import (
     RoleMapping,
     SavedSkillName,
     Shown,
+    Text,
     Trait,
     Unit,
     Vector3,
@@ -244,6 +245,19 @@ PAPER_COMMANDS = (
         skill_kind=SkillKind.META,
     ),
 )
+GOAL_COMMANDS = (
+    CommandSpec(
+        "achieve",
+        "Make the world look like ``goal`` (``'red on blue, green on yellow'``, or a tower\n"
+        "``'red on blue on yellow'``): plan the fewest steps over the built-in and saved skills from the\n"
+        "facts the graph has now, print the plan and run it task by task, planning again (at most 3\n"
+        "times) when a task fails or the world is not what the plan expected.",
+        (Param("goal", Text(), shown=Shown.POSITIONAL, doc="facts to make true: 'x on y', comma-separated"),),
+        kind=CommandKind.META,
+        answer=goals.achieve,
+        skill_kind=SkillKind.META,
+    ),
+)
 CONTROL_COMMANDS = (
     CommandSpec(
         "stop",
@@ -289,7 +303,7 @@ LOOKING_COMMANDS = (
 )
 
 
-COMMANDS = CommandTable(PAPER_COMMANDS + CONTROL_COMMANDS + LOOKING_COMMANDS)
+COMMANDS = CommandTable(PAPER_COMMANDS + GOAL_COMMANDS + CONTROL_COMMANDS + LOOKING_COMMANDS)
 
 
 def command(name: Any) -> CommandSpec:

@@ -26,6 +26,7 @@ COMMAND_NAMES = (
     "do_skill_from_library",
     "forget_skill",
     "show_last_n_tasks",
+    "achieve",
     "stop",
     "undo",
     "skills",
@@ -134,6 +135,13 @@ class CommandMethods:
         """Show the robot's last ``n`` tasks, every session's with a session column (``mine=True``: this
         session's own), and return them as dicts, oldest first; an undone task says by which undo."""
         return cast(Table, self._command("show_last_n_tasks", {"n": n, "mine": mine}, True, False))
+
+    def achieve(self, goal: str) -> TaskResult:
+        """Make the world look like ``goal`` (``'red on blue, green on yellow'``, or a tower
+        ``'red on blue on yellow'``): plan the fewest steps over the built-in and saved skills from the
+        facts the graph has now, print the plan and run it task by task, planning again (at most 3
+        times) when a task fails or the world is not what the plan expected."""
+        return cast(TaskResult, self._command("achieve", {"goal": goal}, True, False))
 
     def stop(self, *, wait: bool = True) -> TaskResult:
         """Interrupt the running task (and cancel queued ones); the robot holds still."""

@@ -295,6 +295,22 @@ class Choice:
 
 
 @dataclass(frozen=True)
+class Text:
+    """Plain text of 1 to ``longest`` characters (a goal: ``"red on blue, green on yellow"``)."""
+
+    longest: int = 500
+    hint: str = "str"
+
+    def convert(self, value: Any, name: str, world: World) -> str:
+        if not isinstance(value, str) or not value.strip() or len(value) > self.longest:
+            raise ValidationError(f"{name} must be text of 1 to {self.longest} characters, got {value!r}")
+        return value.strip()
+
+    def schema(self) -> dict[str, Any]:
+        return {"type": "string", "minLength": 1, "maxLength": self.longest}
+
+
+@dataclass(frozen=True)
 class Flag:
     """True or False (nothing else: not 0, 1 or a word)."""
 
@@ -319,6 +335,7 @@ ParamKind = (
     | RemovableSkillName
     | RoleMapping
     | Choice
+    | Text
     | Flag
 )
 

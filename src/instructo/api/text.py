@@ -1,6 +1,7 @@
 """Instructions as text, parsed and never executed as Python.
 
-Only calls of the commands in a command table (default ``api.commands.COMMANDS``) with literal arguments are accepted:
+Only calls of the commands in a command table (a session's, e.g. ``api.commands.COMMANDS``) with
+literal arguments are accepted:
 ``pickup_brick('red', offset=3)``, several on separate lines or separated by
 ``;``. Anything else (imports, names, attribute access, arithmetic beyond a
 negative number, loops, ...) is refused with a message naming what is allowed.
@@ -13,7 +14,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from instructo.api.commands import COMMANDS
 from instructo.api.spec import CommandSpec, CommandTable, call_signature
 from instructo.errors import ValidationError
 
@@ -27,18 +27,20 @@ class Call:
     name: str
     args: tuple[Any, ...] = ()
     kwargs: dict[str, Any] = field(default_factory=dict)
-    spec: CommandSpec | None = field(default=None, compare=False, repr=False)  # None: the default table's
+    spec: CommandSpec | None = field(default=None, compare=False, repr=False)  # parse() sets it
 
     @property
     def command(self) -> CommandSpec:
-        return self.spec if self.spec is not None else COMMANDS.command(self.name)
+        if self.spec is None:
+            raise ValidationError(f"{self.name}: a call made by hand knows no command table; parse() gives one")
+        return self.spec
 
     def bound(self) -> dict[str, Any]:
         """The arguments by parameter name."""
         return self.command.bind(self.args, self.kwargs)
 
 
-def parse(text: str, commands: CommandTable = COMMANDS) -> list[Call]:
+def parse(text: str, commands: CommandTable) -> list[Call]:
     """The calls in ``text`` of the commands in ``commands``; raises ValidationError saying what is allowed."""
     allowed = commands.allowed
     if not isinstance(text, str):

@@ -15,6 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from instructo.api.commands import COMMANDS
 from instructo.api.results import TaskResult
 from instructo.api.session import Session
 from instructo.api.spec import Trait
@@ -147,4 +148,4 @@ def tilt_of(pose: Pose) -> float:
 
 def _defines_a_skill(instruction: str) -> bool:
     """Whether ``instruction`` saves a skill (the step a rerun leaves out)."""
-    return any(call.command.has(Trait.DEFINES_SKILL) for call in parse(instruction))
+    return any(call.command.has(Trait.DEFINES_SKILL) for call in parse(instruction, COMMANDS))

@@ -18,6 +18,7 @@ Graph shape:
     (:Tasked)-[:ASSIGNED_TO]->(:Agent)   (:Tasked)-[:USES]->(:Skill)   (:Tasked)-[:ACTS_ON {role}]->(:Object)
     (:Observed)-[:OF]->(:Entity)   (:Observed)-[:NEXT]->(:Observed)   (:Entity)-[:LATEST]->(:Observed)
     (:Tasked {kind: 'control'})-[:UNDID]->(:Tasked)      (an undo; the undone task also carries undone_by: its seq)
+    (:Tasked {skill: achieve})-[:PLANNED {order}]->(:Tasked)   (the tasks an achieve's plans made)
     (:Counter {name})-[:COUNT {value}]->(the same Counter)   the 'element' and 'task' counters
     (:RequestKey {key, fingerprint, request, created})   an idempotency key's binding, until it expires
 
@@ -310,6 +311,15 @@ WHERE t.undone_by IS NULL AND u.kind = 'control'
 CREATE (u)-[:UNDID]->(t)
 SET t.undone_by = u.seq, t.updated = $now
 RETURN properties(t)
+"""
+
+# An achieve() and the tasks its plans made, in order.
+LINK_PLANNED = """
+MATCH (p:Tasked {element_id: $plan})
+UNWIND range(0, size($tasks) - 1) AS i
+MATCH (t:Tasked {element_id: $tasks[i]})
+CREATE (p)-[:PLANNED {order: i}]->(t)
+RETURN count(t)
 """
 
 TASK_KIND = """

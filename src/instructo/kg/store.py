@@ -443,6 +443,14 @@ class GraphStore:
                 return [codec.task_record(row[0]) for row in reversed(rows)]
             window *= 4
 
+    def link_planned(self, plan_id: int, task_ids: Sequence[int]) -> int:
+        """Link an achieve's record to the tasks its plans made, in order (``PLANNED`` edges)."""
+        tasks = [codec.whole(t, "task id") for t in task_ids]
+        if not tasks:
+            return 0
+        rows = self._backend.query(cypher.LINK_PLANNED, {"plan": codec.whole(plan_id, "plan id"), "tasks": tasks}).rows
+        return int(rows[0][0]) if rows else 0
+
     def mark_undone(self, element_id: int, undo_id: int) -> TaskRecord:
         """Record that the undo() task ``undo_id`` undid task ``element_id``: an UNDID edge, and the
         undo's seq as the task's ``undone_by``. Refuses a task undone already, or an undo that is not one."""

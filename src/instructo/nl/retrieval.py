@@ -167,7 +167,7 @@ class EmbeddingTranslator(Translator):
     def _python(self, original: str, text: str, vocabulary: Vocabulary) -> Translation:
         """Text that looks like code is taken only if it is valid instruction syntax."""
         try:
-            calls = check_calls(format_calls(parse(text)), vocabulary)
+            calls = check_calls(format_calls(parse(text, vocabulary.commands)), vocabulary)
         except ValidationError as exc:
             return self.abstain(
                 original, f"this looks like code but is not an allowed instruction: {exc}", why="refused"
