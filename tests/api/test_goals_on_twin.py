@@ -80,3 +80,25 @@ def test_when_the_vacuum_lets_go_during_the_second_task_the_plan_recovers(tmp_pa
             assert stacked(session.state(), "red", "blue") < PLACE_MM
     finally:
         twin.close()
+
+
+def test_english_goals_plan_and_run(tmp_path: Path, twin, capsys: pytest.CaptureFixture[str]):
+    with Session(data_dir=tmp_path, robot=twin) as session:
+        assert session.translate("stack red on blue on yellow") == ["achieve('red on blue on yellow')"]
+        every = session.translate("put every short brick on the tall brick behind it")
+        assert every == ["achieve('red on yellow, green on orange, blue on purple')"]  # row by row
+        (tower,) = session.say("stack red on blue on yellow")
+        assert tower.ok, tower.reason
+        out = capsys.readouterr().out
+        assert ">>> achieve('red on blue on yellow')" in out and "plan 1:" in out  # the plan, shown before it runs
+        state = session.state()
+        assert stacked(state, "red", "blue") < PLACE_MM and stacked(state, "blue", "yellow") < PLACE_MM
+
+
+def test_every_short_brick_goes_on_the_tall_brick_behind_it(tmp_path: Path, twin):
+    with Session(data_dir=tmp_path, robot=twin, echo=False) as session:
+        (done,) = session.say("put every short brick on the tall brick behind it")
+        assert done.ok, done.reason
+        state = session.state()
+        for short, tall in (("red", "yellow"), ("green", "orange"), ("blue", "purple")):
+            assert stacked(state, short, tall) < PLACE_MM, (short, tall)

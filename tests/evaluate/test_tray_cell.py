@@ -49,7 +49,9 @@ def test_place_puck_is_evaluated_on_the_tray_cells_variants_judged_against_the_s
     assert offset["moved"] == "puck_red" and offset["reference"] == "tray.slot1"
     assert offset["offset_cm"][:2] == pytest.approx([0.0, 0.0], abs=0.5)  # on the slot, 1.5 cm up (its centre)
     assert result["succeeded"] == 2, result["per_scene"]
+    assert result["without_learned_effect"] == []
     for scene in result["per_scene"]:
         assert scene["fill"] == MAPPING and scene["errors"]["position_cm"] < 0.5
+        assert scene["learned_effect"] == "holds"  # at(puck_green, tray.slot5), as the teaching gave at(...)
         moved = {b["name"] for b in scene["perturbation"]["bricks"]}
         assert moved == {"puck_red", "puck_blue", "puck_green", "puck_yellow"}  # the fixtures stay

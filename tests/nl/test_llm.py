@@ -48,11 +48,14 @@ def test_the_schema_allows_only_the_commands_and_the_graphs_names():
         "save_last_n_tasks",
         "forget_skill",
         "show_last_n_tasks",
+        "achieve",
         "stop",
         "undo",
         "skills",
         "state",
+        "facts",
     }
+    assert set(commands) == set(COMMANDS)  # every command of the table, and only those
     pickup = options[commands.index("pickup_brick")]
     assert pickup["properties"]["obj"]["enum"] == ["blue", "green", "orange", "purple", "red", "yellow"]
     assert all(o["additionalProperties"] is False for o in options)

@@ -143,6 +143,10 @@ def evaluate(
         },
         "per_scene": outcomes,
         "failures": failures,
+        # scenes whose end lacks what the skill's learned model says it gives (None: no model)
+        "without_learned_effect": [
+            o["index"] for o in outcomes if str(o.get("learned_effect") or "").startswith("missing")
+        ],
         "backend": backend,
         "workers": count,
         "wall_s": round(wall, 3),

@@ -101,6 +101,7 @@ def _run(job: SceneJob, folder: Path) -> dict[str, Any]:
             verdict = _judge(job.relation, fill, poses_of(before), poses_of(after), result, places)
             verdict["robot_s"] = round(twin.time() - robot_started, 3)
             verdict["fill"] = fill
+            verdict["learned_effect"] = _learned_effect(job.skill, fill, session)
             if job.faults is not None:
                 verdict["injected"] = [
                     {"time": round(f.time, 3), "kind": f.kind, "detail": f.detail} for f in twin.injected_faults()
@@ -110,6 +111,27 @@ def _run(job: SceneJob, folder: Path) -> dict[str, Any]:
             return verdict
     finally:
         twin.close()
+
+
+def _learned_effect(skill: SkillRecord, fill: Mapping[str, str], session: Any) -> str | None:
+    """Whether the facts the skill's learned model gives, its roles filled by this scene's objects,
+    hold at the end (``facts()``, as a user would ask): "holds", "missing: on(orange, green)", or None
+    when the skill has no model."""
+    if not skill.model:
+        return None
+    now = {row["fact"] for row in session.facts()}
+    missing = sorted(_filled(str(fact), fill) for fact in skill.model.get("add", ()))
+    missing = [fact for fact in missing if fact not in now]
+    return "missing: " + ", ".join(missing) if missing else "holds"
+
+
+def _filled(fact: str, fill: Mapping[str, str]) -> str:
+    """``on(red, blue)`` with its arguments (role names) replaced by the objects that played them."""
+    predicate, _, rest = fact.partition("(")
+    if not rest:
+        return fact
+    args = [fill.get(a.strip(), a.strip()) for a in rest.rstrip(")").split(",")]
+    return f"{predicate}({', '.join(args)})"
 
 
 def poses_of(observation: Any) -> dict[str, Pose]:

@@ -36,6 +36,7 @@ from instructo.nl import words as slot_words
 from instructo.nl.clauses import COMMAND_VERBS, split_clauses
 from instructo.nl.compose import INTENTS, Context, MissingError, compose
 from instructo.nl.encoder import SentenceEncoder, load_encoder
+from instructo.nl.goals import goal_call
 from instructo.nl.slots import Slots, parse_slots, split_words
 from instructo.nl.translation import Translation, Translator, check_calls
 from instructo.nl.vocabulary import Vocabulary
@@ -176,6 +177,9 @@ class EmbeddingTranslator(Translator):
 
     def _clause(self, clause: str, vocabulary: Vocabulary, context: Context, *, suggest: bool) -> _Choice | Translation:
         slots = parse_slots(clause, vocabulary)
+        goal = goal_call(slots, vocabulary)
+        if goal is not None:  # how the world should end up: the planner finds the steps
+            return _Choice("achieve", 1.0, (goal,))
         unknown = [w for w in _alpha(slots.words) if w not in self.known_words and not _graph_word(w, vocabulary)]
         alpha = _alpha(slots.words)
         if alpha and (len(alpha) - len(unknown)) / len(alpha) < MIN_KNOWN_WORDS:

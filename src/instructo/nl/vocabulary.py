@@ -32,6 +32,7 @@ class Vocabulary:
     last_objects: tuple[str, ...] = ()
     held: str | None = None
     commands: CommandTable = COMMANDS
+    positions: Mapping[str, tuple[float, float]] = field(default_factory=dict)  # where each object is, (x, y) m
     _catalog: ObjectCatalog | None = field(default=None, compare=False, repr=False)
 
     @property
@@ -72,6 +73,11 @@ def vocabulary_of(session: Any) -> Vocabulary:
         last_objects=tuple(name for _, name in last),
         held=_held(session),
         commands=session.commands,
+        positions={
+            name: (r.translation[0], r.translation[1])
+            for name, r in session.store.observations.latest().items()
+            if name in {o.name for o in objects}
+        },
     )
 
 
