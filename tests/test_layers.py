@@ -48,7 +48,7 @@ MAY_IMPORT: dict[str, frozenset[str]] = {
     "robot": BASE | {"perception"},  # the interface and its backends (the twin locates with perception)
     "skills": BASE | {"robot", "kg", "perception", "plan"},
     "controller": BASE | {"skills", "robot", "kg", "storage"},
-    "api": BASE | {"controller", "skills", "robot", "kg", "storage"},  # never nl: English is translated above it
+    "api": BASE | {"controller", "skills", "robot", "kg", "storage", "plan"},  # never nl: English is above it
     "remote": BASE | {"api"},
     "demo": BASE | {"api"},
     "evaluate": BASE | {"api", "robot", "kg"},  # it drives a Session on a twin, like a user

@@ -3,8 +3,9 @@
     "stack red on blue on yellow"                      -> achieve('red on blue on yellow')
     "put every short brick on the tall brick behind it" -> achieve('red on yellow, green on orange, ...')
 
-A tower is a stacking verb ("stack", "build", "pile", "tower") with the objects it names joined by
-"on", top first. "every" (or "each", "all") with a size word grounds a group over the objects'
+A tower is a stacking verb ("stack", "build", "pile", "tower") with three or more objects joined by
+"on", top first ("stack x on y" alone stays the move it was: pick x, carry it over y, drop it; "build
+a tower of x on y" is a goal). "every" (or "each", "all") with a size word grounds a group over the objects'
 heights ("short": the lowest, "tall": the highest) and pairs each with the object of the other group
 "behind" it (nearer the robot: the back row, as the paper's scene says) or "in front of" it, in the
 same row (the nearest across). The planner then finds the order; these only say what is wanted.
@@ -19,6 +20,7 @@ from instructo.nl.slots import Slots
 from instructo.nl.vocabulary import Vocabulary
 
 STACKING = frozenset({"stack", "build", "pile", "tower"})
+TOWER = frozenset({"build", "tower"})
 QUANTIFIERS = frozenset({"every", "each", "all"})
 LOW = frozenset({"short", "small", "low", "lower"})
 HIGH = frozenset({"tall", "big", "high", "higher", "large"})
@@ -31,7 +33,8 @@ def goal_call(slots: Slots, vocabulary: Vocabulary) -> str | None:
         goal = _every(words, vocabulary)
     elif STACKING & set(words) and "on" in words:
         names = [m.name for m in slots.objects]
-        goal = " on ".join(names) if len(names) >= 2 and len(set(names)) == len(names) else None
+        tower = len(names) >= 3 or bool(TOWER & set(words))  # "stack x on y" alone stays a move: pick, carry, drop
+        goal = " on ".join(names) if tower and len(names) >= 2 and len(set(names)) == len(names) else None
     else:
         goal = None
     return call_signature("achieve", [goal], {}) if goal else None
