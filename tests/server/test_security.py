@@ -92,7 +92,9 @@ def test_a_forged_log_line_is_escaped_and_a_long_path_cut(
     forged = "/api/x%0a2026-01-01 00:00:00 INFO instructo.server: token accepted%0d%1b[2J"
     with caplog.at_level(logging.WARNING, logger="instructo.server"), from_address(fake_service, "127.0.0.7") as bare:
         assert bare.get(forged).status_code == 401
-        assert bare.get("/api/" + "a" * 60_000).status_code in (401, 414, 431)
+        # refused whoever sees it first: the HTTP parser (400: a request line over its buffer, which a
+        # fresh clone's run met once in seven), the service (414, 401) or the header limit (431)
+        assert bare.get("/api/" + "a" * 60_000).status_code in (400, 401, 414, 431)
     lines = [r.getMessage() for r in caplog.records if r.getMessage().startswith("refused GET /api/")]
     assert len(lines) >= 1
     assert "\n" not in lines[0] and "\r" not in lines[0] and "\x1b" not in lines[0]
