@@ -15,41 +15,16 @@ import itertools
 import json
 import statistics
 import time
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass
 
-from instructo.plan import Fact, parse_goal, plan
+from instructo.kg.records import ObjectRecord
+from instructo.plan import Fact, plan
+from instructo.skills.models import built_in_actions
 
 BRICKS = ("red", "green", "blue", "yellow", "orange", "purple")
 
 
-@dataclass(frozen=True)
-class Action:
-    name: str
-    params: tuple[str, ...]
-    pre: frozenset[Fact]
-    add: frozenset[Fact]
-    delete: frozenset[Fact]
-    calls: Callable[[Mapping[str, str]], list[str]]
-
-
-def action(name: str, params: str, pre: str, add: str, delete: str) -> Action:
-    """An action from its facts written ``"on(x, y), clear(x)"`` over its params ``"x y"``."""
-    names = tuple(params.split())
-
-    def facts(text: str) -> frozenset[Fact]:
-        return parse_goal(text, names) if text else frozenset()
-
-    return Action(name, names, facts(pre), facts(add), facts(delete), lambda b: [f"{name}({b})"])
-
-
-PICK, UNSTACK = "clear(x), on_table(x), hand_empty", "clear(x), on(x, y), hand_empty"
-ACTIONS = (
-    action("pick_from_table", "x", PICK, "holding(x)", PICK),
-    action("unstack", "x y", UNSTACK, "holding(x), clear(y)", UNSTACK),
-    action("stack", "x y", "holding(x), clear(y)", "on(x, y), clear(x), hand_empty", "holding(x), clear(y)"),
-    action("put_on_table", "x", "holding(x)", "on_table(x), clear(x), hand_empty", "holding(x)"),
-)
+# The actions achieve() plans with: skills.models' blocks-world actions over the paper's bricks.
+ACTIONS = built_in_actions([ObjectRecord(name, name, (0.04, 0.04, 0.05)) for name in BRICKS])
 
 
 def main() -> None:
