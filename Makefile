@@ -68,11 +68,15 @@ lock: | $(UV)
 	@echo "uv.lock moved to the newest versions pyproject.toml allows: run 'make test' to see whether they work"
 
 # Each run syncs the venv to uv.lock (about 0.1 s when nothing changed), so what runs is the lock.
+# uv compiles what it installs to bytecode (pyproject.toml's compile-bytecode); compileall does the same
+# for instructo's own sources, which the venv links to rather than copies.
 install: check-lock
 	@$(SYNC)
+	@$(BIN)/python -m compileall -q src
 
 install-test: check-lock
 	@$(SYNC) --extra test --extra cluster --extra ros2
+	@$(BIN)/python -m compileall -q src
 
 # The optional local translators: llama-cpp-python builds from source (5-15 minutes on 2 cores),
 # for portable x86-64 instructions (a native build used AMX here and crashed on its first token).
