@@ -1,9 +1,10 @@
 """Planner benchmark: planning time for towers of 2-6 bricks from all on the table, blocks-world style.
 
 Prints one JSON object: for each tower size n, the planning time p50/p95 in ms (keys like ``6.p50_ms``) over
-``--samples`` runs of ``instructo.plan.plan`` (the whole call: building the problem, starting Fast Downward,
-translating and searching), and the plan's length (``6.length``; the fewest actions, 2(n-1), when
-optimal). The target: p50 < 300 ms for 6 with the optimal planner.
+``--samples`` runs of ``instructo.plan.plan`` (the whole call: building the problem, writing its PDDL,
+Fast Downward's translation and search), and the plan's length (``6.length``; the fewest actions, 2(n-1),
+when optimal). ``first_call_ms`` is the process's first plan, which also starts the translator's process
+(plan/fast_downward.py). The target: p50 < 300 ms for 6 with the optimal planner.
 
     python bench/plan.py [--samples 10] [--satisficing]
 """
@@ -33,11 +34,13 @@ def main() -> None:
     parser.add_argument("--satisficing", action="store_true", help="fast-downward instead of fast-downward-opt")
     args = parser.parse_args()
     results: dict[str, object] = {"planner": "fast-downward" if args.satisficing else "fast-downward-opt"}
+    started = time.perf_counter()
+    lone = frozenset([Fact("hand_empty"), *(Fact(p, (b,)) for b in BRICKS[:2] for p in ("on_table", "clear"))])
+    plan(BRICKS[:2], lone, frozenset([Fact("on", BRICKS[:2])]), ACTIONS, optimal=not args.satisficing)
+    results["first_call_ms"] = round((time.perf_counter() - started) * 1000, 1)
     for size in range(2, 7):
         bricks = BRICKS[:size]
-        state = frozenset(
-            [Fact("hand_empty"), *(Fact(p, (b,)) for b in bricks for p in ("on_table", "clear"))]
-        )
+        state = frozenset([Fact("hand_empty"), *(Fact(p, (b,)) for b in bricks for p in ("on_table", "clear"))])
         goal = frozenset(Fact("on", pair) for pair in itertools.pairwise(bricks))
         times, lengths = [], set()
         for _ in range(args.samples):

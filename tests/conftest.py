@@ -6,6 +6,7 @@ At the end of the run, every process the run started (found by the mark in its e
 
 from __future__ import annotations
 
+import sys
 import uuid
 from collections.abc import Iterator
 from pathlib import Path
@@ -32,6 +33,15 @@ def pytest_configure(config: pytest.Config) -> None:
 def _run_folder(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> None:
     """The run's temporary folder: a process still working in it at the end is the run's."""
     request.config.stash[_FOLDER] = tmp_path_factory.getbasetemp()
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _planner_translator() -> Iterator[None]:
+    """The planner's translator process lives as long as the process that planned (atexit stops it, after
+    the check below): stop it with the session, as a user's program would at its exit."""
+    yield
+    if "instructo.plan.fast_downward" in sys.modules:
+        sys.modules["instructo.plan.fast_downward"].stop_translator()
 
 
 @pytest.hookimpl(trylast=True)

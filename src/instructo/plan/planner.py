@@ -5,14 +5,13 @@
         │        a skill for every goal predicate not yet true, no cycle of ``on`` in the goal
         ▼                                                     (PlanningError, before anything moves)
     unified-planning problem: one user type, a boolean fluent per predicate, an action per skill
-        │ OneshotPlanner "fast-downward-opt" (A* with LM-cut: fewest actions) or "fast-downward"
+        │ Fast Downward (plan/fast_downward.py): A* with LM-cut (fewest actions), or greedy with FF
         ▼
     Plan(steps=(Step(name, {param: object}), ...), planner, time_s)
 
 Every action costs seconds of robot time, so ``optimal=True`` (the default) asks for the fewest
-actions; the satisficing planner is faster on large problems but takes detours. Problems are built in
-unified-planning's global ``Environment`` (up-fast-downward 1.0 builds expressions in it, so a private
-one fails inside the engine); its credits banner, printed to stdout by default, is switched off.
+actions; the satisficing search is faster on large problems but takes detours. Problems are built in
+unified-planning's global ``Environment``: a private one costs 50 ms to make.
 """
 
 from __future__ import annotations
@@ -23,21 +22,19 @@ import time
 from collections import OrderedDict
 from collections.abc import Collection, Iterable, Mapping, Sequence
 
-from unified_planning.engines import PlanGenerationResultStatus
 from unified_planning.environment import Environment, get_environment
-from unified_planning.exceptions import UPException
 from unified_planning.model import Fluent, FNode, InstantaneousAction, Object, Parameter, Problem
 from unified_planning.model.types import Type
 
 from instructo.errors import PlanningError
+from instructo.plan import fast_downward
+from instructo.plan.fast_downward import OPTIMAL_SEARCH, SATISFICING_SEARCH
 from instructo.plan.problem import ActionLike, FactLike, Plan, Step, key, show, show_all
 
 #: Binary predicates that cannot hold in a circle (``on(a, b), on(b, a)``): a goal with one is refused.
 ACYCLIC: frozenset[str] = frozenset({"on"})
 
 _OPTIMAL, _SATISFICING = "fast-downward-opt", "fast-downward"
-_SOLVED = (PlanGenerationResultStatus.SOLVED_SATISFICING, PlanGenerationResultStatus.SOLVED_OPTIMALLY)
-_UNSOLVABLE = (PlanGenerationResultStatus.UNSOLVABLE_PROVEN, PlanGenerationResultStatus.UNSOLVABLE_INCOMPLETELY)
 
 
 def plan(
@@ -65,32 +62,27 @@ def plan(
     if goal_keys <= {key(fact) for fact in state}:
         return Plan(steps=(), planner=planner, time_s=0.0)
     env = get_environment()
-    env.credits_stream = None
     problem = _problem(env, objects, state, goal, actions, distinct_params)
     started = time.perf_counter()
-    try:
-        with env.factory.OneshotPlanner(name=planner) as engine:
-            result = engine.solve(problem, timeout=timeout)
-    except UPException as exc:
-        raise PlanningError(f"the planner {planner} failed: {exc}", kind="planner") from exc
+    outcome = fast_downward.solve(problem, OPTIMAL_SEARCH if optimal else SATISFICING_SEARCH, timeout)
     elapsed = time.perf_counter() - started
     open_goal = tuple(sorted(show(fact) for fact in goal if key(fact) not in {key(f) for f in state}))
-    if result.status in _UNSOLVABLE:
+    if outcome.status == "unsolvable":
         raise PlanningError(
             f"the goal {show_all(goal)} cannot be reached from the state with these skills "
-            f"({planner}: {result.status.name.lower()}); not yet true: {', '.join(open_goal)}",
+            f"({planner}: unsolvable); not yet true: {', '.join(open_goal)}",
             kind="unreachable",
             facts=open_goal,
         )
-    if result.status not in _SOLVED or result.plan is None:
+    if outcome.plan is None:
         raise PlanningError(
-            f"{planner} found no plan for {show_all(goal)} in {timeout:g} s ({result.status.name.lower()})",
+            f"{planner} found no plan for {show_all(goal)} in {timeout:g} s ({outcome.status})",
             kind="timeout",
             facts=open_goal,
         )
     by_name = {action.name: action for action in actions}
     steps = []
-    for planned in result.plan.actions:
+    for planned in outcome.plan.actions:
         action = by_name[planned.action.name]
         names = [value.object().name for value in planned.actual_parameters]
         steps.append(Step(name=action.name, bindings=dict(zip(action.params, names, strict=True)), action=action))
