@@ -109,7 +109,7 @@ ENTRY = "  - {name: puck, shape: cylinder, radius: 0.02, height: 0.03, " + AT
         (
             "  - {name: puck, shape: cylinder, size: [0.04, 0.04, 0.03], " + AT + "}",
             "object 'puck': unknown field 'size' for shape cylinder; allowed: name, shape, color, rgba, position_xy, "
-            "yaw_deg, yaw, fixed, places, affordances, mass, density, radius, height",
+            "yaw_deg, yaw, fixed, places, affordances, mass, density, marker, radius, height",
         ),
         (
             ENTRY.replace("cylinder", "sphere") + "}",

@@ -54,7 +54,8 @@ from instructo.robot.twin.camera import add_workspace_camera
 from instructo.robot.twin.config import TwinConfig
 from instructo.robot.twin.grasp_lock import GraspLock, add_grasp_lock
 from instructo.robot.twin.kinematics import ArmKinematics
-from instructo.robot.twin.panda_model import X_HT, PandaParts, add_panda
+from instructo.robot.twin.markers import add_board, add_marker
+from instructo.robot.twin.panda_model import X_HT, PandaParts, add_panda, default_cache_dir
 from instructo.robot.twin.pose_source import MinimumJerkPoseSource
 from instructo.robot.twin.scene import Scene, SceneError, TableSpec
 from instructo.robot.twin.scene_objects import SceneObject
@@ -137,6 +138,15 @@ def build_station(scene: Scene, config: TwinConfig, panda_urdf: Path) -> Station
     table = _add_table(plant, scene.table)
     bricks = tuple(_add_object(plant, obj) for obj in scene.bricks)
     fixtures = tuple(_add_object(plant, obj) for obj in scene.fixtures)
+    #    Markers on the objects that carry one, and the calibration board on the tool when asked for:
+    #    textured plates for the camera only, their images made at first use in the cache folder.
+    cache = config.cache_path or default_cache_dir()
+    for obj, body in zip(scene.bricks + scene.fixtures, bricks + fixtures, strict=True):
+        if obj.marker is not None:
+            add_marker(plant, body, obj, cache)
+    if config.calibration_board is not None:
+        mount = config.calibration_board
+        add_board(plant, panda.hand, X_HT(scene.tool) @ mount.X_TB.to_rigid_transform(), mount.board, cache)
     grasp_lock = add_grasp_lock(plant, panda.hand, bricks)
     # 3. Actuators: implicit PD position control on every arm joint (gains before Finalize).
     for index in range(plant.num_actuators()):  # GetJointActuatorIndices(instance) is empty before Finalize

@@ -75,6 +75,7 @@ from pathlib import Path
 from typing import Literal
 
 from instructo.errors import ValidationError
+from instructo.robot.calibration import BoardMount
 from instructo.robot.twin.faults import Faults
 
 __all__ = ["TwinConfig"]
@@ -111,6 +112,8 @@ class TwinConfig:
     max_speed: float = 0.5  # m/s: fastest average speed a goal may ask for
     max_angular_speed: float = 3.0  # rad/s
     faults: Faults | None = None  # failures to inject on purpose (faults.py); None: none, at no cost
+    # a marker board mounted on the tool, for ``instructo calibrate-camera`` (robot/calibration.py); None: none
+    calibration_board: BoardMount | None = None
 
     def __post_init__(self) -> None:
         for name in (

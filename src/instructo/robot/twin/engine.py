@@ -228,6 +228,9 @@ class Engine:
             info.width(), info.height(), info.focal_x(), info.focal_y(), info.center_x() - 0.5, info.center_y() - 0.5
         )
         X_WC = camera.default_X_PB() @ core.sensor_pose_in_camera_body()  # the sensor's parent is the world
+        calibrated = self.station.scene.camera.calibrated
+        if calibrated is not None:  # perception takes the calibration's pose, as on a real cell
+            X_WC = calibrated.to_rigid_transform()
         return RgbdFrame(
             color=np.array(color.data[:, :, :3], dtype=np.uint8, copy=True),  # type: ignore[attr-defined]
             depth=np.array(depth.data[:, :, 0], dtype=np.float32, copy=True),  # type: ignore[attr-defined]

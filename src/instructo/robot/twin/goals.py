@@ -17,6 +17,7 @@ import numpy as np
 from instructo.errors import PerceptionError
 from instructo.geometry import Pose
 from instructo.perception import ObjectModel, locate
+from instructo.perception.markers import locate_marker, marker_summary
 from instructo.robot.actions import ThreadedGoalHandle
 from instructo.robot.interface import (
     CartesianFeedback,
@@ -309,19 +310,28 @@ def run_perception(engine: Engine, handle: ThreadedGoalHandle[None, PerceivedObj
     exclude = []
     if held is not None:
         exclude.append((ObjectModel.from_attributes(bricks[held].object_spec), engine.brick_pose(held)))
-    others = [ObjectModel.from_attributes(b.object_spec) for i, b in enumerate(bricks) if i not in (index, held)]
+    # objects seen by their marker, not their colour, are nobody's look-alike (a grey part has no hue)
+    others = [
+        ObjectModel.from_attributes(b.object_spec)
+        for i, b in enumerate(bricks)
+        if i not in (index, held) and b.marker is None
+    ]
+    marker = bricks[index].marker
     try:
-        estimate = locate(
-            engine.rgbd(),
-            ObjectModel.from_attributes(spec),
-            exclude=exclude,
-            lookalikes=others,
-            last_seen=dict(goal.last_seen),
-        )
+        if marker is not None:  # a fiducial on one of its faces: the pose from its corners and the face's depth
+            estimate = locate_marker(engine.rgbd(), ObjectModel.from_attributes(spec), marker)
+        else:
+            estimate = locate(
+                engine.rgbd(),
+                ObjectModel.from_attributes(spec),
+                exclude=exclude,
+                lookalikes=others,
+                last_seen=dict(goal.last_seen),
+            )
     except PerceptionError as exc:
         handle.abort(str(exc), code=exc.kind)
         return
-    handle.succeed(from_camera(estimate), estimate.summary())
+    handle.succeed(from_camera(estimate), estimate.summary() if marker is None else marker_summary(estimate, marker))
 
 
 def _lowest_corner_at(engine: Engine, held: int, target: Pose) -> float:

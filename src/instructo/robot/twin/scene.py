@@ -37,6 +37,7 @@ import yaml
 from instructo.errors import RobotError
 from instructo.geometry import Pose, Vector3, as_vector3
 from instructo.perception import ColorWindow
+from instructo.robot.calibration import read_calibration
 from instructo.robot.interface import ObjectSpec
 from instructo.robot.twin.scene_objects import ObjectError, SceneObject, footprints_overlap, parse_brick, parse_object
 
@@ -90,6 +91,11 @@ class CameraSpec:
     width: int = 640
     height: int = 480
     fov_y: float = math.radians(45.0)  # rad
+    # the calibration file the scene names (``calibration:``, relative to the scene file), and the pose X_WC
+    # it holds once ``instructo calibrate-camera`` wrote it: what perception takes for the camera's pose.
+    # The twin's camera itself stays at ``position``, looking at ``target`` (the truth a calibration finds).
+    calibration: Path | None = None
+    calibrated: Pose | None = None
 
 
 @dataclass(frozen=True)
@@ -225,7 +231,7 @@ def load_scene(path: Path | str | None = None) -> Scene:
     try:
         objects = _objects(data, scene_path.parent)
         _check_objects(objects)
-        scene = _scene_from_dict(data, objects, default_name=scene_path.stem)
+        scene = _scene_from_dict(data, objects, default_name=scene_path.stem, folder=scene_path.parent)
     except ObjectError as exc:
         raise SceneError(f"scene file {scene_path}: {exc}") from exc
     except (KeyError, TypeError, ValueError) as exc:
@@ -265,14 +271,15 @@ def _check_objects(objects: Sequence[SceneObject]) -> None:
             )
     window = ColorWindow()
     for obj in objects:
-        if obj.fixed:
-            continue  # a fixture's pose comes from the scene: the camera never looks for it
+        if obj.fixed or obj.marker is not None:
+            continue  # a fixture's pose comes from the scene, a marked object's from its marker: no colour needed
         problem = window.unsegmentable(obj.rgba[:3])
         if problem:
             raise ObjectError(
                 f"object {obj.name!r}, field rgba: the camera cannot segment {list(obj.rgba)}: {problem}; "
                 "give it a saturated, not too dark colour (saturation at least "
-                f"{window.min_saturation:g}, value at least {window.min_value:g}), or make it fixed: true"
+                f"{window.min_saturation:g}, value at least {window.min_value:g}), give it a marker, "
+                "or make it fixed: true"
             )
         for other in objects:
             if (
@@ -286,7 +293,9 @@ def _check_objects(objects: Sequence[SceneObject]) -> None:
                 )
 
 
-def _scene_from_dict(data: Mapping[str, Any], objects: tuple[SceneObject, ...], default_name: str) -> Scene:
+def _scene_from_dict(
+    data: Mapping[str, Any], objects: tuple[SceneObject, ...], default_name: str, folder: Path
+) -> Scene:
     table = data["table"]
     home = data["home_tip"]
     camera = data["camera"]
@@ -294,18 +303,30 @@ def _scene_from_dict(data: Mapping[str, Any], objects: tuple[SceneObject, ...], 
         name=str(data.get("name", default_name)),
         table=TableSpec(as_vector3(table["size"]), _xy(table["center_xy"]), _rgba(table["rgba"])),
         objects=objects,
-        camera=CameraSpec(
-            position=as_vector3(camera["position"]),
-            target=as_vector3(camera["target"]),
-            width=int(camera.get("width", 640)),
-            height=int(camera.get("height", 480)),
-            fov_y=float(camera.get("fov_y", math.radians(45.0))),
-        ),
+        camera=_camera(camera, folder),
         home_tip=Pose(tuple(home["translation"]), tuple(home.get("orientation", (0.0, 0.0, 0.0, 1.0)))),
         tool=_dataclass_from(ToolSpec, data.get("tool", {})),
         grasp=_dataclass_from(GraspSpec, data.get("grasp", {})),
         workspace=_dataclass_from(WorkspaceSpec, data.get("workspace", {})),
         targets={str(k): _target(v, objects) for k, v in (data.get("targets") or {}).items()},
+    )
+
+
+def _camera(camera: Mapping[str, Any], folder: Path) -> CameraSpec:
+    """The camera entry; ``calibration``: a file relative to the scene's folder (read when it exists)."""
+    calibration, calibrated = None, None
+    if camera.get("calibration") is not None:
+        calibration = (folder / str(camera["calibration"])).resolve()
+        if calibration.exists():
+            calibrated = read_calibration(calibration).X_WC
+    return CameraSpec(
+        position=as_vector3(camera["position"]),
+        target=as_vector3(camera["target"]),
+        width=int(camera.get("width", 640)),
+        height=int(camera.get("height", 480)),
+        fov_y=float(camera.get("fov_y", math.radians(45.0))),
+        calibration=calibration,
+        calibrated=calibrated,
     )
 
 

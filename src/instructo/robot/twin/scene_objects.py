@@ -26,6 +26,7 @@ import numpy as np
 
 from instructo.geometry import Pose, Vector3
 from instructo.perception import NAMED_COLORS
+from instructo.perception.markers import FACES, MARKER_DICTIONARIES, MarkerSpec, dictionary
 from instructo.robot.interface import ObjectSpec
 
 __all__ = [
@@ -46,8 +47,10 @@ SHAPES = ("box", "cylinder", "mesh")
 #: The keys every ``objects:`` entry may have, and those of each shape.
 COMMON_KEYS = (
     "name", "shape", "color", "rgba", "position_xy", "yaw_deg", "yaw", "fixed", "places", "affordances", "mass",
-    "density",
+    "density", "marker",
 )  # fmt: skip
+#: The keys of an object's ``marker:`` (see ``instructo.perception.markers``).
+MARKER_KEYS = ("dictionary", "id", "size", "face")
 SHAPE_KEYS: Mapping[str, tuple[str, ...]] = {
     "box": ("size",),
     "cylinder": ("radius", "height"),
@@ -75,6 +78,7 @@ class MeshData:
     hull: tuple[Vector3, ...] = field(repr=False)  # the hull's vertices in O, m
     volume: float = 0.0  # m^3
     top_centre: Vector3 = (0.0, 0.0, 0.0)  # centre of the upward faces at the top, in O
+    triangles: np.ndarray = field(default_factory=lambda: np.zeros((0, 3, 3)), repr=False, compare=False)  # in O
 
 
 @dataclass(frozen=True)
@@ -95,6 +99,7 @@ class SceneObject:
     centroid: Vector3 = (0.0, 0.0, 0.0)  # the bounding box's centre in O
     mesh_data: MeshData | None = None
     brick: bool = False  # from a ``bricks:`` entry: Table I's ten affordances by default
+    marker: MarkerSpec | None = None  # a fiducial marker on a face: the camera locates the object by it
 
     @property
     def radius(self) -> float:
@@ -314,6 +319,68 @@ class _Entry:
             )
         return tuple(self.point("affordances", p) for p in value)
 
+    def marker(self, shape: str, size: Vector3, centroid: Vector3, mesh: MeshData | None) -> MarkerSpec | None:
+        """The ``marker:`` mapping, checked: a known dictionary, an id it has, a size that fits the face
+        with its white margin (on a mesh, a flat part of that face)."""
+        value = self.data.get("marker")
+        if value is None:
+            return None
+        example = "{dictionary: DICT_APRILTAG_36h11, id: 3, size: 0.03, face: top}"
+        if not isinstance(value, Mapping):
+            raise self.error("marker", f"must be a mapping like {example}, got {value!r}")
+        unknown = [k for k in value if k not in MARKER_KEYS]
+        if unknown:
+            raise self.error(
+                "marker", f"unknown key {', '.join(map(repr, unknown))}; allowed: {', '.join(MARKER_KEYS)}"
+            )
+        name = value.get("dictionary")
+        if name is None:
+            raise self.error("marker.dictionary", f"missing; give one of OpenCV's: {', '.join(MARKER_DICTIONARIES)}")
+        if not isinstance(name, str) or (
+            name not in MARKER_DICTIONARIES and name.replace("H", "h") not in MARKER_DICTIONARIES
+        ):
+            raise self.error(
+                "marker.dictionary", f"unknown dictionary {name!r}; allowed: {', '.join(MARKER_DICTIONARIES)}"
+            )
+        count = int(dictionary(name).bytesList.shape[0])
+        marker_id = value.get("id")
+        if isinstance(marker_id, bool) or not isinstance(marker_id, int) or not 0 <= marker_id < count:
+            raise self.error(
+                "marker.id",
+                f"must be a whole number from 0 to {count - 1} ({name} has {count} markers), got {marker_id!r}",
+            )
+        if "size" not in value:
+            raise self.error("marker.size", "missing; give the marker's side (m, the black square without its margin)")
+        side = self.number("marker.size", value["size"], positive=True)
+        face = value.get("face", "top")
+        if face not in FACES:
+            raise self.error("marker.face", f"unknown face {face!r}; allowed: {', '.join(FACES)} (of the bounding box)")
+        spec = MarkerSpec(name, marker_id, side, face)
+        a, b = spec.face_extents(size)
+        if spec.plate_size > min(a, b) + 1e-9:
+            raise self.error(
+                "marker.size",
+                f"a {side * 100:g} cm marker needs {spec.plate_size * 100:.2f} cm with its white margin of one module, "
+                f"more than the {face} face's {a * 100:.1f} x {b * 100:.1f} cm; give it a size of at most "
+                f"{min(a, b) * side / spec.plate_size * 100:.2f} cm",
+            )
+        if shape == "cylinder" and face not in ("top", "bottom"):
+            raise self.error("marker.face", f"a cylinder's {face} is curved; a marker goes on its top or bottom")
+        if shape == "cylinder" and spec.plate_size / math.sqrt(2.0) > size[0] / 2.0 + 1e-9:
+            raise self.error(
+                "marker.size",
+                f"a {side * 100:g} cm marker needs a {spec.plate_size * 100:.2f} cm square with its white margin, "
+                f"which does not fit in the cylinder's {face} disc of {size[0] * 100:.1f} cm; give it a size of at "
+                f"most {size[0] / math.sqrt(2.0) * side / spec.plate_size * 100:.2f} cm",
+            )
+        if mesh is not None and not _flat_under(spec, size, centroid, mesh.triangles):
+            raise self.error(
+                "marker.face",
+                f"the mesh has no flat surface under the marker's {spec.plate_size * 100:.2f} cm square (with its "
+                f"margin) at the centre of its bounding box's {face} face; choose another face or a smaller size",
+            )
+        return spec
+
     def mass(self, volume: float, default: float | None) -> float:
         if "mass" in self.data and "density" in self.data:
             raise self.error("mass", "give mass (kg) or density (kg/m^3), not both")
@@ -402,6 +469,7 @@ def parse_object(data: Any, index: int, folder: Path) -> SceneObject:
         affordances=entry.affordances(),
         centroid=centroid,
         mesh_data=mesh_data,
+        marker=entry.marker(shape, size, centroid, mesh_data),
     )
 
 
@@ -450,7 +518,35 @@ def _load_mesh(entry: _Entry, folder: Path) -> MeshData:
         hull=tuple((float(x), float(y), float(z)) for x, y, z in hull.vertices),
         volume=float(mesh.volume),
         top_centre=top_centre,
+        triangles=np.asarray(mesh.triangles, dtype=float),
     )
+
+
+def _flat_under(marker: MarkerSpec, size: Vector3, centroid: Vector3, triangles: np.ndarray) -> bool:
+    """Do the mesh's triangles on the bounding box's face (in its plane, facing out) cover the marker's square
+    with its margin (its corners, edge midpoints and centre)?"""
+    X_OM = marker.X_OM(size, centroid)
+    R, t = X_OM[:3, :3], X_OM[:3, 3]
+    local = (triangles.reshape(-1, 3) - t) @ R  # in M
+    local = local.reshape(-1, 3, 3)
+    normals = np.cross(local[:, 1] - local[:, 0], local[:, 2] - local[:, 0])
+    on_face = (np.abs(local[:, :, 2]).max(axis=1) < 5e-4) & (normals[:, 2] > 0)
+    h = marker.plate_size / 2.0 * (1.0 - 1e-6)
+    probes = np.array([(x, y) for x in (-h, 0.0, h) for y in (-h, 0.0, h)])
+    flat = local[on_face][:, :, :2]
+    if not len(flat):
+        return False
+    a, b, c = flat[:, 0][None], flat[:, 1][None], flat[:, 2][None]
+    q = probes[:, None, :]
+
+    def side(p: np.ndarray, e0: np.ndarray, e1: np.ndarray) -> np.ndarray:
+        return np.asarray(
+            (e1[..., 0] - e0[..., 0]) * (p[..., 1] - e0[..., 1]) - (e1[..., 1] - e0[..., 1]) * (p[..., 0] - e0[..., 0])
+        )
+
+    eps = -1e-9
+    inside = (side(q, a, b) >= eps) & (side(q, b, c) >= eps) & (side(q, c, a) >= eps)
+    return bool(inside.any(axis=1).all())
 
 
 def _obj_text(mesh: Any) -> str:
