@@ -1,6 +1,6 @@
 """The ``instructo`` command: ``demo`` (the paper's experiment), ``evaluate`` (a skill over many
-randomized scenes), ``serve`` (the remote service), ``graph`` (Cypher from the shell) and
-``ros2-twin`` (the twin as a ROS 2 node).
+randomized scenes), ``serve`` (the remote service), ``graph`` (Cypher from the shell),
+``ros2-twin`` (the twin as a ROS 2 node) and ``calibrate-camera`` (the camera's pose from a board).
 
 Only instructo's own errors are caught, and printed plainly with exit code 2.
 """
@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from instructo.errors import InstructoError
+from instructo.geometry import Pose
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -151,7 +152,76 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ros2_twin.add_argument("--data-dir", help="data folder for the model cache (default ./.instructo)")
     ros2_twin.set_defaults(run=_run_ros2_twin)
+    _calibrate_arguments(commands)
     return parser
+
+
+def _calibrate_arguments(commands: Any) -> None:
+    calibrate = commands.add_parser(
+        "calibrate-camera",
+        help="find the workspace camera's pose X_WC from a marker board on the tool; write the scene's calibration",
+        description="The robot carries a marker board on its tool (the twin mounts one) to a few poses in front "
+        "of the camera; the camera's pose that best explains the board's corners in every view is written, with "
+        "its residual, to the calibration file the scene's camera entry names (camera: {calibration: FILE}) or "
+        "to --output. Perception then takes the camera's pose from that file. See docs/calibration.md.",
+    )
+    calibrate.add_argument("--scene", help="the scene file (or a shipped cell's name); default: the paper's scene")
+    calibrate.add_argument("--output", help="where to write the calibration (default: the file the scene names)")
+    calibrate.add_argument("--poses", type=int, default=8, help="how many tool poses to look from (2-12, default 8)")
+    calibrate.add_argument(
+        "--robot", default="twin", help="'twin' (default: started here, with the board on its tool) or 'ros2:NS'"
+    )
+    calibrate.add_argument("--board-image", metavar="PNG", help="also write the board to print (4000 px per metre)")
+    calibrate.set_defaults(run=_run_calibrate)
+
+
+def _run_calibrate(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    import cv2
+    import numpy as np
+
+    from instructo.perception.calibration import board_image
+    from instructo.perception.frame import CameraIntrinsics
+    from instructo.robot.calibration import DEFAULT_MOUNT, calibrate_camera, calibration_poses
+    from instructo.robot.interface import Robot
+    from instructo.robot.twin import DrakeTwin, TwinConfig
+    from instructo.robot.twin.camera import X_WC_looking_at
+    from instructo.robot.twin.scene import load_scene
+
+    scene = load_scene(args.scene)
+    camera = scene.camera
+    output = Path(args.output) if args.output else camera.calibration
+    if output is None:
+        raise _usage(
+            f"scene {scene.name!r} names no calibration file: add `calibration: camera-calibration.yaml` to its "
+            "camera entry (a file beside the scene), or give --output FILE"
+        )
+    if args.board_image:
+        cv2.imwrite(args.board_image, board_image(DEFAULT_MOUNT.board))
+    before = camera.calibrated or Pose.from_rigid_transform(
+        X_WC_looking_at(np.array(camera.position), np.array(camera.target))
+    )
+    robot: Robot
+    if args.robot == "twin":
+        robot = DrakeTwin(TwinConfig(scene=args.scene, calibration_board=DEFAULT_MOUNT))
+    elif args.robot.startswith("ros2:"):
+        from instructo.robot.ros2 import robot_from_spec
+
+        robot = robot_from_spec(args.robot)
+    else:
+        raise _usage(f"--robot must be 'twin' or 'ros2:NAMESPACE', not {args.robot!r}")
+    try:
+        intrinsics = CameraIntrinsics.from_fov_y(camera.width, camera.height, camera.fov_y)
+        result = calibrate_camera(robot, intrinsics, calibration_poses(camera.position, args.poses))
+    finally:
+        robot.close()
+    result.write(output)
+    moved = result.X_WC.distance_to(before) * 100
+    turned = math.degrees(result.X_WC.angle_to(before))
+    print(result.summary())
+    print(f"{moved:.2f} cm and {turned:.2f} deg from the pose perception used before; written to {output}")
+    return 0
 
 
 def _graph_location_arguments(parser: argparse.ArgumentParser) -> None:

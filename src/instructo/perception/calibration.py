@@ -27,7 +27,7 @@ import numpy as np
 
 from instructo.errors import PerceptionError
 from instructo.perception.frame import CameraIntrinsics
-from instructo.perception.markers import detect_markers, dictionary
+from instructo.perception.markers import MarkerSpec, detect_markers, dictionary, refine_corners
 
 __all__ = ["BoardSpec", "BoardView", "CameraSolution", "board_image", "detect_board", "solve_camera_pose"]
 
@@ -103,7 +103,11 @@ def detect_board(color: np.ndarray, spec: BoardSpec) -> tuple[np.ndarray, np.nda
     found = [(i, c) for i, c in found if i in ids]
     if not found:
         return np.zeros((0, 2)), np.zeros((0, 3))
-    corners = [c.reshape(1, 4, 2).astype(np.float32) for _, c in found]
+    gray = cv2.cvtColor(color, cv2.COLOR_RGB2GRAY)
+    corners = [
+        refine_corners(gray, c, MarkerSpec(spec.dictionary, i, spec.marker))[0].reshape(1, 4, 2).astype(np.float32)
+        for i, c in found
+    ]
     marker_ids = np.array([[i] for i, _ in found], dtype=np.int32)
     points, pixels = spec.board.matchImagePoints(corners, marker_ids)
     return np.asarray(pixels, dtype=float).reshape(-1, 2), np.asarray(points, dtype=float).reshape(-1, 3)

@@ -147,7 +147,7 @@ def marker_image(name: str, marker_id: int, pixels_per_module: int = 32) -> np.n
 class MarkerParams:
     """The marker path's tolerances."""
 
-    max_obliquity: float = math.radians(72.0)  # rad between the face's normal and the line to the camera
+    max_obliquity: float = math.radians(60.0)  # rad between the face's normal and the line to the camera
     shrink: float = 0.8  # the depth is read inside the marker scaled by this about its centre
     min_depth_points: int = 20  # fewer: the pose from the corners alone (solvePnP)
     inlier_distance: float = 0.003  # m from the face's plane

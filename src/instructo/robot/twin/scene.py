@@ -269,6 +269,18 @@ def _check_objects(objects: Sequence[SceneObject]) -> None:
                 f"objects {a.name!r} and {b.name!r} overlap: their outlines on the table intersect "
                 "(every object rests on the table at its position_xy; move one)"
             )
+    markers: dict[tuple[str, int], str] = {}
+    for obj in objects:
+        if obj.marker is None:
+            continue
+        key = (obj.marker.dictionary.replace("H", "h"), obj.marker.id)
+        if key in markers:
+            raise ObjectError(
+                f"object {obj.name!r}, field marker.id: {markers[key]!r} carries marker {obj.marker.id} of "
+                f"{obj.marker.dictionary} too; each object needs a marker of its own (the camera could not tell "
+                "them apart)"
+            )
+        markers[key] = obj.name
     window = ColorWindow()
     for obj in objects:
         if obj.fixed or obj.marker is not None:
