@@ -178,12 +178,15 @@ def _calibrate_arguments(commands: Any) -> None:
 def _run_calibrate(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    import cv2
     import numpy as np
 
-    from instructo.perception.calibration import board_image
-    from instructo.perception.frame import CameraIntrinsics
-    from instructo.robot.calibration import DEFAULT_MOUNT, calibrate_camera, calibration_poses
+    from instructo.robot.calibration import (
+        DEFAULT_MOUNT,
+        calibrate_camera,
+        calibration_poses,
+        pinhole,
+        write_board_image,
+    )
     from instructo.robot.interface import Robot
     from instructo.robot.twin import DrakeTwin, TwinConfig
     from instructo.robot.twin.camera import X_WC_looking_at
@@ -198,7 +201,7 @@ def _run_calibrate(args: argparse.Namespace) -> int:
             "camera entry (a file beside the scene), or give --output FILE"
         )
     if args.board_image:
-        cv2.imwrite(args.board_image, board_image(DEFAULT_MOUNT.board))
+        write_board_image(args.board_image)
     before = camera.calibrated or Pose.from_rigid_transform(
         X_WC_looking_at(np.array(camera.position), np.array(camera.target))
     )
@@ -212,7 +215,7 @@ def _run_calibrate(args: argparse.Namespace) -> int:
     else:
         raise _usage(f"--robot must be 'twin' or 'ros2:NAMESPACE', not {args.robot!r}")
     try:
-        intrinsics = CameraIntrinsics.from_fov_y(camera.width, camera.height, camera.fov_y)
+        intrinsics = pinhole(camera.width, camera.height, camera.fov_y)
         result = calibrate_camera(robot, intrinsics, calibration_poses(camera.position, args.poses))
     finally:
         robot.close()

@@ -41,8 +41,9 @@ class PerceptionError(RobotError):
     """The camera could not locate an object; ``kind`` says why and the message says so in words.
 
     Kinds: ``not_visible`` (no or too few pixels of its color), ``occluded`` (partly hidden beyond what
-    the fit tolerates), ``ambiguous`` (more than one object of its color), ``bad_fit`` (its pixels do
-    not fit its box).
+    the fit tolerates), ``ambiguous`` (more than one object of its color, or its marker seen twice),
+    ``bad_fit`` (its pixels do not fit its box), ``oblique`` (its marker's face turns too far from the
+    camera).
     """
 
     def __init__(self, message: str, *, kind: str) -> None:

@@ -32,7 +32,7 @@ from scipy.spatial.transform import Rotation
 
 from instructo.errors import RobotError
 from instructo.geometry import Pose
-from instructo.perception.calibration import BoardSpec, BoardView, detect_board, solve_camera_pose
+from instructo.perception.calibration import BoardSpec, BoardView, board_image, detect_board, solve_camera_pose
 from instructo.perception.frame import CameraIntrinsics
 from instructo.robot.interface import CartesianGoal, GoalStatus, Robot
 
@@ -42,7 +42,9 @@ __all__ = [
     "CameraCalibration",
     "calibrate_camera",
     "calibration_poses",
+    "pinhole",
     "read_calibration",
+    "write_board_image",
 ]
 
 
@@ -149,6 +151,21 @@ def read_calibration(path: Path | str) -> CameraCalibration:
             f"camera calibration {source} is malformed ({exc!r}); it needs X_WC: {{translation: [x, y, z], "
             "orientation: [qx, qy, qz, qw]}} (run instructo calibrate-camera to write one)"
         ) from exc
+
+
+def pinhole(width: int, height: int, fov_y: float) -> CameraIntrinsics:
+    """The intrinsics of a scene's camera entry (square pixels, the principal point at the centre)."""
+    return CameraIntrinsics.from_fov_y(width, height, fov_y)
+
+
+def write_board_image(path: Path | str, mount: BoardMount = DEFAULT_MOUNT) -> Path:
+    """The board to print, as a PNG at 4000 px per metre (with its white margin)."""
+    import cv2
+
+    target = Path(path)
+    if not cv2.imwrite(str(target), board_image(mount.board)):
+        raise RobotError(f"could not write the board image to {target}")
+    return target
 
 
 def calibration_poses(camera_position: Sequence[float], count: int = 8) -> tuple[Pose, ...]:

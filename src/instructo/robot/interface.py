@@ -138,7 +138,7 @@ class ActionResult(Generic[ValueT_co]):
     reason: str = ""
     value: ValueT_co | None = None
     # why an aborted goal ended, for the skills to act on; perception: "not_visible", "occluded",
-    # "ambiguous" or "bad_fit" (``instructo.errors.PerceptionError.kind``); "" when not said
+    # "ambiguous", "bad_fit" or "oblique" (``instructo.errors.PerceptionError.kind``); "" when not said
     code: str = ""
 
     @property
