@@ -42,12 +42,14 @@ class BoardSpec:
     marker: float = 0.04
     separation: float = 0.01
     margin: float = 0.01
+    first_id: int = 38  # its markers are ids first_id, first_id + 1, ...: 38-49, clear of the parts' usual low ids
 
     def __post_init__(self) -> None:
         count = int(dictionary(self.dictionary).bytesList.shape[0])
-        if self.columns < 1 or self.rows < 1 or self.columns * self.rows > count:
+        if self.columns < 1 or self.rows < 1 or self.first_id < 0 or self.first_id + self.columns * self.rows > count:
             raise ValueError(
-                f"a board of {self.columns} x {self.rows} markers needs that many ids; {self.dictionary} has {count}"
+                f"a board of {self.columns} x {self.rows} markers from id {self.first_id} needs ids up to "
+                f"{self.first_id + self.columns * self.rows - 1}; {self.dictionary} has 0 to {count - 1}"
             )
         if not (self.marker > 0 and self.separation >= 0 and self.margin >= 0):
             raise ValueError("board sizes must be positive (marker) or at least 0 (separation, margin)")
@@ -72,7 +74,10 @@ class BoardSpec:
 
 @functools.lru_cache(maxsize=8)
 def _grid_board(spec: BoardSpec) -> cv2.aruco.GridBoard:
-    return cv2.aruco.GridBoard((spec.columns, spec.rows), spec.marker, spec.separation, dictionary(spec.dictionary))
+    ids = np.arange(spec.first_id, spec.first_id + spec.columns * spec.rows, dtype=np.int32)
+    return cv2.aruco.GridBoard(
+        (spec.columns, spec.rows), spec.marker, spec.separation, dictionary(spec.dictionary), ids
+    )
 
 
 def board_image(spec: BoardSpec, pixels_per_metre: float = 4000.0) -> np.ndarray:
@@ -116,20 +121,28 @@ def detect_board(color: np.ndarray, spec: BoardSpec) -> tuple[np.ndarray, np.nda
 @dataclass(frozen=True, eq=False)
 class CameraSolution:
     """X_WC (4 x 4) and how well it explains the corners: RMS reprojection error (pixels) and that error at
-    the corners' distance (m), over ``points`` corners in ``views`` views."""
+    the corners' distance (m), over the ``points`` corners that agree (``outliers`` did not) in ``views``
+    views."""
 
     X_WC: np.ndarray
     residual_px: float
     residual_m: float
     points: int
     views: int
+    outliers: int = 0
 
 
 def solve_camera_pose(
-    views: Sequence[BoardView], intrinsics: CameraIntrinsics, X_TB: np.ndarray, *, min_points: int = 12
+    views: Sequence[BoardView],
+    intrinsics: CameraIntrinsics,
+    X_TB: np.ndarray,
+    *,
+    min_points: int = 12,
+    outlier_px: float = 3.0,
 ) -> CameraSolution:
     """The camera pose that best reprojects every view's board corners (the board mounted at ``X_TB`` on the
-    tool); PerceptionError (``not_visible``) when too few corners were seen."""
+    tool); PerceptionError (``not_visible``) when too few corners were seen. Corners farther than ``outlier_px``
+    from the consensus pose (RANSAC) are left out."""
     used = [v for v in views if len(v.pixels)]
     total = sum(len(v.pixels) for v in used)
     if total < min_points:
@@ -143,9 +156,15 @@ def solve_camera_pose(
     ).T
     pixels = np.concatenate([v.pixels for v in used])
     K = intrinsics.K
-    ok, rvec, tvec = cv2.solvePnP(points_W, pixels, K, None, flags=cv2.SOLVEPNP_SQPNP)
-    if not ok:
-        raise PerceptionError("solvePnP found no camera pose for the board's corners", kind="bad_fit")
+    # RANSAC first: a corner matched to the wrong board point (a part's marker with a board id, a
+    # reflection) must not pull the camera; then Levenberg-Marquardt on the corners that agree.
+    ok, rvec, tvec, inliers = cv2.solvePnPRansac(
+        points_W, pixels, K, None, reprojectionError=outlier_px, iterationsCount=200, flags=cv2.SOLVEPNP_SQPNP
+    )
+    if not ok or inliers is None or len(inliers) < min_points:
+        raise PerceptionError("solvePnP found no camera pose that the board's corners agree on", kind="bad_fit")
+    keep = np.asarray(inliers, dtype=np.intp).ravel()
+    points_W, pixels = points_W[keep], pixels[keep]
     rvec, tvec = cv2.solvePnPRefineLM(points_W, pixels, K, None, rvec, tvec)
     R_CW = cv2.Rodrigues(rvec)[0]
     p_CW = np.asarray(tvec, dtype=float).ravel()
@@ -162,4 +181,5 @@ def solve_camera_pose(
         residual_m=float(np.sqrt(np.mean((gaps * depth / focal) ** 2))),
         points=len(pixels),
         views=len(used),
+        outliers=total - len(pixels),
     )
