@@ -18,6 +18,8 @@ def test_the_public_surface_is_exactly_the_intended_names():
         "NAMED_COLORS",
         "ObjectModel",
         "RgbdFrame",
+        "StereoDepthNoise",
+        "average_frames",
         "color_rgb",
         "fit_box",
         "fit_cylinder",

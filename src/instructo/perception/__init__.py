@@ -30,10 +30,12 @@ shape told apart by where each was last seen), ``locate`` (the whole estimator a
 
 from instructo.perception.box_fit import BoxFit, fit_box
 from instructo.perception.cylinder_fit import CylinderFit, fit_cylinder
+from instructo.perception.depth_noise import StereoDepthNoise
 from instructo.perception.frame import CameraIntrinsics, RgbdFrame
 from instructo.perception.locate import Estimate, LocateParams, locate
 from instructo.perception.model import NAMED_COLORS, ObjectModel, color_rgb, key_point
 from instructo.perception.segmentation import ColorWindow
+from instructo.perception.temporal import average_frames
 
 __all__ = [
     "NAMED_COLORS",
@@ -45,6 +47,8 @@ __all__ = [
     "LocateParams",
     "ObjectModel",
     "RgbdFrame",
+    "StereoDepthNoise",
+    "average_frames",
     "color_rgb",
     "fit_box",
     "fit_cylinder",

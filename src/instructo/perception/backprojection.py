@@ -6,7 +6,7 @@ import numpy as np
 
 from instructo.perception.frame import RgbdFrame
 
-__all__ = ["back_project", "valid_depth"]
+__all__ = ["back_project", "depth_std_at", "valid_depth"]
 
 
 def valid_depth(depth: np.ndarray) -> np.ndarray:
@@ -22,3 +22,12 @@ def back_project(frame: RgbdFrame, mask: np.ndarray) -> np.ndarray:
     k = frame.intrinsics
     p_C = np.column_stack([(u - k.cx) * z / k.fx, (v - k.cy) * z / k.fy, z])
     return np.asarray(p_C @ frame.X_WC[:3, :3].T + frame.X_WC[:3, 3])
+
+
+def depth_std_at(frame: RgbdFrame, mask: np.ndarray) -> np.ndarray | None:
+    """The expected RMS depth error (m) at the same pixels as ``back_project``'s points, in its order; None
+    when the frame's depth is exact."""
+    if frame.depth_std is None:
+        return None
+    v, u = np.nonzero(mask & valid_depth(frame.depth))
+    return np.asarray(frame.depth_std[v, u], dtype=float)

@@ -26,12 +26,11 @@ from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
 from instructo.perception.model import ObjectModel
+from instructo.perception.tolerances import FIT_POINTS as _FIT_POINTS
+from instructo.perception.tolerances import ROBUST_SCALE as _ROBUST_SCALE
+from instructo.perception.tolerances import NoiseScales
 
 __all__ = ["BoxFit", "box_distance", "box_distance_gradient", "fit_box"]
-
-_FREE_SPACE_STEP = 0.004  # m towards the camera from each point: must be outside the box
-_ROBUST_SCALE = 0.0015  # m: residuals beyond this count less and less (soft L1)
-_FIT_POINTS = 300  # the fit uses at most this many points (evenly spread); the checks use them all
 
 
 @dataclass(frozen=True, eq=False)
@@ -43,6 +42,7 @@ class BoxFit:
     rms: float  # m: root mean square distance of the inlier points to the box's surface
     inlier_fraction: float  # of the points, within ``inlier_distance`` of the surface
     n_points: int
+    noise_rms: float = 0.0  # m: the RMS of the expected depth error of the inliers (0: exact depth)
 
 
 def box_distance(q_B: np.ndarray, half: np.ndarray) -> np.ndarray:
@@ -62,51 +62,57 @@ def fit_box(
     *,
     inlier_distance: float = 0.003,
     rim_points_W: np.ndarray | None = None,
+    point_std: np.ndarray | None = None,
 ) -> BoxFit:
     """The pose of ``model``'s box that best explains ``points_W`` (N x 3, seen from ``camera_W``).
 
     ``rim_points_W``: the points of the image region's outermost pixels (their depth may be the
-    background's): fitted with the others, but the starts come from ``points_W`` alone."""
+    background's): fitted with the others, but the starts come from ``points_W`` alone.
+    ``point_std``: the expected RMS error (m) of each point's depth, for ``points_W`` then the rim points
+    (None: exact depth); see ``NoiseScales`` for what it changes."""
     core = np.asarray(points_W, dtype=float)
     if len(core) < 6:
         raise ValueError(f"a box fit needs at least 6 points, got {len(core)}")
     P = core if rim_points_W is None else np.concatenate([core, np.asarray(rim_points_W, dtype=float).reshape(-1, 3)])
+    noise = NoiseScales.of(point_std, len(P), inlier_distance)
     rays = P - np.asarray(camera_W, dtype=float)
-    P_free_all = P - _FREE_SPACE_STEP * rays / np.linalg.norm(rays, axis=1, keepdims=True)
-    step = max(1, int(np.ceil(len(P) / _FIT_POINTS)))
-    Q, Q_free = P[::step], P_free_all[::step]
+    P_free_all = P - noise.free_space_step * rays / np.linalg.norm(rays, axis=1, keepdims=True)
+    step = max(1, int(np.ceil(len(P) / noise.fit_points)))
+    Q, Q_free, q = P[::step], P_free_all[::step], noise.every(step)
     Q_core = core[:: max(1, int(np.ceil(len(core) / _FIT_POINTS)))]
     half = model.half_size
     best: tuple[float, np.ndarray] | None = None
     for x0 in _starts(core, half):
-        x = _solve(x0, Q, Q_free, half, "soft_l1")
-        score = _score(x, Q, Q_free, half, inlier_distance)
+        x = _solve(x0, Q, Q_free, half, "soft_l1", q)
+        score = _score(x, Q, Q_free, half, q)
         if best is None or score < best[0]:
             best = (score, x)
-        if _good_enough(x, Q_core, half, inlier_distance):
+        if noise.exact and _good_enough(x, Q_core, half, inlier_distance):
             break
     assert best is not None
     x = best[1]
-    inliers = np.abs(_distances(x, Q, half)) < inlier_distance
+    inliers = np.abs(_distances(x, Q, half)) < q.tolerance
     if 6 <= inliers.sum() < 0.95 * len(Q):  # stray points may have misled the start: start again without them
         for x0 in _starts(Q[inliers], half)[:1]:
-            x_again = _solve(x0, Q, Q_free, half, "soft_l1")
-            if _score(x_again, Q, Q_free, half, inlier_distance) < best[0]:
+            x_again = _solve(x0, Q, Q_free, half, "soft_l1", q)
+            if _score(x_again, Q, Q_free, half, q) < best[0]:
                 x = x_again
-                inliers = np.abs(_distances(x, Q, half)) < inlier_distance
+                inliers = np.abs(_distances(x, Q, half)) < q.tolerance
     if inliers.sum() >= 6:  # polish on the inliers alone, without the robust loss
-        x = _solve(x, Q[inliers], Q_free[inliers], half, "linear")
-    x = _centre_unseen_axes(x, P, half, inlier_distance)
+        x = _solve(x, Q[inliers], Q_free[inliers], half, "linear", q.subset(inliers))
+    x = _centre_unseen_axes(x, P, half, noise.tolerance)
     distances = np.abs(_distances(x, P, half))
-    inliers = distances < inlier_distance
+    inliers = distances < noise.tolerance
     rms = float(np.sqrt(np.mean(distances[inliers] ** 2))) if inliers.any() else float("inf")
     R_WB, p_WB = _pose(x)
     R_WO = _canonical(R_WB, model)
     p_WO = p_WB - R_WO @ model.box_center_O
-    return BoxFit(R_WO, p_WO, rms, float(inliers.mean()), len(P))
+    return BoxFit(R_WO, p_WO, rms, float(inliers.mean()), len(P), noise.rms_of(inliers))
 
 
-def _centre_unseen_axes(x: np.ndarray, P: np.ndarray, half: np.ndarray, inlier_distance: float) -> np.ndarray:
+def _centre_unseen_axes(
+    x: np.ndarray, P: np.ndarray, half: np.ndarray, inlier_distance: np.ndarray | float
+) -> np.ndarray:
     """Along a box axis neither of whose faces is seen (edge-on to the camera), the surface distance does
     not pin the box: it may slide while the points stay on the faces seen. Centre it there on the
     points' extent along that axis (the faces seen span the box's whole length along it)."""
@@ -152,10 +158,14 @@ def _distances(x: np.ndarray, P: np.ndarray, half: np.ndarray) -> np.ndarray:
     return box_distance((P - t) @ R, half)
 
 
-def _residuals(x: np.ndarray, P: np.ndarray, P_free: np.ndarray, half: np.ndarray) -> np.ndarray:
+def _residuals(
+    x: np.ndarray, P: np.ndarray, P_free: np.ndarray, half: np.ndarray, scale: np.ndarray | None = None
+) -> np.ndarray:
     R, t = _pose(x)
     on_surface = box_distance((P - t) @ R, half)
     in_free_space = np.maximum(-box_distance((P_free - t) @ R, half), 0.0)
+    if scale is not None:
+        return np.concatenate([on_surface / scale, in_free_space / scale])
     return np.concatenate([on_surface, in_free_space])
 
 
@@ -175,7 +185,9 @@ def box_distance_gradient(q_B: np.ndarray, half: np.ndarray) -> np.ndarray:
     return gradient
 
 
-def _jacobian(x: np.ndarray, P: np.ndarray, P_free: np.ndarray, half: np.ndarray) -> np.ndarray:
+def _jacobian(
+    x: np.ndarray, P: np.ndarray, P_free: np.ndarray, half: np.ndarray, scale: np.ndarray | None = None
+) -> np.ndarray:
     """d residuals / d x, exactly: with q = R(w)^T (p - t), dq/dw = [q]x J_r(w) (SO(3)'s right Jacobian)
     and dq/dt = -R^T."""
     R, t = _pose(x)
@@ -188,7 +200,7 @@ def _jacobian(x: np.ndarray, P: np.ndarray, P_free: np.ndarray, half: np.ndarray
         if free:  # the residual is max(0, -distance)
             active = box_distance(q, half) < 0
             rows = np.where(active[:, None], -rows, 0.0)
-        blocks.append(rows)
+        blocks.append(rows if scale is None else rows / scale[:, None])
     return np.vstack(blocks)
 
 
@@ -200,14 +212,16 @@ def _right_jacobian(w: np.ndarray) -> np.ndarray:
     return np.asarray(np.eye(3) - (1 - np.cos(theta)) / theta**2 * W + (theta - np.sin(theta)) / theta**3 * (W @ W))
 
 
-def _solve(x0: np.ndarray, P: np.ndarray, P_free: np.ndarray, half: np.ndarray, loss: str) -> np.ndarray:
+def _solve(
+    x0: np.ndarray, P: np.ndarray, P_free: np.ndarray, half: np.ndarray, loss: str, q: NoiseScales
+) -> np.ndarray:
     result = least_squares(
         _residuals,
         x0,
         jac=_jacobian,
-        args=(P, P_free, half),
+        args=(P, P_free, half, q.scale),
         loss=loss,
-        f_scale=_ROBUST_SCALE,
+        f_scale=_ROBUST_SCALE if q.scale is None else 1.0,
         x_scale=np.array([0.1, 0.1, 0.1, 0.01, 0.01, 0.01]),
         xtol=1e-8,
         ftol=1e-8,
@@ -216,8 +230,10 @@ def _solve(x0: np.ndarray, P: np.ndarray, P_free: np.ndarray, half: np.ndarray, 
     return np.asarray(result.x)
 
 
-def _score(x: np.ndarray, P: np.ndarray, P_free: np.ndarray, half: np.ndarray, cap: float) -> float:
-    r = np.minimum(np.abs(_residuals(x, P, P_free, half)), cap)
+def _score(x: np.ndarray, P: np.ndarray, P_free: np.ndarray, half: np.ndarray, q: NoiseScales) -> float:
+    """The mean squared residual in units of each point's tolerance, capped at 1 (an outlier costs 1)."""
+    tolerance = q.tolerance if q.std is None else np.concatenate([q.tolerance, q.tolerance])
+    r = np.minimum(np.abs(_residuals(x, P, P_free, half)) / tolerance, 1.0)
     return float(np.mean(r**2))
 
 

@@ -26,12 +26,10 @@ from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
 from instructo.perception.model import ObjectModel
+from instructo.perception.tolerances import ROBUST_SCALE as _ROBUST_SCALE
+from instructo.perception.tolerances import NoiseScales
 
 __all__ = ["CylinderFit", "cylinder_distance", "fit_cylinder"]
-
-_FREE_SPACE_STEP = 0.004  # m towards the camera from each point: must be outside the cylinder
-_ROBUST_SCALE = 0.0015  # m: residuals beyond this count less and less (soft L1)
-_FIT_POINTS = 300  # the fit uses at most this many points (evenly spread); the checks use them all
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,6 +43,7 @@ class CylinderFit:
     n_points: int
     top_W: np.ndarray  # 3, m: the top disc's centre  # noqa: N815 (monogram notation)
     axis_W: np.ndarray  # 3: the axis, unit, pointing up (bottom disc to top)  # noqa: N815 (monogram notation)
+    noise_rms: float = 0.0  # m: the RMS of the expected depth error of the inliers (0: exact depth)
 
     @property
     def tilt(self) -> float:
@@ -70,31 +69,36 @@ def fit_cylinder(
     inlier_distance: float = 0.003,
     rim_points_W: np.ndarray | None = None,
     R_prior: np.ndarray | None = None,
+    point_std: np.ndarray | None = None,
 ) -> CylinderFit:
     """The pose of ``model``'s cylinder that best explains ``points_W`` (N x 3, seen from ``camera_W``).
 
     ``rim_points_W``: the points of the image region's outermost pixels, fitted with the others (the
-    start comes from ``points_W`` alone). ``R_prior``: the orientation to keep about the axis."""
+    start comes from ``points_W`` alone). ``R_prior``: the orientation to keep about the axis.
+    ``point_std``: the expected RMS depth error (m) of each point, ``points_W``'s then the rim's (None:
+    exact depth; ``tolerances.NoiseScales``)."""
     core = np.asarray(points_W, dtype=float)
     if len(core) < 6:
         raise ValueError(f"a cylinder fit needs at least 6 points, got {len(core)}")
     P = core if rim_points_W is None else np.concatenate([core, np.asarray(rim_points_W, dtype=float).reshape(-1, 3)])
+    noise = NoiseScales.of(point_std, len(P), inlier_distance)
     rays = P - np.asarray(camera_W, dtype=float)
-    P_free_all = P - _FREE_SPACE_STEP * rays / np.linalg.norm(rays, axis=1, keepdims=True)
-    step = max(1, int(np.ceil(len(P) / _FIT_POINTS)))
-    Q, Q_free = P[::step], P_free_all[::step]
+    P_free_all = P - noise.free_space_step * rays / np.linalg.norm(rays, axis=1, keepdims=True)
+    step = max(1, int(np.ceil(len(P) / noise.fit_points)))
+    Q, Q_free, q = P[::step], P_free_all[::step], noise.every(step)
     shape = (model.radius, float(model.half_size[2]))
-    x = _solve(_start(core, shape[1]), Q, Q_free, shape, "soft_l1")
-    inliers = np.abs(_distances(x, Q, shape)) < inlier_distance
+    x = _solve(_start(core, shape[1]), Q, Q_free, shape, "soft_l1", q)
+    inliers = np.abs(_distances(x, Q, shape)) < q.tolerance
     if inliers.sum() >= 6:  # polish on the inliers alone, without the robust loss
-        x = _solve(x, Q[inliers], Q_free[inliers], shape, "linear")
+        x = _solve(x, Q[inliers], Q_free[inliers], shape, "linear", q.subset(inliers))
     distances = np.abs(_distances(x, P, shape))
-    inliers = distances < inlier_distance
+    inliers = distances < noise.tolerance
     rms = float(np.sqrt(np.mean(distances[inliers] ** 2))) if inliers.any() else float("inf")
     axis, centre = _axis(x), x[2:]
     R_WO = _keep_yaw(np.eye(3) if R_prior is None else np.asarray(R_prior, dtype=float), axis)
     p_WO = centre - R_WO @ model.box_center_O
-    return CylinderFit(R_WO, p_WO, rms, float(inliers.mean()), len(P), centre + shape[1] * axis, axis)
+    top = centre + shape[1] * axis
+    return CylinderFit(R_WO, p_WO, rms, float(inliers.mean()), len(P), top, axis, noise.rms_of(inliers))
 
 
 def _axis(x: np.ndarray) -> np.ndarray:
@@ -122,20 +126,26 @@ def _distances(x: np.ndarray, P: np.ndarray, shape: tuple[float, float]) -> np.n
     return cylinder_distance((P - x[2:]) @ R, *shape)
 
 
-def _residuals(x: np.ndarray, P: np.ndarray, P_free: np.ndarray, shape: tuple[float, float]) -> np.ndarray:
+def _residuals(
+    x: np.ndarray, P: np.ndarray, P_free: np.ndarray, shape: tuple[float, float], scale: np.ndarray | None = None
+) -> np.ndarray:
     R = _frame(_axis(x))
     on_surface = cylinder_distance((P - x[2:]) @ R, *shape)
     in_free_space = np.maximum(-cylinder_distance((P_free - x[2:]) @ R, *shape), 0.0)
+    if scale is not None:
+        return np.concatenate([on_surface / scale, in_free_space / scale])
     return np.concatenate([on_surface, in_free_space])
 
 
-def _solve(x0: np.ndarray, P: np.ndarray, P_free: np.ndarray, shape: tuple[float, float], loss: str) -> np.ndarray:
+def _solve(
+    x0: np.ndarray, P: np.ndarray, P_free: np.ndarray, shape: tuple[float, float], loss: str, q: NoiseScales
+) -> np.ndarray:
     result = least_squares(
         _residuals,
         x0,
-        args=(P, P_free, shape),
+        args=(P, P_free, shape, q.scale),
         loss=loss,
-        f_scale=_ROBUST_SCALE,
+        f_scale=_ROBUST_SCALE if q.scale is None else 1.0,
         x_scale=np.array([0.1, 0.1, 0.01, 0.01, 0.01]),
         xtol=1e-8,
         ftol=1e-8,

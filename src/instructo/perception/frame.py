@@ -12,7 +12,9 @@ Conventions (those of Drake's ``RgbdSensor`` and of a RealSense with depth align
 From a RealSense (pyrealsense2), with depth aligned to color by ``rs.align(rs.stream.color)``:
 ``CameraIntrinsics(i.width, i.height, i.fx, i.fy, i.ppx, i.ppy)`` from the color stream's
 ``rs.intrinsics`` ``i``; ``depth = np.asarray(depth_frame.get_data()) * depth_scale`` as float32;
-``color`` from the color frame in RGB order; ``X_WC`` from the camera's extrinsic calibration.
+``color`` from the color frame in RGB order; ``X_WC`` from the camera's extrinsic calibration;
+``depth_std`` from ``StereoDepthNoise(baseline, subpixel).std_map(depth, i.fx)`` (the RMS error of each
+reading; frames averaged by ``average_frames`` carry less).
 """
 
 from __future__ import annotations
@@ -71,6 +73,9 @@ class RgbdFrame:
     intrinsics: CameraIntrinsics
     X_WC: np.ndarray
     time: float = 0.0  # s, when it was taken (the robot clock on the twin)
+    # H x W float32 m: the expected RMS error of each depth reading (a stereo camera's grows with z squared,
+    # ``StereoDepthNoise.std_map``; an average of frames has less); None: the depth is exact
+    depth_std: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         size = (self.intrinsics.height, self.intrinsics.width)
@@ -89,6 +94,10 @@ class RgbdFrame:
         if not np.allclose(R.T @ R, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
             raise ValueError("X_WC's rotation must be orthonormal and right-handed")
         object.__setattr__(self, "X_WC", X)
+        if self.depth_std is not None and (self.depth_std.shape != size or self.depth_std.dtype != np.float32):
+            raise ValueError(
+                f"depth_std must be {size[0]} x {size[1]} float32 m, got {self.depth_std.shape} {self.depth_std.dtype}"
+            )
 
     def crop(self, left: int, top: int, width: int, height: int) -> RgbdFrame:
         """The window of ``width`` x ``height`` pixels at (``left``, ``top``), as a frame of its own: the same
@@ -100,7 +109,8 @@ class RgbdFrame:
             )
         window = CameraIntrinsics(width, height, k.fx, k.fy, k.cx - left, k.cy - top)
         rows, cols = slice(top, top + height), slice(left, left + width)
-        return RgbdFrame(self.color[rows, cols], self.depth[rows, cols], window, self.X_WC, self.time)
+        std = None if self.depth_std is None else self.depth_std[rows, cols]
+        return RgbdFrame(self.color[rows, cols], self.depth[rows, cols], window, self.X_WC, self.time, std)
 
     @property
     def camera_position_W(self) -> np.ndarray:

@@ -38,7 +38,7 @@ from scipy.spatial.transform import Rotation
 from instructo.errors import PerceptionError
 from instructo.geometry import Pose, Vector3, as_vector3
 from instructo.perception.assignment import assign
-from instructo.perception.backprojection import back_project
+from instructo.perception.backprojection import back_project, depth_std_at
 from instructo.perception.box_fit import BoxFit, fit_box
 from instructo.perception.cylinder_fit import CylinderFit, fit_cylinder
 from instructo.perception.frame import RgbdFrame
@@ -152,10 +152,16 @@ def locate(
     # either's: fit the points inside it (the ring still counts for how much of the outline is seen).
     inner = cv2.erode(window_mask.astype(np.uint8), _CROSS).astype(bool)
     points, rim = back_project(window, inner), back_project(window, window_mask & ~inner)
+    std_points, std_rim = depth_std_at(window, inner), depth_std_at(window, window_mask & ~inner)
     group_mask = np.zeros_like(mask)
     group_mask[top:bottom, left:right] = window_mask
     if len(points) < p.min_points:
-        points, rim = groups[0][1], rim[:0]
+        if std_points is None:
+            points, rim = groups[0][1], rim[:0]
+        else:  # the same points as the group's, in the order their standard deviations come in
+            points, rim = back_project(window, window_mask), rim[:0]
+            std_points, std_rim = depth_std_at(window, window_mask), np.zeros(0)
+    point_std = None if std_points is None or std_rim is None else np.concatenate([std_points, std_rim])
     if len(points) < p.min_points:
         raise PerceptionError(
             f"{name!r} is not visible enough: {len(points)} points with depth, a fit needs {p.min_points}",
@@ -165,10 +171,23 @@ def locate(
     if model.shape == "cylinder":
         prior = pose_matrix(seen_before[name])[0] if name in seen_before else None
         fit = fit_cylinder(
-            points, model, frame.camera_position_W, inlier_distance=p.inlier_distance, rim_points_W=rim, R_prior=prior
+            points,
+            model,
+            frame.camera_position_W,
+            inlier_distance=p.inlier_distance,
+            rim_points_W=rim,
+            R_prior=prior,
+            point_std=point_std,
         )
     else:
-        fit = fit_box(points, model, frame.camera_position_W, inlier_distance=p.inlier_distance, rim_points_W=rim)
+        fit = fit_box(
+            points,
+            model,
+            frame.camera_position_W,
+            inlier_distance=p.inlier_distance,
+            rim_points_W=rim,
+            point_std=point_std,
+        )
     X_WO = _pose(fit)
     seen = outline(frame, model, X_WO)
     visible = float((group_mask & seen).sum() / max(int(seen.sum()), 1))
@@ -184,18 +203,23 @@ def locate(
             )
         if visible < p.min_visible_fraction:
             raise _occluded(name, visible, p)
+        within = f"{p.inlier_distance * 1000:.0f} mm" + (
+            f" and 3 x its RMS depth error ({fit.noise_rms * 1000:.1f} mm)" if fit.noise_rms else ""
+        )
         raise PerceptionError(
             f"{name!r} does not fit its {model.shape}: {fit.inlier_fraction:.0%} of its {fit.n_points} points lie "
-            f"within {p.inlier_distance * 1000:.0f} mm of it (needs {p.min_inlier_fraction:.0%}) and "
+            f"within {within} of it (needs {p.min_inlier_fraction:.0%}) and "
             f"{unexplained:.0%} of its pixels outside it (tolerated: {p.max_unexplained_fraction:.0%})",
             kind="bad_fit",
         )
     if visible < p.min_visible_fraction:
         raise _occluded(name, visible, p)
-    if fit.rms > p.max_rms:
+    max_rms = math.hypot(p.max_rms, fit.noise_rms)  # the depth's own noise on top of a fit's
+    if fit.rms > max_rms:
+        noisy = f", with an RMS depth error of {fit.noise_rms * 1000:.1f} mm" if fit.noise_rms else ""
         raise PerceptionError(
             f"{name!r} does not fit its {model.shape}: residual {fit.rms * 1000:.1f} mm "
-            f"(tolerated: {p.max_rms * 1000:.1f} mm)",
+            f"(tolerated: {max_rms * 1000:.1f} mm{noisy})",
             kind="bad_fit",
         )
     affordances_W = np.asarray(model.affordances, dtype=float) @ fit.R_WO.T + fit.p_WO

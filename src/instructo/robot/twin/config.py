@@ -76,9 +76,13 @@ from typing import Literal
 
 from instructo.errors import ValidationError
 from instructo.robot.calibration import BoardMount
+from instructo.robot.twin.camera_noise import NOISE_MODELS
 from instructo.robot.twin.faults import Faults
 
-__all__ = ["TwinConfig"]
+__all__ = ["NOISY_LOCATE_FRAMES", "TwinConfig"]
+
+#: Frames a camera locate averages when the camera is noisy (``TwinConfig.locate_frames`` None).
+NOISY_LOCATE_FRAMES = 10
 
 
 @dataclass(frozen=True)
@@ -98,6 +102,13 @@ class TwinConfig:
     # comparison and tests). A brick the arm hides from the fixed camera is failed "partly hidden" or
     # "not visible" here; the skills then recall its last camera sighting (instructo.skills.world)
     perception: Literal["camera", "simulator"] = "camera"
+    # the camera model degrading every frame the workspace camera renders (camera_noise.py: none, d415,
+    # d435) and its seed; None: the scene's ``camera: {noise: ..., seed: ...}`` (whose default is none)
+    camera_noise: str | None = None
+    camera_seed: int | None = None
+    # frames a camera locate averages (perception.average_frames); None: 1 on exact frames, else
+    # NOISY_LOCATE_FRAMES (a static scene: the RealSense temporal filter's idea)
+    locate_frames: int | None = None
     observation_rate: float = 10.0  # Hz of robot time, while the simulation advances
     settle_time: float = 0.3  # keep simulating this long after every goal ...
     max_settle_time: float = 3.0  # ... or longer while something still moves, up to this
@@ -144,6 +155,14 @@ class TwinConfig:
             raise ValidationError(
                 f"unknown perception {self.perception!r}; known: camera (from the workspace camera's images), "
                 "simulator (the simulator's ground truth)"
+            )
+        if self.camera_noise is not None and self.camera_noise not in NOISE_MODELS:
+            raise ValidationError(
+                f"unknown camera_noise {self.camera_noise!r}; known: {', '.join(NOISE_MODELS)} (None: the scene's)"
+            )
+        if self.locate_frames is not None and not (isinstance(self.locate_frames, int) and self.locate_frames >= 1):
+            raise ValidationError(
+                f"TwinConfig.locate_frames must be a whole number >= 1 or None, got {self.locate_frames!r}"
             )
         if self.contact_approximation not in ("sap", "similar", "lagged"):
             raise ValidationError(

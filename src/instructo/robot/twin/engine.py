@@ -24,7 +24,8 @@ from instructo.geometry import Pose
 from instructo.perception import CameraIntrinsics, RgbdFrame
 from instructo.robot.interface import ObjectState, Observation
 from instructo.robot.twin.builder import Station
-from instructo.robot.twin.config import TwinConfig
+from instructo.robot.twin.camera_noise import CAMERA_NOISE, NoisyCamera
+from instructo.robot.twin.config import NOISY_LOCATE_FRAMES, TwinConfig
 from instructo.robot.twin.faults import FaultInjector
 from instructo.robot.twin.trajectory import MinimumJerkPose, PosePath
 
@@ -72,6 +73,13 @@ class Engine:
         self._interp_context = s.interpolator.GetMyMutableContextFromRoot(self.context)
         self._vacuum_context = s.vacuum.GetMyMutableContextFromRoot(self.context)
         self._camera_context = s.camera.GetMyContextFromRoot(self.context)
+        # the camera model degrading every frame (None: exact frames); its frame counter is the simulation
+        # thread's, like everything here
+        noise = config.camera_noise if config.camera_noise is not None else s.scene.camera.noise
+        seed = config.camera_seed if config.camera_seed is not None else s.scene.camera.seed
+        self.camera_noise = NoisyCamera(CAMERA_NOISE[noise], seed) if noise != "none" else None
+        frames = config.locate_frames
+        self.locate_frames = frames if frames is not None else (1 if self.camera_noise is None else NOISY_LOCATE_FRAMES)
         # the brick locked to the tool, read from the plant's weld switches when None (asked several
         # times a control period, changed only here: by the grasp decision, place and restore)
         self._held: tuple[int | None] | None = None
@@ -210,13 +218,22 @@ class Engine:
         )
 
     def render(self) -> np.ndarray:
-        """A color image (H x W x 3 uint8) from the workspace camera, rendered now."""
+        """A color image (H x W x 3 uint8) from the workspace camera, rendered now (degraded by the camera
+        model, if any)."""
+        if self.camera_noise is not None:
+            return self.rgbd().color
         image = self.station.camera.color_image_output_port().Eval(self._camera_context)
         return np.array(image.data[:, :, :3], dtype=np.uint8, copy=True)  # type: ignore[attr-defined]
 
     def rgbd(self) -> RgbdFrame:
-        """A color and depth frame from the workspace camera, with its intrinsics and pose X_WC. Drake caches
-        the rendered images until the scene changes, so asking again at the same state costs nothing."""
+        """A color and depth frame from the workspace camera, with its intrinsics and pose X_WC, degraded by
+        the camera model if there is one (each call its next frame). Drake caches the rendered images until
+        the scene changes, so asking again at the same state costs no render."""
+        exact = self.exact_rgbd()
+        return exact if self.camera_noise is None else self.camera_noise.degrade(exact)
+
+    def exact_rgbd(self) -> RgbdFrame:
+        """The rendered frame as it is, without the camera model."""
         camera = self.station.camera
         color = camera.color_image_output_port().Eval(self._camera_context)
         depth = camera.depth_image_32F_output_port().Eval(self._camera_context)
@@ -240,7 +257,10 @@ class Engine:
         )
 
     def render_depth(self) -> np.ndarray:
-        """A depth image (H x W float32, m along the camera's z; inf out of range), rendered now."""
+        """A depth image (H x W float32, m along the camera's z; inf out of range or no reading), rendered now."""
+        if self.camera_noise is not None:
+            depth = self.rgbd().depth
+            return np.where(depth > 0, depth, np.float32(np.inf)).astype(np.float32)
         image = self.station.camera.depth_image_32F_output_port().Eval(self._camera_context)
         return np.array(image.data[:, :, 0], dtype=np.float32, copy=True)  # type: ignore[attr-defined]
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from instructo.errors import PerceptionError
 from instructo.geometry import Pose
-from instructo.perception import ObjectModel, locate
+from instructo.perception import ObjectModel, average_frames, locate
 from instructo.perception.markers import locate_marker, marker_summary
 from instructo.robot.actions import ThreadedGoalHandle
 from instructo.robot.interface import (
@@ -318,11 +318,13 @@ def run_perception(engine: Engine, handle: ThreadedGoalHandle[None, PerceivedObj
     ]
     marker = bricks[index].marker
     try:
+        # a static scene: the frames a locate takes, averaged (one on exact frames)
+        frame = average_frames([engine.rgbd() for _ in range(engine.locate_frames)])
         if marker is not None:  # a fiducial on one of its faces: the pose from its corners and the face's depth
-            estimate = locate_marker(engine.rgbd(), ObjectModel.from_attributes(spec), marker)
+            estimate = locate_marker(frame, ObjectModel.from_attributes(spec), marker)
         else:
             estimate = locate(
-                engine.rgbd(),
+                frame,
                 ObjectModel.from_attributes(spec),
                 exclude=exclude,
                 lookalikes=others,

@@ -39,6 +39,7 @@ from instructo.geometry import Pose, Vector3, as_vector3
 from instructo.perception import ColorWindow
 from instructo.robot.calibration import read_calibration
 from instructo.robot.interface import ObjectSpec
+from instructo.robot.twin.camera_noise import NOISE_MODELS
 from instructo.robot.twin.scene_objects import ObjectError, SceneObject, footprints_overlap, parse_brick, parse_object
 
 __all__ = [
@@ -96,6 +97,8 @@ class CameraSpec:
     # The twin's camera itself stays at ``position``, looking at ``target`` (the truth a calibration finds).
     calibration: Path | None = None
     calibrated: Pose | None = None
+    noise: str = "none"  # the camera model degrading its frames (camera_noise.NOISE_MODELS); none: exact
+    seed: int = 0  # the noise's seed: the same seed, the same frames
 
 
 @dataclass(frozen=True)
@@ -339,7 +342,18 @@ def _camera(camera: Mapping[str, Any], folder: Path) -> CameraSpec:
         fov_y=float(camera.get("fov_y", math.radians(45.0))),
         calibration=calibration,
         calibrated=calibrated,
+        noise=_camera_noise(camera.get("noise", "none")),
+        seed=int(camera.get("seed", 0)),
     )
+
+
+def _camera_noise(value: Any) -> str:
+    """A camera model's name, checked (``camera: {noise: d415}``)."""
+    if value is None or value is False:  # YAML reads a bare ``none`` as the string, ``null``/``off`` as these
+        return "none"
+    if not isinstance(value, str) or value not in NOISE_MODELS:
+        raise ObjectError(f"camera, field noise: unknown camera model {value!r}; allowed: {', '.join(NOISE_MODELS)}")
+    return value
 
 
 def _target(value: Any, objects: Sequence[SceneObject]) -> tuple[float, float]:
