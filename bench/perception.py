@@ -23,7 +23,14 @@ and the cylinders' (``cylinders``): ``position_error_mm`` (of the centre), ``til
 fitted axis against the true one; their yaw is undefined), ``key_point_error_mm`` (the top disc's
 centre), ``locate_ms``, ``estimate_ms`` and ``failures``.
 
-``--picture PATH`` also writes the segmentation over a camera frame (docs/images/segmentation.png).
+``--camera-noise none,d415`` (the default) runs every scene once per camera model (``none``: the twin's
+exact frames; ``d415``, ``d435``: degraded as such a camera would take them, ``robot/twin/camera_noise.py``,
+each scene's frames seeded by its seed) and prints each run's figures under ``runs``, with
+``locate_frames`` (how many frames a locate averaged) and ``located_fraction`` (of the bricks' locates).
+Targets: on every model position p95 < 3 mm and yaw p95 < 2 deg; on a noisy one at least 98 % located.
+
+``--picture PATH`` also writes the segmentation over a camera frame of the first model's first scene
+(docs/images/segmentation.png).
 Run with ``.venv/bin/python bench/perception.py``.
 """
 
@@ -47,10 +54,11 @@ import yaml
 from scipy.spatial.transform import Rotation
 
 from instructo.errors import PerceptionError
-from instructo.perception import ObjectModel, locate
+from instructo.perception import ObjectModel, average_frames, locate
 from instructo.perception.overlay import draw_segmentation
 from instructo.robot.interface import PerceptionGoal
 from instructo.robot.twin import DrakeTwin, TwinConfig, default_scene_path
+from instructo.robot.twin.camera_noise import NOISE_MODELS
 
 X_RANGE = (0.30, 0.66)  # m: where bricks may be placed (reachable, seen by the camera)
 Y_RANGE = (-0.32, 0.32)
@@ -102,23 +110,21 @@ def percentiles(values: list[float], digits: int = 2) -> dict[str, float | None]
     }
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--scenes", type=int, default=50)
-    parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--picture", type=Path, help="write the segmentation over a camera frame here (PNG)")
-    args = parser.parse_args()
-    load_before = os.getloadavg()[0]
+def run(scenes: int, seed: int, noise: str, picture: Path | None) -> dict[str, Any]:
+    """The figures of ``scenes`` random scenes with camera model ``noise`` (its frames seeded per scene)."""
     position, yaw, key, locate_ms, locate_cpu_ms, estimate_ms, render_ms = [], [], [], [], [], [], []
     failures: Counter[str] = Counter()
     examples: list[str] = []
     cylinder: dict[str, list[float]] = {"position": [], "tilt": [], "key": [], "locate_ms": [], "estimate_ms": []}
     cylinder_failures: Counter[str] = Counter()
+    frames = 1
     with tempfile.TemporaryDirectory(prefix="instructo-perception-") as folder:
-        for i in range(args.scenes):
+        for i in range(scenes):
             path = Path(folder) / f"scene-{i}.yaml"
-            path.write_text(yaml.safe_dump(random_scene(args.seed + i)))
-            with DrakeTwin(TwinConfig(scene=path, perception="camera")) as twin:
+            path.write_text(yaml.safe_dump(random_scene(seed + i)))
+            config = TwinConfig(scene=path, perception="camera", camera_noise=noise, camera_seed=seed + i)
+            with DrakeTwin(config) as twin:
+                frames = twin.locate_frames
                 truth = {state.name: state.pose for state in twin.observe().objects}
                 models = {spec.name: ObjectModel.from_attributes(spec) for spec in twin.objects()}
                 start = twin.snapshot()
@@ -154,6 +160,8 @@ def main() -> None:
                 t0 = time.perf_counter()
                 frame = twin.rgbd_frame()
                 render_ms.append((time.perf_counter() - t0) * 1000)
+                if frames > 1:  # the estimator sees what a locate sees: the average of the frames it takes
+                    frame = average_frames([frame] + [twin.rgbd_frame() for _ in range(frames - 1)])
                 for model in models.values():
                     t0 = time.perf_counter()
                     with contextlib.suppress(PerceptionError):
@@ -161,11 +169,14 @@ def main() -> None:
                     (cylinder["estimate_ms"] if model.shape == "cylinder" else estimate_ms).append(
                         (time.perf_counter() - t0) * 1000
                     )
-                if args.picture is not None and i == 0:
-                    draw_segmentation(frame, list(models.values()), args.picture)
-    figures = {
-        "scenes": args.scenes,
+                if picture is not None and i == 0:
+                    draw_segmentation(frame, list(models.values()), picture)
+    return {
+        "camera_noise": noise,
+        "locate_frames": frames,
+        "scenes": scenes,
         "locates": len(locate_ms),
+        "located_fraction": round(len(position) / len(locate_ms), 4) if locate_ms else None,
         "position_error_mm": percentiles(position),
         "yaw_error_deg": percentiles(yaw),
         "key_point_error_mm": percentiles(key),
@@ -184,7 +195,35 @@ def main() -> None:
             "estimate_ms": percentiles(cylinder["estimate_ms"], 1),
             "failures": dict(cylinder_failures),
         },
-        "targets": {"position_p95_mm": 3.0, "yaw_p95_deg": 2.0, "locate_p50_ms": 100.0},
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenes", type=int, default=50)
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument(
+        "--camera-noise",
+        default="none,d415",
+        metavar="MODELS",
+        help=f"camera models to run, comma-separated, of {', '.join(NOISE_MODELS)} (default none,d415)",
+    )
+    parser.add_argument("--picture", type=Path, help="write the segmentation over a camera frame here (PNG)")
+    args = parser.parse_args()
+    models = [m.strip() for m in args.camera_noise.split(",") if m.strip()]
+    unknown = [m for m in models if m not in NOISE_MODELS]
+    if unknown or not models:
+        parser.error(f"--camera-noise: unknown camera model(s) {unknown}; allowed: {', '.join(NOISE_MODELS)}")
+    load_before = os.getloadavg()[0]
+    runs = {noise: run(args.scenes, args.seed, noise, args.picture if noise == models[0] else None) for noise in models}
+    figures = {
+        "runs": runs,
+        "targets": {
+            "position_p95_mm": 3.0,
+            "yaw_p95_deg": 2.0,
+            "locate_p50_ms": 100.0,
+            "located_fraction_noisy": 0.98,
+        },
         "machine": {
             "python": platform.python_version(),
             "cpus": os.cpu_count(),

@@ -272,8 +272,14 @@ class DrakeTwin:
 
     def rgbd_frame(self) -> RgbdFrame:
         """The workspace camera's color and depth images now, with its intrinsics and pose: what the
-        camera perception estimates from (beyond ``Robot``; rendered only when the scene has changed)."""
+        camera perception estimates from (beyond ``Robot``; rendered only when the scene has changed).
+        With a camera model (``TwinConfig.camera_noise``) each call is the camera's next frame."""
         return self._call(lambda: self._engine.rgbd())
+
+    @property
+    def locate_frames(self) -> int:
+        """How many frames a camera locate averages (``TwinConfig.locate_frames``; 1 on exact frames)."""
+        return self._call(lambda: self._engine.locate_frames)
 
     def close(self) -> None:
         """Stop the simulation thread (running goals end PREEMPTED "the twin closed"); idempotent."""
