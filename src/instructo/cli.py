@@ -83,6 +83,13 @@ def build_parser() -> argparse.ArgumentParser:
         "after each grasp, default 1), grasp=K (only the K-th grasp), locate=P (a locate misses), abort=P "
         "(a move aborts part-way), e.g. vacuum=1.5,locate=0.2",
     )
+    evaluate.add_argument(
+        "--camera-noise",
+        default="none",
+        metavar="MODEL",
+        help="the camera model degrading every scene's frames, seeded per scene: none (exact frames, the default), "
+        "d415 or d435 (robot/twin/camera_noise.py)",
+    )
     _graph_location_arguments(evaluate)
     evaluate.set_defaults(run=_run_evaluate)
 
@@ -285,6 +292,7 @@ def _run_evaluate(args: argparse.Namespace) -> int:
         backend=args.backend,
         ray_address=args.ray_address,
         faults=faults,
+        camera_noise=args.camera_noise,
     )
     for scene in result["per_scene"]:
         errors = scene.get("errors", {})

@@ -19,6 +19,8 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from instructo.errors import ValidationError
 from instructo.evaluate.backends import default_workers, run_scenes
 from instructo.evaluate.faults import scene_faults
@@ -27,6 +29,7 @@ from instructo.evaluate.report import write_report
 from instructo.evaluate.runner import BYSTANDER_LIMIT, SceneJob
 from instructo.evaluate.scenes import scene_variants
 from instructo.kg import open_store
+from instructo.robot.twin.camera_noise import NOISE_MODELS
 from instructo.robot.twin.faults import Faults
 from instructo.robot.twin.scene import load_scene
 
@@ -77,6 +80,7 @@ def evaluate(
     twin_options: Mapping[str, Any] | None = None,
     skill_options: Mapping[str, Any] | None = None,
     faults: Faults | None = None,
+    camera_noise: str = "none",
     progress: Callable[[int], Any] | None = LineProgress,
     record: bool = True,
 ) -> dict[str, Any]:
@@ -84,9 +88,12 @@ def evaluate(
     figures ``evaluation.json`` holds. ``jitter`` in m, ``turn`` in rad (each brick's largest move and turn).
     ``progress``: made with the number of scenes, then ``update``d with each outcome (None: quiet).
     ``faults``: failures every scene's twin injects (``parse_faults``), seeded per scene by its seed and
-    index, so a run is reproducible; None: none."""
+    index, so a run is reproducible; None: none. ``camera_noise``: the camera model degrading every scene's
+    frames (``none``, ``d415``, ``d435``; ``robot/twin/camera_noise.py``), seeded per scene likewise."""
     if faults is not None and not isinstance(faults, Faults):
         raise ValidationError(f"faults takes a Faults (see parse_faults) or None, not {type(faults).__name__}")
+    if camera_noise not in NOISE_MODELS:
+        raise ValidationError(f"unknown camera_noise {camera_noise!r}; known: {', '.join(NOISE_MODELS)}")
     if twin_options and "faults" in twin_options:
         raise ValidationError("give faults as evaluate(faults=...), not in twin_options (they are seeded per scene)")
     count = workers if workers is not None else default_workers()
@@ -105,7 +112,7 @@ def evaluate(
             record_skill,
             mapping,
             relation,
-            twin_options=dict(twin_options or {}),
+            twin_options=dict(twin_options or {}) | _camera(camera_noise, variant.seed, variant.index),
             skill_options=dict(skill_options or {}),
             faults=scene_faults(faults, seed=variant.seed, index=variant.index),
         )
@@ -153,6 +160,7 @@ def evaluate(
         "scenes_per_minute": round(60.0 * len(outcomes) / wall, 3) if wall > 0 else 0.0,
         "twin_options": dict(twin_options or {}),
         "faults": faults.as_dict() if faults is not None else None,  # each scene's own seed: per_scene
+        "camera_noise": camera_noise,
     }
     paths = write_report(evaluation, frames, out)
     evaluation["report"] = str(paths["html"])
@@ -162,6 +170,14 @@ def evaluate(
         with open_store(graph, data_dir=data_dir) as store:
             store.record_evaluation(skill, summary)
     return evaluation
+
+
+def _camera(noise: str, seed: int, index: int) -> dict[str, Any]:
+    """The twin options of scene ``index``'s camera model: its frames seeded by (seed, index)."""
+    if noise == "none":
+        return {}
+    derived = int(np.random.SeedSequence([seed, index, 1]).generate_state(1)[0])
+    return {"camera_noise": noise, "camera_seed": derived}
 
 
 def _check_mapping(

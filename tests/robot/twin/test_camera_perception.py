@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterator
 from pathlib import Path
@@ -13,7 +14,7 @@ import yaml
 from scipy.spatial.transform import Rotation
 
 from instructo import Session
-from instructo.errors import ValidationError
+from instructo.errors import PerceptionError, ValidationError
 from instructo.perception import ObjectModel, locate
 from instructo.robot.interface import GoalStatus, GripperGoal, PerceptionGoal
 from instructo.robot.twin import DrakeTwin, TwinConfig, default_scene_path
@@ -44,6 +45,15 @@ def turned_twin(tmp_path_factory: pytest.TempPathFactory) -> Iterator[DrakeTwin]
     changes = {name: {"position_xy": list(xy), "yaw_deg": yaw} for name, (xy, yaw) in TURNED.items()}
     path = scene_file(tmp_path_factory.mktemp("scenes"), "turned", changes)
     with DrakeTwin(TwinConfig(scene=path, perception="camera")) as twin:
+        yield twin
+
+
+@pytest.fixture(scope="module")
+def noisy_twin(tmp_path_factory: pytest.TempPathFactory) -> Iterator[DrakeTwin]:
+    """The turned scene seen by a D415-like camera (robot/twin/camera_noise.py)."""
+    changes = {name: {"position_xy": list(xy), "yaw_deg": yaw} for name, (xy, yaw) in TURNED.items()}
+    path = scene_file(tmp_path_factory.mktemp("scenes"), "turned", changes)
+    with DrakeTwin(TwinConfig(scene=path, perception="camera", camera_noise="d415", camera_seed=11)) as twin:
         yield twin
 
 
@@ -83,6 +93,28 @@ def test_moved_and_turned_bricks_are_located_within_the_targets(turned_twin: Dra
         assert TURNED[spec.name][1] % 90 == pytest.approx(
             math.degrees(Rotation.from_quat(true.orientation).as_euler("xyz")[2]) % 90, abs=0.5
         )  # the scene really turned it (yaw_deg)
+
+
+def test_on_d415_frames_the_moved_and_turned_bricks_are_located_within_the_targets(noisy_twin: DrakeTwin):
+    frame = noisy_twin.rgbd_frame()
+    assert frame.depth_std is not None and (frame.depth == 0).any()  # noisy, with holes
+    assert noisy_twin.locate_frames > 1  # a locate averages frames of the static scene
+    truth = {state.name: state.pose for state in noisy_twin.observe().objects}
+    blind = dataclasses.replace(frame, depth_std=None)  # the fixed millimetres set on exact frames
+    refused = 0
+    for spec in noisy_twin.objects():
+        model = ObjectModel.from_attributes(spec)
+        try:
+            locate(blind, model)
+        except PerceptionError:
+            refused += 1
+        result = noisy_twin.perception.send_goal(PerceptionGoal(spec.name)).result()
+        assert result.succeeded, result.reason
+        seen, true = result.value, truth[spec.name]
+        assert seen is not None
+        assert math.dist(seen.pose.translation, true.translation) < 0.003, spec.name
+        assert rotation_error_deg(true.orientation, seen.pose.orientation, model) < 2.0, spec.name
+    assert refused >= 4  # without the noise-aware tolerances most are refused
 
 
 def test_the_estimator_gives_the_same_answer_on_the_twins_frame(turned_twin: DrakeTwin):
