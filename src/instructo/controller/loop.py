@@ -129,6 +129,7 @@ class TaskController:
         self._stop_event = threading.Event()
         self._wake = threading.Event()  # a task's ending was recorded: the next may start early
         self._thread: threading.Thread | None = None
+        self.survey_s = 0.0
 
     # --- life -------------------------------------------------------------------------------
 
@@ -136,7 +137,9 @@ class TaskController:
         """Recover from an earlier crash, look at the workspace, then run the loop on its own thread."""
         self.reload_library()
         self.recover()
+        surveyed = time.perf_counter()
         self.survey()
+        self.survey_s = time.perf_counter() - surveyed  # wall s the first look took (bench/evaluate.py)
         self._unsubscribe = self.robot.subscribe(self.world)
         self._thread = threading.Thread(target=self._loop, name=f"controller-{self.agent}", daemon=True)
         self._thread.start()

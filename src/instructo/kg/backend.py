@@ -41,4 +41,9 @@ class GraphBackend(Protocol):
         """Delete the whole graph (tests and `instructo reset`)."""
         ...
 
+    def copy_graph(self, name: str) -> None:
+        """Copy the whole graph, indexes too, to a new graph ``name`` on the same server (which must
+        not exist): how an evaluation starts each scene's graph from one made once."""
+        ...
+
     def close(self) -> None: ...

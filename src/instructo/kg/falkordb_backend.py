@@ -71,6 +71,14 @@ class FalkorDBBackend:
             if "already indexed" not in str(exc):
                 raise
 
+    def copy_graph(self, name: str) -> None:
+        try:
+            self._db.connection.execute_command("GRAPH.COPY", self._graph_name, name)
+        except _UNREACHABLE as exc:
+            raise GraphUnavailableError(f"lost the graph server at {self._location}: {exc}") from exc
+        except redis.exceptions.ResponseError as exc:
+            raise GraphError(f"could not copy graph {self._graph_name} to {name}: {exc}") from exc
+
     def drop_graph(self) -> None:
         try:
             self._graph.delete()

@@ -94,6 +94,10 @@ class GraphStore:
         """Run a query of the user's own (``instructo graph``); read-only unless ``write``."""
         return self._backend.query(query, params, read_only=not write)
 
+    def copy_to(self, name: str) -> None:
+        """Copy this graph whole (nodes, edges, indexes) to a new graph ``name`` on the same server."""
+        self._backend.copy_graph(name)
+
     def drop(self) -> None:
         """Delete every node and edge, then recreate the schema (tests and resets)."""
         self._backend.drop_graph()

@@ -75,10 +75,15 @@ from pathlib import Path
 from typing import Literal
 
 from instructo.errors import ValidationError
+from instructo.geometry import Pose
 from instructo.robot.calibration import BoardMount
 from instructo.robot.twin.faults import Faults
 
-__all__ = ["TwinConfig"]
+__all__ = ["RUN_TIME_FIELDS", "TwinConfig"]
+
+#: The fields a running twin can take anew (``DrakeTwin.begin_scene``): the scene's poses and these.
+#: Any other field is fixed when the twin is built.
+RUN_TIME_FIELDS = frozenset({"scene", "faults", "friction_scale", "mass_scale", "camera_pose_error"})
 
 
 @dataclass(frozen=True)
@@ -114,6 +119,13 @@ class TwinConfig:
     faults: Faults | None = None  # failures to inject on purpose (faults.py); None: none, at no cost
     # a marker board mounted on the tool, for ``instructo calibrate-camera`` (robot/calibration.py); None: none
     calibration_board: BoardMount | None = None
+    # variation a real cell has (instructo evaluate draws them per scene): every contact's friction
+    # coefficients times friction_scale, every movable object's mass and inertia times mass_scale, and
+    # a calibration error: the camera pose the estimator is told is X_WC * camera_pose_error (X_CB, B
+    # the believed camera frame) while the camera renders from the true X_WC. None: calibrated.
+    friction_scale: float = 1.0
+    mass_scale: float = 1.0
+    camera_pose_error: Pose | None = None
 
     def __post_init__(self) -> None:
         for name in (
@@ -129,6 +141,8 @@ class TwinConfig:
             "grasp_wait",
             "max_speed",
             "max_angular_speed",
+            "friction_scale",
+            "mass_scale",
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
@@ -140,6 +154,10 @@ class TwinConfig:
             raise ValidationError("TwinConfig.realtime_rate must be positive or None (as fast as possible)")
         if self.faults is not None and not isinstance(self.faults, Faults):
             raise ValidationError(f"TwinConfig.faults takes a Faults or None, not {type(self.faults).__name__}")
+        if self.camera_pose_error is not None and not isinstance(self.camera_pose_error, Pose):
+            raise ValidationError(
+                f"TwinConfig.camera_pose_error takes a Pose (X_CB) or None, not {type(self.camera_pose_error).__name__}"
+            )
         if self.perception not in ("camera", "simulator"):
             raise ValidationError(
                 f"unknown perception {self.perception!r}; known: camera (from the workspace camera's images), "

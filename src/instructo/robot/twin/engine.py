@@ -14,8 +14,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import Role, SceneGraph
+from pydrake.geometry import ProximityProperties, Role, RoleAssign, SceneGraph
 from pydrake.multibody.math import SpatialVelocity
+from pydrake.multibody.plant import CoulombFriction
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, Parameters, System
 from pydrake.systems.sensors import RgbdSensor
@@ -31,6 +32,7 @@ from instructo.robot.twin.trajectory import MinimumJerkPose, PosePath
 __all__ = ["Engine", "TwinSnapshot"]
 
 _MOVING_SPEED = 1e-3  # m/s (bricks) and rad/s (arm joints, brick rotation): below this, at rest
+_FRICTION_PROPERTY = ("material", "coulomb_friction")  # where Drake reads a geometry's friction
 
 
 @dataclass(frozen=True, eq=False)
@@ -75,9 +77,8 @@ class Engine:
         # the brick locked to the tool, read from the plant's weld switches when None (asked several
         # times a control period, changed only here: by the grasp decision, place and restore)
         self._held: tuple[int | None] | None = None
-        # the failures TwinConfig.faults asks for (None: none, and advance does nothing more)
-        faults = config.faults
-        self.faults = FaultInjector(faults) if faults is not None and faults.any else None
+        # the failures TwinConfig.faults asks for (None: none, and advance does nothing more): apply_variation
+        self.faults: FaultInjector | None = None
         # the fixtures never move: where the scene welds them
         self._fixture_states = tuple(ObjectState(f.name, f.initial_pose, False) for f in s.scene.fixtures)
         inspector = s.scene_graph.model_inspector()
@@ -85,6 +86,13 @@ class Engine:
             geometry: s.plant.GetBodyFromFrameId(inspector.GetFrameId(geometry)).index()
             for geometry in inspector.GetAllGeometryIds(Role.kProximity)
         }
+        # what the variation knobs scale (TwinConfig.friction_scale, mass_scale), as built
+        self._friction = {g: inspector.GetProximityProperties(g) for g in self._body_of}
+        self._masses = tuple(body.default_mass() for body in s.bricks)
+        self._friction_scale = 1.0  # the scale the scene graph's copy in the context has now
+        self.apply_variation(config)
+        # the state before anything ran (time 0, the scene's poses): each new scene starts from it
+        self._initial = self.snapshot()
 
     # --- time ----------------------------------------------------------------------------
 
@@ -109,6 +117,47 @@ class Engine:
         self.apply_grasp_decision()
         if self.faults is not None:
             self.faults.took_hold(None)
+
+    # --- variation and new scenes ----------------------------------------------------------
+
+    def apply_variation(self, config: TwinConfig) -> None:
+        """Make the run-time knobs of ``config`` hold: every contact's friction scaled by
+        ``friction_scale`` (each geometry's coefficients, so every pair's combined one scales alike),
+        every movable object's mass (and inertia) by ``mass_scale``, the camera pose the estimator is
+        told off by ``camera_pose_error``, and a new fault injector for ``faults``."""
+        self.config = config
+        s = self.station
+        if config.friction_scale != self._friction_scale:
+            source = s.plant.get_source_id()
+            graph_context = s.scene_graph.GetMyMutableContextFromRoot(self.context)
+            for geometry, built in self._friction.items():
+                properties = ProximityProperties(built)
+                friction = built.GetProperty(*_FRICTION_PROPERTY)
+                scaled = CoulombFriction(
+                    friction.static_friction() * config.friction_scale,
+                    friction.dynamic_friction() * config.friction_scale,
+                )
+                properties.UpdateProperty(*_FRICTION_PROPERTY, scaled)
+                s.scene_graph.AssignRole(graph_context, source, geometry, properties, RoleAssign.kReplace)
+            self._friction_scale = config.friction_scale
+        for body, mass in zip(s.bricks, self._masses, strict=True):
+            body.SetMass(self._plant_context, mass * config.mass_scale)
+        faults = config.faults
+        self.faults = FaultInjector(faults) if faults is not None and faults.any else None
+
+    def begin_scene(self, brick_poses: Mapping[int, Pose], config: TwinConfig) -> None:
+        """Start over as a twin built for ``config`` would start: the state at time 0 restored (the
+        clock, the arm at home, the controllers, the vacuum), the bricks at ``brick_poses`` (the new
+        scene's), at rest, and ``config``'s run-time knobs applied (``apply_variation``)."""
+        self.restore(self._initial)
+        plant, context = self.station.plant, self._plant_context
+        for index, pose in brick_poses.items():
+            body = self.station.bricks[index]
+            plant.SetFreeBodyPose(context, body, pose.to_rigid_transform())
+            plant.SetFreeBodySpatialVelocity(context, body, SpatialVelocity.Zero())
+        self._held = None
+        self.apply_variation(config)
+        self.simulator.Initialize()
 
     # --- reading -------------------------------------------------------------------------
 
@@ -231,6 +280,9 @@ class Engine:
         calibrated = self.station.scene.camera.calibrated
         if calibrated is not None:  # perception takes the calibration's pose, as on a real cell
             X_WC = calibrated.to_rigid_transform()
+        error = self.config.camera_pose_error  # X_CB: the estimator believes the camera is off by this (evaluate)
+        if error is not None:
+            X_WC = X_WC @ error.to_rigid_transform()
         return RgbdFrame(
             color=np.array(color.data[:, :, :3], dtype=np.uint8, copy=True),  # type: ignore[attr-defined]
             depth=np.array(depth.data[:, :, 0], dtype=np.float32, copy=True),  # type: ignore[attr-defined]

@@ -39,6 +39,7 @@ import time
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import Future
+from dataclasses import fields, replace
 from pathlib import Path
 from typing import Any, Generic, TypeVar
 
@@ -64,7 +65,7 @@ from instructo.robot.interface import (
 )
 from instructo.robot.twin.arm import PandaArm
 from instructo.robot.twin.builder import Station, build_station
-from instructo.robot.twin.config import TwinConfig
+from instructo.robot.twin.config import RUN_TIME_FIELDS, TwinConfig
 from instructo.robot.twin.engine import Engine, TwinSnapshot
 from instructo.robot.twin.faults import InjectedFault
 from instructo.robot.twin.goals import CartesianRun, GripperRun, run_perception
@@ -266,6 +267,39 @@ class DrakeTwin:
             self._schedule_observation()
 
         self._call(place)
+
+    def begin_scene(self, config: TwinConfig) -> None:
+        """Start anew as ``DrakeTwin(config)`` would, without building anything (beyond ``Robot``: what
+        an evaluation worker does between scenes): the clock back at 0, the arm at home, nothing held,
+        every movable object where ``config``'s scene puts it, the run-time knobs (``RUN_TIME_FIELDS``:
+        faults, friction, mass, the camera's calibration error) taken from ``config``, and the bricks
+        left to settle as at a start. Running goals end PREEMPTED. The scene must be this twin's cell
+        with only the movable objects' positions and yaws changed, and every other field of ``config``
+        as this twin was built with; otherwise RobotError says what differs (build a new twin then)."""
+        if not isinstance(config, TwinConfig):
+            raise RobotError(f"begin_scene takes a TwinConfig, not {type(config).__name__}")
+        fixed = [f.name for f in fields(TwinConfig) if f.name not in RUN_TIME_FIELDS]
+        changed = [name for name in fixed if getattr(config, name) != getattr(self.config, name)]
+        if changed:
+            raise RobotError(f"begin_scene can change {', '.join(sorted(RUN_TIME_FIELDS))}; not {', '.join(changed)}")
+        scene = load_scene(config.scene_path)
+        if _layout_free(scene) != _layout_free(self.scene):
+            raise RobotError(
+                f"scene {scene.name!r} is not {self.scene.name!r} with its movable objects moved; build a twin for it"
+            )
+        poses = {index: brick.initial_pose for index, brick in enumerate(scene.bricks)}
+
+        def begin() -> None:
+            self._preempt_all("a new scene began")
+            self._engine.begin_scene(poses, config)
+            self._settle_until = self._settle_limit = 0.0
+            self._settle(config.settle_time)  # the bricks come to rest before anyone looks, as at a start
+            while self._must_step():
+                self._engine.advance()
+            self._next_observation = 0.0  # as at a start: the first control period publishes one
+
+        self._call(begin)
+        self.scene, self.config = scene, config
 
     def camera_frame(self) -> CameraFrame:
         return self._call(lambda: CameraFrame(self._engine.time, self._engine.render()))
@@ -504,3 +538,12 @@ class DrakeTwin:
 
     def _publish_observation(self) -> None:
         self._fanout.publish(self._engine.observation())
+
+
+def _layout_free(scene: Scene) -> Scene:
+    """``scene`` with its name and its movable objects' positions and yaws left out: the cell itself."""
+    return replace(
+        scene,
+        name="",
+        objects=tuple(o if o.fixed else replace(o, position_xy=(0.0, 0.0), yaw=0.0) for o in scene.objects),
+    )
