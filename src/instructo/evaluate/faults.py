@@ -77,7 +77,6 @@ def parse_faults(spec: str) -> Faults:
 def _refused(message: str) -> ValidationError:
     return ValidationError(f"{message}; allowed: {_allowed()}")
 
-
 def scene_faults(faults: Faults | None, *, seed: int, index: int) -> Faults | None:
     """``faults`` seeded for scene ``index`` of ``seed`` (its draws depend on nothing else)."""
     if faults is None:

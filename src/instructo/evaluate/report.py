@@ -110,27 +110,27 @@ def _html(evaluation: Mapping[str, Any], frames: Mapping[int, Path], paths: Mapp
     )
     mapping = e(json.dumps(evaluation["mapping"]))
     return f"""<!doctype html>
-<html><head><meta charset="utf-8"><title>{e(evaluation["skill"])}: evaluation</title>
+<html><head><meta charset="utf-8"><title>{e(evaluation['skill'])}: evaluation</title>
 <style>
 body {{ font-family: system-ui, sans-serif; margin: 2rem; max-width: 70rem; }}
 table {{ border-collapse: collapse; }} td, th {{ padding: .2rem .6rem; border-bottom: 1px solid #ddd; }}
 tr.bad td {{ color: #b00; }} figure {{ display: inline-block; margin: .5rem; }}
 </style></head><body>
-<h1>{e(evaluation["skill"])} {mapping}: {evaluation["succeeded"]}/{evaluation["scenes"]} scenes succeeded
-({evaluation["success_rate"] * 100:.0f}%)</h1>
-<p>seed {evaluation["seed"]}, bricks moved up to {evaluation["jitter_cm"]} cm and turned up to
-{evaluation["jitter_deg"]} deg; backend {e(evaluation["backend"])} with {evaluation["workers"]} workers;
-{evaluation["wall_s"]:.1f} s, {evaluation["scenes_per_minute"]:.2f} scenes per minute.</p>
+<h1>{e(evaluation['skill'])} {mapping}: {evaluation['succeeded']}/{evaluation['scenes']} scenes succeeded
+({evaluation['success_rate'] * 100:.0f}%)</h1>
+<p>seed {evaluation['seed']}, bricks moved up to {evaluation['jitter_cm']} cm and turned up to
+{evaluation['jitter_deg']} deg; backend {e(evaluation['backend'])} with {evaluation['workers']} workers;
+{evaluation['wall_s']:.1f} s, {evaluation['scenes_per_minute']:.2f} scenes per minute.</p>
 <p>A scene succeeds when every step succeeded, no bystander moved more than
-{evaluation["tolerances"]["bystander_mm"]:g} mm, and the moved objects end within
-{evaluation["tolerances"]["position_cm"]:g} cm and {evaluation["tolerances"]["angle_deg"]:g} deg of the relation
-the skill produced when it was taught: {e(json.dumps(evaluation["relation"]["offsets"]))}.</p>
-<h2>Failures by reason</h2><ul>{failures or "<li>none</li>"}</ul>
-<img src="{e(paths["success_plot"].name)}"> <img src="{e(paths["error_plot"].name)}">
+{evaluation['tolerances']['bystander_mm']:g} mm, and the moved objects end within
+{evaluation['tolerances']['position_cm']:g} cm and {evaluation['tolerances']['angle_deg']:g} deg of the relation
+the skill produced when it was taught: {e(json.dumps(evaluation['relation']['offsets']))}.</p>
+<h2>Failures by reason</h2><ul>{failures or '<li>none</li>'}</ul>
+<img src="{e(paths['success_plot'].name)}"> <img src="{e(paths['error_plot'].name)}">
 <h2>Scenes</h2>
 <table><tr><th>scene</th><th>status</th><th>max move (cm)</th><th>max turn (deg)</th><th>position error (cm)</th>
 <th>angle error (deg)</th><th>bystander (mm)</th><th>wall (s)</th><th>reason</th></tr>
-{"".join(rows)}</table>
-<h2>Final camera frames of the failed scenes</h2>{shots or "<p>none failed</p>"}
+{''.join(rows)}</table>
+<h2>Final camera frames of the failed scenes</h2>{shots or '<p>none failed</p>'}
 </body></html>
 """

@@ -99,7 +99,9 @@ class ScenePerturbation:
         return path
 
 
-def perturb(index: int, *, seed: int, jitter: float, turn: float, base: Path | str | None = None) -> ScenePerturbation:
+def perturb(
+    index: int, *, seed: int, jitter: float, turn: float, base: Path | str | None = None
+) -> ScenePerturbation:
     """Scene ``index``: every brick moved by up to ``jitter`` m (uniform in a disc) and turned by up to
     ``turn`` rad (uniform), with no two footprints overlapping. Depends only on (seed, index, base)."""
     if not (math.isfinite(jitter) and jitter >= 0 and math.isfinite(turn) and turn >= 0):

@@ -243,22 +243,8 @@ FIND_TASK_BY_REQUEST = "MATCH (t:Tasked {request_id: $request_id}) RETURN proper
 # The node and its two edges are one CREATE: at 1M observations each write step of a query costs
 # FalkorDB about 0.7 ms whatever it writes, so the insert has three (counters, CREATE, FOREACH).
 TASK_PROPERTIES = (
-    "skill",
-    "signature",
-    "agent",
-    "params_json",
-    "objects",
-    "roles",
-    "status",
-    "reason",
-    "source",
-    "session",
-    "timestamp",
-    "time_iso",
-    "updated",
-    "request_id",
-    "started",
-    "finished",
+    "skill", "signature", "agent", "params_json", "objects", "roles", "status", "reason", "source", "session",
+    "timestamp", "time_iso", "updated", "request_id", "started", "finished",
 )
 
 
@@ -378,18 +364,8 @@ COUNT_TASKS = "MATCH (t:Tasked) RETURN count(t)"
 # Each entity's new observations are chained after its previous latest one.
 # The properties an Observed event is created with (from row.props), in the CREATE (see TASK_PROPERTIES).
 OBSERVATION_PROPERTIES = (
-    "entity",
-    "timestamp",
-    "time_iso",
-    "robot_time",
-    "translation",
-    "orientation",
-    "joint_positions",
-    "suction",
-    "held",
-    "held_object",
-    "source",
-    "residual",
+    "entity", "timestamp", "time_iso", "robot_time", "translation", "orientation", "joint_positions", "suction",
+    "held", "held_object", "source", "residual",
 )
 
 _OBSERVATION_MAP = _inline(OBSERVATION_PROPERTIES, "row.props")

@@ -157,7 +157,9 @@ class MinimumJerkPath:
     legs: tuple[MinimumJerkPose, ...]
 
     @classmethod
-    def through(cls, poses: tuple[Pose, ...], t0: float, speed: float, angular_speed: float) -> MinimumJerkPath:
+    def through(
+        cls, poses: tuple[Pose, ...], t0: float, speed: float, angular_speed: float
+    ) -> MinimumJerkPath:
         """Straight minimum-jerk legs between consecutive ``poses``, each timed by ``move_duration``."""
         legs, t = [], t0
         for start, goal in itertools.pairwise(poses):
