@@ -63,7 +63,11 @@ def build_parser() -> argparse.ArgumentParser:
         "each on its own twin, in worker processes or on Ray, and write DIR/evaluation.json and DIR/report.html. "
         "The success rate is also recorded on the skill in the graph.",
     )
-    evaluate.add_argument("skill", help="a skill saved with save_last_n_tasks, e.g. AlignBrick")
+    evaluate.add_argument("skill", nargs="?", help="a skill saved with save_last_n_tasks, e.g. AlignBrick")
+    evaluate.add_argument(
+        "--compare", nargs=2, metavar=("A", "B"),
+        help="run two skills on the same scenes (same seed, variation, faults) and report the paired difference",
+    )
     evaluate.add_argument(
         "--mapping", default="{}", metavar="JSON", help='objects to substitute, e.g. \'{"yellow": "orange"}\''
     )
@@ -82,6 +86,21 @@ def build_parser() -> argparse.ArgumentParser:
         help="make every scene's twin fail on purpose, seeded per scene: comma-separated vacuum[=S] (let go S s "
         "after each grasp, default 1), grasp=K (only the K-th grasp), locate=P (a locate misses), abort=P "
         "(a move aborts part-way), e.g. vacuum=1.5,locate=0.2",
+    )
+    evaluate.add_argument(
+        "--friction", metavar="PCT", help="each scene's friction coefficients scaled by up to +-PCT%% (seeded)"
+    )
+    evaluate.add_argument(
+        "--mass", metavar="PCT", help="each scene's movable objects' masses scaled by up to +-PCT%% (seeded)"
+    )
+    evaluate.add_argument(
+        "--camera-pose-error", metavar="MM,DEG",
+        help="a camera calibration error per scene: the pose the estimator believes is off by up to MM mm and "
+        "DEG degrees (seeded), e.g. 5,1",
+    )
+    evaluate.add_argument(
+        "--fresh-twins", action="store_true",
+        help="build a twin, graph server and controller for every scene (slower; the default keeps them per worker)",
     )
     _graph_location_arguments(evaluate)
     evaluate.set_defaults(run=_run_evaluate)
@@ -260,8 +279,10 @@ def _run_demo(args: argparse.Namespace) -> int:
 
 
 def _run_evaluate(args: argparse.Namespace) -> int:
-    from instructo.evaluate import evaluate, parse_faults
+    from instructo.evaluate import Variation, compare, evaluate, parse_camera_pose_error, parse_faults, parse_percent
 
+    if (args.skill is None) == (args.compare is None):
+        raise _usage("give a skill to evaluate, or --compare A B (not both)")
     try:
         mapping = json.loads(args.mapping)
     except json.JSONDecodeError as exc:
@@ -269,33 +290,63 @@ def _run_evaluate(args: argparse.Namespace) -> int:
     if not isinstance(mapping, dict):
         raise _usage(f"--mapping takes a JSON object, {{old: new}}, got {args.mapping!r}")
     faults = parse_faults(args.faults) if args.faults is not None else None
-    print(f"Evaluating {args.skill} {json.dumps(mapping)} in {args.scenes} scenes on {args.backend} ...")
-    result = evaluate(
-        args.skill,
-        mapping,
-        scenes=args.scenes,
-        workers=args.workers,
-        seed=args.seed,
-        jitter=args.jitter_cm / 100.0,
-        turn=math.radians(args.jitter_deg),
-        data_dir=args.data_dir,
-        graph=args.graph,
-        scene=args.scene,
-        out=args.out,
-        backend=args.backend,
-        ray_address=args.ray_address,
-        faults=faults,
+    offset, turn = parse_camera_pose_error(args.camera_pose_error) if args.camera_pose_error else (0.0, 0.0)
+    variation = Variation(
+        friction=parse_percent(args.friction, "--friction") if args.friction is not None else 0.0,
+        mass=parse_percent(args.mass, "--mass") if args.mass is not None else 0.0,
+        camera_offset=offset,
+        camera_turn=turn,
     )
+    options = {
+        "scenes": args.scenes,
+        "workers": args.workers,
+        "seed": args.seed,
+        "jitter": args.jitter_cm / 100.0,
+        "turn": math.radians(args.jitter_deg),
+        "data_dir": args.data_dir,
+        "graph": args.graph,
+        "scene": args.scene,
+        "out": args.out,
+        "backend": args.backend,
+        "ray_address": args.ray_address,
+        "faults": faults,
+        "variation": variation if variation.any else None,
+        "reuse": not args.fresh_twins,
+    }
+    if args.compare is not None:
+        a, b = args.compare
+        print(f"Comparing {a} and {b} {json.dumps(mapping)} on the same {args.scenes} scenes on {args.backend} ...")
+        comparison = compare(a, b, mapping, **options)
+        for name, side in (("A", comparison["a"]), ("B", comparison["b"])):
+            low, high = side["success_interval"]
+            print(
+                f"  {name} {side['skill']}: {side['succeeded']}/{side['scenes']} succeeded "
+                f"(success rate {side['success_rate']:.2f}, 95% CI {low:.2f}-{high:.2f}); report {side['report']}"
+            )
+        paired = comparison["paired"]
+        print(
+            f"Paired difference A - B: {paired['difference']:+.2f} over {paired['scenes']} scenes "
+            f"(only A succeeded in {paired['only_a']}, only B in {paired['only_b']}, both {paired['both']}, "
+            f"neither {paired['neither']}; McNemar exact p = {paired['p_value']:.3f})"
+        )
+        print(f"Comparison: {comparison['path']}")
+        return 0
+    print(f"Evaluating {args.skill} {json.dumps(mapping)} in {args.scenes} scenes on {args.backend} ...")
+    result = evaluate(args.skill, mapping, **options)
     for scene in result["per_scene"]:
         errors = scene.get("errors", {})
         detail = ""
         if errors.get("position_cm") is not None:
-            detail = f"{errors['position_cm']:.2f} cm, {errors['angle_deg']:.1f} deg"
+            detail = (
+                f"{errors['position_cm']:.2f} cm, tilt {errors['angle_deg']:.1f} deg "
+                f"(yaw {errors['yaw_change_deg']:+.1f} deg, not judged)"
+            )
         print(f"  scene {scene['index']:3d}: {scene['status']:9s} {detail} {scene['reason']}".rstrip())
+    low, high = result["success_interval"]
     print(
         f"{args.skill}: {result['succeeded']}/{result['scenes']} scenes succeeded "
-        f"(success rate {result['success_rate']:.2f}); {result['scenes_per_minute']:.2f} scenes per minute "
-        f"with {result['workers']} workers on {result['backend']}"
+        f"(success rate {result['success_rate']:.2f}, 95% CI {low:.2f}-{high:.2f}); "
+        f"{result['scenes_per_minute']:.2f} scenes per minute with {result['workers']} workers on {result['backend']}"
     )
     print(f"Report: {result['report']} (and evaluation.json)")
     return 0

@@ -1,14 +1,18 @@
 """Where scenes run: worker processes on this machine, or Ray tasks (a local Ray, or a cluster).
 
-Both take the same ``SceneJob``s and call the same ``run_scene``; each yields outcomes as they
-finish (for the progress bar); the caller orders them by scene index. Processes are started
-with ``spawn`` (Drake and the graph client hold threads a fork would copy half-made). A local
-Ray is started for the run and shut down after it, so no Ray process outlives the evaluation;
-with an address, the cluster's own processes stay and only this driver disconnects.
+Both take the same ``SceneJob``s and run them on ``SceneWorker``s (``runner.py``), which keep
+their twin and graph server between scenes; each yields outcomes as they finish (for the
+progress bar); the caller orders them by scene index. Processes are started with ``spawn``
+(Drake and the graph client hold threads a fork would copy half-made); each keeps one worker
+(``run_scene``), closed when the pool shuts down. On Ray each worker is an actor of one CPU,
+given its next scene when it finishes one, and closed at the end. A local Ray is started for
+the run and shut down after it, so no Ray process outlives the evaluation; with an address,
+the cluster's own processes stay and only this driver disconnects.
 """
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
 from collections.abc import Iterator, Sequence
@@ -16,7 +20,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
 
 from instructo.errors import ValidationError
-from instructo.evaluate.runner import SceneJob, run_scene
+from instructo.evaluate.runner import SceneJob, SceneWorker, run_scene
 
 __all__ = ["BACKENDS", "default_workers", "run_processes", "run_ray", "run_scenes"]
 
@@ -48,7 +52,7 @@ def run_scenes(
 
 
 def run_processes(jobs: Sequence[SceneJob], *, workers: int) -> Iterator[dict[str, Any]]:
-    """Each scene in one of ``workers`` spawned processes (one scene after another per process)."""
+    """The scenes on ``workers`` spawned processes, one scene after another each, on its kept worker."""
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=min(workers, len(jobs)) or 1, mp_context=context) as pool:
         futures = [pool.submit(run_scene, job) for job in jobs]
@@ -61,7 +65,7 @@ def run_processes(jobs: Sequence[SceneJob], *, workers: int) -> Iterator[dict[st
 
 
 def run_ray(jobs: Sequence[SceneJob], *, workers: int, address: str | None = None) -> Iterator[dict[str, Any]]:
-    """Each scene as a Ray task of one CPU, at most ``workers`` at a time."""
+    """The scenes on ``workers`` Ray actors of one CPU each (``SceneWorker``), one scene at a time each."""
     try:
         import ray
     except ImportError as exc:
@@ -77,16 +81,21 @@ def run_ray(jobs: Sequence[SceneJob], *, workers: int, address: str | None = Non
             ray.init(address=address, **options)
         except (ConnectionError, RuntimeError, ValueError) as exc:
             raise ValidationError(f"could not start or reach Ray at {address or 'this machine'}: {exc}") from exc
-    remote = ray.remote(num_cpus=1, max_retries=0)(run_scene)
+    actor = ray.remote(num_cpus=1, max_restarts=0)(SceneWorker)
+    actors = [actor.remote() for _ in range(min(workers, len(jobs)))]
     try:
-        pending: list[Any] = []
-        queue = list(jobs)
+        idle, queue = list(actors), list(jobs)
+        pending: dict[Any, Any] = {}  # the scene's object ref -> the actor running it
         while queue or pending:
-            while queue and len(pending) < workers:
-                pending.append(remote.remote(queue.pop(0)))
-            done, pending = ray.wait(pending, num_returns=1)
+            while queue and idle:
+                worker = idle.pop()
+                pending[worker.run.remote(queue.pop(0))] = worker  # type: ignore[attr-defined]
+            done, _ = ray.wait(list(pending), num_returns=1)
             for ref in done:
+                idle.append(pending.pop(ref))
                 yield ray.get(ref)
     finally:
+        with contextlib.suppress(Exception):  # stop each actor's twin and graph server before Ray goes
+            ray.get([worker.close.remote() for worker in actors], timeout=60)  # type: ignore[attr-defined]
         if started_here:
             ray.shutdown()

@@ -2,16 +2,24 @@
 
     evaluate("AlignBrick", {"yellow": "orange", "red": "green"}, scenes=6, workers=2, seed=3,
              jitter=0.02, turn=math.radians(10), data_dir=".instructo", out="evaluation-output",
-             faults=parse_faults("vacuum=1.5"))  # optional: failures injected, seeded per scene
+             faults=parse_faults("vacuum=1.5"),  # optional: failures injected, seeded per scene
+             variation=Variation(friction=0.3, mass=0.2, camera_offset=0.005, camera_turn=math.radians(1)))
+    compare("AlignBrick", "AlignBrick2", {...}, scenes=20, ...)  # both on the same scenes, paired
 
 Reads the skill and the relation it produced when taught from the graph (``data_dir`` or
 ``graph``), makes the scenes (``scenes.py``), runs each on its own twin (``runner.py``) on a
 backend (``backends.py``), writes ``evaluation.json`` and ``report.html`` (``report.py``) and
 records the summary on the skill in the graph (``skills()`` shows its last success rate).
+
+The statistics say how sure they are: the success rate comes with its 95% Wilson score interval
+(SciPy's ``binomtest``), so does the success rate within each band of every factor that varied
+(``by_factor``), and ``compare`` pairs two skills scene by scene (the same scenes, variation and
+faults) and gives the difference with McNemar's exact test on the scenes where they disagree.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 import time
@@ -26,11 +34,13 @@ from instructo.evaluate.relation import taught_relation
 from instructo.evaluate.report import write_report
 from instructo.evaluate.runner import BYSTANDER_LIMIT, SceneJob
 from instructo.evaluate.scenes import scene_variants
+from instructo.evaluate.statistics import by_factor, paired_difference, wilson_interval
+from instructo.evaluate.variation import Variation, scene_variation
 from instructo.kg import open_store
 from instructo.robot.twin.faults import Faults
 from instructo.robot.twin.scene import load_scene
 
-__all__ = ["LineProgress", "evaluate"]
+__all__ = ["LineProgress", "compare", "evaluate"]
 
 
 class LineProgress:
@@ -77,14 +87,18 @@ def evaluate(
     twin_options: Mapping[str, Any] | None = None,
     skill_options: Mapping[str, Any] | None = None,
     faults: Faults | None = None,
+    variation: Variation | None = None,
     progress: Callable[[int], Any] | None = LineProgress,
     record: bool = True,
+    reuse: bool = True,
 ) -> dict[str, Any]:
     """Evaluate ``skill`` (with ``mapping``, {old: new}) over ``scenes`` seeded scenes; returns the
     figures ``evaluation.json`` holds. ``jitter`` in m, ``turn`` in rad (each brick's largest move and turn).
     ``progress``: made with the number of scenes, then ``update``d with each outcome (None: quiet).
     ``faults``: failures every scene's twin injects (``parse_faults``), seeded per scene by its seed and
-    index, so a run is reproducible; None: none."""
+    index, so a run is reproducible; None: none. ``variation``: friction, mass and the camera's
+    calibration error drawn per scene (``variation.py``), recorded in each scene's outcome.
+    ``reuse``: each worker keeps its twin and graph server between scenes (False: built per scene)."""
     if faults is not None and not isinstance(faults, Faults):
         raise ValidationError(f"faults takes a Faults (see parse_faults) or None, not {type(faults).__name__}")
     if twin_options and "faults" in twin_options:
@@ -108,6 +122,8 @@ def evaluate(
             twin_options=dict(twin_options or {}),
             skill_options=dict(skill_options or {}),
             faults=scene_faults(faults, seed=variant.seed, index=variant.index),
+            variation=scene_variation(variation, seed=variant.seed, index=variant.index),
+            reuse=reuse,
         )
         for variant in variants
     ]
@@ -121,7 +137,9 @@ def evaluate(
     wall = time.perf_counter() - started
     outcomes.sort(key=lambda o: o["index"])
     frames = {o["index"]: o.pop("frame_png") for o in outcomes if "frame_png" in o}
+    animations = {o["index"]: o.pop("animation_gif") for o in outcomes if "animation_gif" in o}
     succeeded = sum(o["status"] == "succeeded" for o in outcomes)
+    low, high = wilson_interval(succeeded, len(outcomes))
     failures: dict[str, list[int]] = {}
     for o in outcomes:
         if o["status"] != "succeeded":
@@ -133,6 +151,8 @@ def evaluate(
         "scenes": len(outcomes),
         "succeeded": succeeded,
         "success_rate": round(succeeded / len(outcomes), 4),
+        "success_interval": [round(low, 4), round(high, 4)],  # 95% Wilson score interval
+        "confidence": 0.95,
         "jitter_cm": round(jitter * 100, 4),
         "jitter_deg": round(math.degrees(turn), 4),
         "relation": relation.as_dict(),
@@ -141,7 +161,11 @@ def evaluate(
             "angle_deg": round(math.degrees(relation.angle_tolerance), 4),
             "bystander_mm": BYSTANDER_LIMIT * 1000,
         },
+        "variation": variation.as_dict() if variation is not None else None,  # each scene's draw: per_scene
+        "judged": judged(relation),
         "per_scene": outcomes,
+        "by_factor": by_factor(outcomes),
+        "phases_median_s": _median_phases(outcomes),
         "failures": failures,
         # scenes whose end lacks what the skill's learned model says it gives (None: no model)
         "without_learned_effect": [
@@ -154,14 +178,81 @@ def evaluate(
         "twin_options": dict(twin_options or {}),
         "faults": faults.as_dict() if faults is not None else None,  # each scene's own seed: per_scene
     }
-    paths = write_report(evaluation, frames, out)
+    paths = write_report(evaluation, frames, out, animations)
     evaluation["report"] = str(paths["html"])
     if record:
-        summary = {k: evaluation[k] for k in ("mapping", "seed", "scenes", "succeeded", "success_rate", "backend")}
+        summary = {
+            k: evaluation[k]
+            for k in ("mapping", "seed", "scenes", "succeeded", "success_rate", "success_interval", "backend")
+        }
         summary |= {"jitter_cm": evaluation["jitter_cm"], "jitter_deg": evaluation["jitter_deg"], "when": time.time()}
         with open_store(graph, data_dir=data_dir) as store:
             store.record_evaluation(skill, summary)
     return evaluation
+
+
+def judged(relation: Any) -> dict[str, list[str]]:
+    """What a scene's success is judged on, and what is reported but not judged, in words."""
+    position = f"{relation.position_tolerance * 100:g} cm"
+    angle = f"{math.degrees(relation.angle_tolerance):g} deg"
+    return {
+        "judged": [
+            "every step of the skill succeeded (the task's status)",
+            f"no bystander (an object the skill does not act on) moved more than {BYSTANDER_LIMIT * 1000:g} mm",
+            f"each moved object ends within {position} of its taught offset from its reference",
+            f"each moved object's up axis ends within {angle} of the taught one (tilt: the angle error)",
+        ],
+        "not_judged": [
+            "yaw about the vertical: the skills keep the tip's yaw, so a brick turned in the scene stays "
+            "turned relative to its reference; reported as yaw change, never a failure",
+            "whether the learned model's facts hold at the end: reported (learned effect), not judged",
+            "how long the scene took (robot or wall time)",
+        ],
+    }
+
+
+def _median_phases(outcomes: list[dict[str, Any]]) -> dict[str, float]:
+    """The median wall seconds of each phase over the scenes (the first scene of a worker builds its
+    parts: ``first_scene_extra``, left out of the others)."""
+    names = sorted({name for o in outcomes for name in o.get("phases", {}) if name != "first_scene_extra"})
+    medians = {}
+    for name in names:
+        values = sorted(float(o["phases"][name]) for o in outcomes if name in o.get("phases", {}))
+        medians[name] = round(values[len(values) // 2], 3) if values else 0.0
+    return medians
+
+
+def compare(
+    skill_a: str,
+    skill_b: str,
+    mapping: Mapping[str, str] | None = None,
+    *,
+    out: str | Path = "evaluation-output",
+    progress: Callable[[int], Any] | None = LineProgress,
+    **options: Any,
+) -> dict[str, Any]:
+    """Evaluate ``skill_a`` and ``skill_b`` on the same scenes (same seed, variation and faults:
+    ``options`` as ``evaluate`` takes them), each into ``out/A`` and ``out/B``, and pair them scene by
+    scene: ``out/comparison.json`` holds both rates and the paired difference (``paired_difference``)."""
+    folder = Path(out)
+    a = evaluate(skill_a, mapping, out=folder / "A", progress=progress, **options)
+    b = evaluate(skill_b, mapping, out=folder / "B", progress=progress, **options)
+    ok_a = [o["status"] == "succeeded" for o in a["per_scene"]]
+    ok_b = [o["status"] == "succeeded" for o in b["per_scene"]]
+    comparison: dict[str, Any] = {
+        "a": {k: a[k] for k in ("skill", "succeeded", "scenes", "success_rate", "success_interval", "report")},
+        "b": {k: b[k] for k in ("skill", "succeeded", "scenes", "success_rate", "success_interval", "report")},
+        "mapping": dict(mapping or {}),
+        "seed": a["seed"],
+        "paired": paired_difference(ok_a, ok_b),
+        "per_scene": [
+            {"index": oa["index"], "a": oa["status"], "b": ob["status"]}
+            for oa, ob in zip(a["per_scene"], b["per_scene"], strict=True)
+        ],
+    }
+    (folder / "comparison.json").write_text(json.dumps(comparison, indent=2))
+    comparison["path"] = str(folder / "comparison.json")
+    return comparison
 
 
 def _check_mapping(

@@ -128,6 +128,9 @@ class SceneWorker:
         self._lock = threading.Lock()
 
     def run(self, job: SceneJob) -> dict[str, Any]:
+        """``job``'s outcome (see ``run_scene``); on this worker's parts unless ``job.reuse`` is False."""
+        if not job.reuse:
+            return _outcome(job, lambda folder, phases: _run_fresh(job, folder, phases))
         with self._lock:
             return _outcome(job, lambda folder, phases: self._run(job, folder, phases))
 
@@ -196,7 +199,7 @@ class SceneWorker:
             closing = time.perf_counter()
             if not job.keep:
                 with contextlib.suppress(Exception), open_store(self._url(graph)) as store:
-                    store.drop_graph()
+                    store.delete()
             phases["setup"] += time.perf_counter() - closing
 
 
@@ -328,7 +331,8 @@ def _evenly(observations: list[Observation], count: int) -> list[Observation]:
     if len(ordered) <= count:
         return ordered
     start, end = ordered[0].time, ordered[-1].time
-    chosen, cursor = [], 0
+    chosen: list[Observation] = []
+    cursor = 0
     for k in range(count):
         at = start + (end - start) * k / (count - 1)
         while cursor < len(ordered) - 1 and ordered[cursor].time < at:

@@ -140,7 +140,7 @@ def _direction(rng: np.random.Generator) -> np.ndarray:
         v = rng.normal(size=3)
         n = float(np.linalg.norm(v))
         if n > 1e-9:
-            return v / n  # type: ignore[no-any-return]
+            return v / n
 
 
 def parse_percent(text: str | float, flag: str) -> float:

@@ -98,6 +98,10 @@ class GraphStore:
         """Copy this graph whole (nodes, edges, indexes) to a new graph ``name`` on the same server."""
         self._backend.copy_graph(name)
 
+    def delete(self) -> None:
+        """Delete the graph whole, schema too (an evaluated scene's graph, once judged); use no more."""
+        self._backend.drop_graph()
+
     def drop(self) -> None:
         """Delete every node and edge, then recreate the schema (tests and resets)."""
         self._backend.drop_graph()

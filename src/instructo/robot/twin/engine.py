@@ -129,10 +129,11 @@ class Engine:
         s = self.station
         if config.friction_scale != self._friction_scale:
             source = s.plant.get_source_id()
+            assert source is not None  # the plant is registered with its scene graph
             graph_context = s.scene_graph.GetMyMutableContextFromRoot(self.context)
             for geometry, built in self._friction.items():
                 properties = ProximityProperties(built)
-                friction = built.GetProperty(*_FRICTION_PROPERTY)
+                friction: CoulombFriction = built.GetProperty(*_FRICTION_PROPERTY)  # type: ignore[assignment]
                 scaled = CoulombFriction(
                     friction.static_friction() * config.friction_scale,
                     friction.dynamic_friction() * config.friction_scale,
