@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -9,8 +10,9 @@ from pathlib import Path
 import pytest
 
 from instructo.api.session import Session
+from instructo.cli import main
 from instructo.errors import ValidationError
-from instructo.evaluate import evaluate
+from instructo.evaluate import Variation, evaluate, wilson_interval
 from instructo.kg import open_store
 
 pytestmark = pytest.mark.slow
@@ -40,6 +42,7 @@ def run(taught: Path, out: Path, backend: str) -> dict:
     return evaluate(
         "AlignBrick", MAPPING, scenes=2, workers=2, seed=3, jitter=0.02, turn=math.radians(10),
         data_dir=taught, out=out, backend=backend, progress=None,
+        variation=Variation(friction=0.3, mass=0.2, camera_offset=0.003, camera_turn=math.radians(0.5)),
     )
 
 
@@ -55,10 +58,19 @@ def test_processes_and_ray_give_the_same_outcomes_and_the_report_is_written(taug
     assert all(s["status"] in ("succeeded", "failed") for s in written["per_scene"]), written["per_scene"]
     html = (tmp_path / "processes" / "report.html").read_text()
     assert "success.png" in html and (tmp_path / "processes" / "errors.png").exists()
+    # honest statistics: the interval, success by each factor that varied, what is judged and what not
+    assert written["success_interval"] == pytest.approx(list(wilson_interval(written["succeeded"], 2)), abs=1e-4)
+    low, high = written["success_interval"]
+    assert f"95% Wilson interval [{low:.3f}, {high:.3f}]" in html
+    assert {"friction_scale", "mass_scale", "camera_error_mm", "camera_error_deg"} <= set(written["by_factor"])
+    for factor in written["by_factor"]:
+        assert f"factor-{factor}.png" in html and (tmp_path / "processes" / f"factor-{factor}.png").exists()
+    assert "yaw about the vertical" in html and "What is judged, and what is not" in html
+    assert all(0.7 <= s["variation"]["friction_scale"] <= 1.3 for s in written["per_scene"])
 
     on_ray = run(taught, tmp_path / "ray", "ray")
     assert on_ray["backend"] == "ray"
-    same = ("index", "status", "category", "perturbation")
+    same = ("index", "status", "category", "perturbation", "variation")  # seeded: the same run twice
     assert [{k: s.get(k) for k in same} for s in on_ray["per_scene"]] == [
         {k: s.get(k) for k in same} for s in on_processes["per_scene"]
     ]
@@ -77,3 +89,28 @@ def test_a_mapping_naming_no_role_is_refused_before_any_twin_starts(taught: Path
         evaluate("AlignBrick", {"blue": "orange"}, scenes=1, data_dir=taught, out=tmp_path, progress=None)
     with pytest.raises(ValidationError, match="no skill"):
         evaluate("Nope", {}, scenes=1, data_dir=taught, out=tmp_path, progress=None)
+
+
+def test_compare_runs_two_skills_on_the_same_scenes_and_pairs_them(
+    taught: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+):
+    with open_store(data_dir=taught) as store:  # a second skill: the same three steps under another name
+        skill = store.skill("AlignBrick")
+        assert skill is not None
+        if store.skill("AlignBrickCopy") is None:
+            store.add_skill(dataclasses.replace(skill, name="AlignBrickCopy"))
+    code = main([
+        "evaluate", "--compare", "AlignBrick", "AlignBrickCopy", "--mapping", json.dumps(MAPPING), "--scenes", "1",
+        "--workers", "1", "--seed", "3", "--data-dir", str(taught), "--out", str(tmp_path), "--friction", "20",
+    ])  # fmt: skip
+    assert code == 0
+    out = capsys.readouterr().out
+    comparison = json.loads((tmp_path / "comparison.json").read_text())
+    assert comparison["a"]["skill"] == "AlignBrick" and comparison["b"]["skill"] == "AlignBrickCopy"
+    assert [s["a"] for s in comparison["per_scene"]] == [s["b"] for s in comparison["per_scene"]]  # the same scene
+    paired = comparison["paired"]
+    assert paired["only_a"] == paired["only_b"] == 0 and paired["difference"] == 0.0
+    assert "Paired difference A - B: +0.00 over 1 scenes" in out and "McNemar exact p = 1.000" in out
+    a = json.loads((tmp_path / "A" / "evaluation.json").read_text())
+    b = json.loads((tmp_path / "B" / "evaluation.json").read_text())
+    assert a["per_scene"][0]["variation"] == b["per_scene"][0]["variation"]

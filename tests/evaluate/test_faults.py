@@ -83,3 +83,5 @@ def test_a_scene_whose_vacuum_lets_go_fails_says_so_and_records_the_fault(taught
     assert scene["faults"] == {**result["faults"], "seed": scene_faults(Faults(0.3), seed=3, index=0).seed}  # type: ignore[union-attr]
     assert scene["status"] == "failed" and "injected" in scene["reason"], scene["reason"]
     assert scene["injected"] and {f["kind"] for f in scene["injected"]} == {"vacuum"}
+    html = (tmp_path / "report.html").read_text()  # the failed scene's animation, made with Pillow
+    assert "frames/scene-000.gif" in html and (tmp_path / "frames" / "scene-000.gif").read_bytes()[:6] == b"GIF89a"
