@@ -33,10 +33,13 @@ def jobs(taught_dir: Path) -> list[SceneJob]:
         variant = perturb(index, seed=SEED, jitter=0.02, turn=math.radians(10))
         made.append(
             SceneJob(
-                variant, skill, MAPPING, relation,
+                variant,
+                skill,
+                MAPPING,
+                relation,
                 faults=scene_faults(faults, seed=SEED, index=index),
                 variation=scene_variation(VARIATION, seed=SEED, index=index),
-            )  # fmt: skip
+            )
         )
     return made
 

@@ -57,7 +57,7 @@ from instructo.robot.twin.faults import Faults
 
 if TYPE_CHECKING:
     from instructo.api.session import Session
-    from instructo.kg.embedded import EmbeddedServer
+    from instructo.kg import EmbeddedServer
     from instructo.robot.interface import Observation
     from instructo.robot.twin import DrakeTwin, TwinConfig
 
@@ -151,8 +151,7 @@ class SceneWorker:
 
     def _run(self, job: SceneJob, folder: Path, phases: dict[str, float]) -> dict[str, Any]:
         from instructo.api.session import Session
-        from instructo.kg import open_store
-        from instructo.kg.embedded import EmbeddedServer
+        from instructo.kg import EmbeddedServer, open_store
         from instructo.robot.twin import DrakeTwin
 
         started = time.perf_counter()
