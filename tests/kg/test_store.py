@@ -497,3 +497,21 @@ def test_a_graph_of_an_unknown_schema_version_is_refused(store: GraphStore):
     store._backend.query("MATCH (m:Meta {name: 'schema'}) SET m.version = 99")
     with pytest.raises(GraphError, match="schema version 99"):
         GraphStore(store._backend)
+
+
+def test_a_graph_copied_whole_is_a_graph_of_its_own_and_deleted_whole(store: GraphStore, graph_server):
+    from instructo.kg.falkordb_backend import FalkorDBBackend
+
+    store.add_object(brick("red", "red"))
+    name = f"copy-{time.time_ns()}"
+    store.copy_to(name)
+    copy = GraphStore(FalkorDBBackend(name, unix_socket=str(graph_server.socket_path)))
+    try:
+        assert [o.name for o in copy.objects()] == ["red"]
+        copy.add_object(brick("blue", "blue"))  # the copy changes alone
+        assert [o.name for o in store.objects()] == ["red"]
+        with pytest.raises(GraphError, match="could not copy"):
+            store.copy_to(name)  # the name is taken
+    finally:
+        copy.delete()
+        copy.close()
