@@ -181,3 +181,16 @@ def state(backend: LocalBackend, asked: Asked) -> dict[str, Any]:
         },
     }
 
+
+
+
+RECORDING_COLUMNS = ["index", "time", "step", "kind", "name", "status", "message"]
+
+
+def recording(backend: LocalBackend, asked: Asked) -> Table:
+    """Task ``seq``'s recorded node status changes, oldest first, each a ``NodeEvent.to_dict()``
+    (``time`` epoch s; the table shows it as seconds since the task's first event)."""
+    task = backend.store.task_by_seq(asked.instruction.params["seq"])
+    events = [e.to_dict() for e in backend.store.recordings.events(task.element_id)]
+    title = f"task #{task.seq} {task.signature}, {task.status.value}: {len(events)} status changes"
+    return Table(events, RECORDING_COLUMNS, title=title)

@@ -36,6 +36,7 @@ from instructo.api.spec import (
     RoleMapping,
     SavedSkillName,
     Shown,
+    SteppedSkillName,
     Text,
     Trait,
     Unit,
@@ -45,6 +46,7 @@ from instructo.api.spec import (
 from instructo.errors import ValidationError
 from instructo.kg.records import SkillKind, SkillRecord, reference_parts
 from instructo.skills.library import Control, Described, built_in
+from instructo.skills.steps import step_names
 
 MAX_OFFSET_CM = 30.0
 MAX_TRANSLATION_CM = 100.0
@@ -100,6 +102,18 @@ def _run_saved_skill(spec: CommandSpec, world: World, values: Mapping[str, Any],
     plain = {str(k): str(v) for k, v in mapping.items()}
     signature = spec.signature({"name": raw["name"], "mapping": plain})
     return Instruction(skill.name, signature, {"mapping": plain}, tuple(fill.items()))
+
+
+def _break_before(spec: CommandSpec, world: World, values: Mapping[str, Any], raw: Mapping[str, Any]) -> Instruction:
+    """break_before: the skill by name and one of its steps (1-based, as ``instructo tree`` numbers them)."""
+    skill: SkillRecord = values["skill"]
+    step: int = values["step"]
+    names = step_names(skill.children)
+    if step > len(names):
+        listed = ", ".join(f"{i} {n!r}" for i, n in enumerate(names, 1))
+        raise ValidationError(f"{skill.name} has {len(names)} steps ({listed}); step must be from 1 to {len(names)}")
+    signature = spec.signature({"skill": skill.name, "step": step})
+    return Instruction(spec.name, signature, {"skill": skill.name, "step": step, "step_name": names[step - 1]})
 
 
 def _filler(world: World, skill: SkillRecord, role: str, new: Any, what: str) -> str:
@@ -274,6 +288,56 @@ CONTROL_COMMANDS = (
         control=Control.UNDO,
     ),
 )
+STEPPING_COMMANDS = (
+    CommandSpec(
+        "pause",
+        "Hold the running task where it is, within one control tick: the arm stops, the task is\n"
+        "``paused`` and keeps its target, so ``resume()`` finishes it there. Returns once the robot holds\n"
+        "still; a call waiting for the task returns then too.",
+        strict=False,
+        traits=frozenset({Trait.STEPPING}),
+        skill_kind=SkillKind.CONTROL,
+        control=Control.PAUSE,
+    ),
+    CommandSpec(
+        "resume",
+        "Go on with the paused task (a move goes on to the same target, from where the arm stopped).\n"
+        "Returns when the task ends or pauses again (a breakpoint).",
+        strict=False,
+        traits=frozenset({Trait.STEPPING}),
+        skill_kind=SkillKind.CONTROL,
+        control=Control.RESUME,
+    ),
+    CommandSpec(
+        "step",
+        "Run the paused task's next base-skill step (or finish the one it was paused in), then pause\n"
+        "it again before the step after; returns then (or when the task ends).",
+        strict=False,
+        traits=frozenset({Trait.STEPPING}),
+        skill_kind=SkillKind.CONTROL,
+        control=Control.STEP,
+    ),
+    CommandSpec(
+        "break_before",
+        "Pause every task of ``skill`` before its step ``step`` (1-based, as ``instructo tree SKILL``\n"
+        "numbers the steps), whenever it comes, until ``clear_breaks()``.",
+        (
+            Param("skill", SteppedSkillName(), shown=Shown.POSITIONAL, doc="a built-in or saved skill"),
+            Param("step", Count(1000), shown=Shown.POSITIONAL, doc="the step to pause before, 1 for the first"),
+        ),
+        strict=False,
+        build=_break_before,
+        skill_kind=SkillKind.CONTROL,
+        control=Control.BREAK,
+    ),
+    CommandSpec(
+        "clear_breaks",
+        "Forget every breakpoint (a paused task stays paused).",
+        strict=False,
+        skill_kind=SkillKind.CONTROL,
+        control=Control.CLEAR_BREAKS,
+    ),
+)
 LOOKING_COMMANDS = (
     CommandSpec(
         "skills",
@@ -300,10 +364,20 @@ LOOKING_COMMANDS = (
         answer=answers.state,
         skill_kind=None,
     ),
+    CommandSpec(
+        "recording",
+        "Task ``seq``'s recording: every status change of the controller's tree nodes while it ran, in\n"
+        "order (time, node path, kind, status, step, what the node set its goal from), as plain dicts.",
+        (Param("seq", Count(2**31 - 1), shown=Shown.POSITIONAL, doc="the task's number (its result's seq)"),),
+        kind=CommandKind.QUERY,
+        returns="table",
+        answer=answers.recording,
+        skill_kind=None,
+    ),
 )
 
 
-COMMANDS = CommandTable(PAPER_COMMANDS + GOAL_COMMANDS + CONTROL_COMMANDS + LOOKING_COMMANDS)
+COMMANDS = CommandTable(PAPER_COMMANDS + GOAL_COMMANDS + CONTROL_COMMANDS + STEPPING_COMMANDS + LOOKING_COMMANDS)
 
 
 def command(name: Any) -> CommandSpec:

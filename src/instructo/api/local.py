@@ -188,7 +188,7 @@ class LocalBackend:
         element_id = self.store.task_by_seq(seq).element_id
         while True:
             task = self.store.task(element_id)
-            if task.status.terminal or time.monotonic() >= deadline:
+            if task.status.settled or time.monotonic() >= deadline:
                 return self.result(task)
             time.sleep(POLL_S)
 

@@ -29,9 +29,15 @@ COMMAND_NAMES = (
     "achieve",
     "stop",
     "undo",
+    "pause",
+    "resume",
+    "step",
+    "break_before",
+    "clear_breaks",
     "skills",
     "facts",
     "state",
+    "recording",
 )
 
 
@@ -151,6 +157,31 @@ class CommandMethods:
         """Restore the robot and scene to before the last task."""
         return cast(TaskResult, self._command("undo", {}, wait, strict))
 
+    def pause(self, *, wait: bool = True) -> TaskResult:
+        """Hold the running task where it is, within one control tick: the arm stops, the task is
+        ``paused`` and keeps its target, so ``resume()`` finishes it there. Returns once the robot holds
+        still; a call waiting for the task returns then too."""
+        return cast(TaskResult, self._command("pause", {}, wait, False))
+
+    def resume(self, *, wait: bool = True) -> TaskResult:
+        """Go on with the paused task (a move goes on to the same target, from where the arm stopped).
+        Returns when the task ends or pauses again (a breakpoint)."""
+        return cast(TaskResult, self._command("resume", {}, wait, False))
+
+    def step(self, *, wait: bool = True) -> TaskResult:
+        """Run the paused task's next base-skill step (or finish the one it was paused in), then pause
+        it again before the step after; returns then (or when the task ends)."""
+        return cast(TaskResult, self._command("step", {}, wait, False))
+
+    def break_before(self, skill: str, step: int, *, wait: bool = True) -> TaskResult:
+        """Pause every task of ``skill`` before its step ``step`` (1-based, as ``instructo tree SKILL``
+        numbers the steps), whenever it comes, until ``clear_breaks()``."""
+        return cast(TaskResult, self._command("break_before", {"skill": skill, "step": step}, wait, False))
+
+    def clear_breaks(self, *, wait: bool = True) -> TaskResult:
+        """Forget every breakpoint (a paused task stays paused)."""
+        return cast(TaskResult, self._command("clear_breaks", {}, wait, False))
+
     def skills(self) -> Table:
         """The skill library with signatures."""
         return cast(Table, self._command("skills", {}, True, False))
@@ -163,3 +194,8 @@ class CommandMethods:
     def state(self) -> dict[str, Any]:
         """The robot and every object, as plain data in metres, world frame."""
         return cast(dict[str, Any], self._command("state", {}, True, False))
+
+    def recording(self, seq: int) -> Table:
+        """Task ``seq``'s recording: every status change of the controller's tree nodes while it ran, in
+        order (time, node path, kind, status, step, what the node set its goal from), as plain dicts."""
+        return cast(Table, self._command("recording", {"seq": seq}, True, False))

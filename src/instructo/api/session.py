@@ -7,8 +7,8 @@ The command methods (``pickup_brick``, ``move_hand``, ...) come from the command
 (``api.commands``): typed, generated into ``api/methods.py``; a session on a table with more
 commands (``commands=COMMANDS.extended(spec)``) has those too, made from their specs. Every call
 is validated, written to the graph as a Tasked event, run by the controller and (by default)
-waited for; ``wait=False`` queues and returns; ``strict=True`` raises on failure; Ctrl-C
-while waiting stops the robot.
+waited for (until it ends, or pauses: a breakpoint); ``wait=False`` queues and returns;
+``strict=True`` raises on failure; Ctrl-C while waiting stops the robot.
 """
 
 from __future__ import annotations
@@ -181,7 +181,7 @@ class Session(CommandMethods):
         return self.backend.task(seq, 0)
 
     def wait(self, result: TaskResult, timeout: float | None = None, *, strict: bool = False) -> TaskResult:
-        """Wait until a queued task ends (Ctrl-C stops the robot)."""
+        """Wait until a queued task ends or pauses (Ctrl-C stops the robot)."""
         return self._wait(result, timeout, strict)
 
     def tree(self) -> str:
@@ -268,7 +268,7 @@ class Session(CommandMethods):
                 if not hinted and waited > STILL_QUEUED_HINT_S:
                     chunk = min(chunk, 1.0)
                 result = self.backend.task(result.seq, chunk)
-                if result.status.terminal or (left is not None and left <= chunk):
+                if result.status.settled or (left is not None and left <= chunk):
                     break
                 if not hinted and result.status is TaskStatus.QUEUED and waited > STILL_QUEUED_HINT_S:
                     hinted = True
@@ -283,7 +283,9 @@ class Session(CommandMethods):
             for stop in self.commands.with_trait(Trait.STOPS):
                 self._run(stop, {}, wait=False, strict=False, request_id=None)
             raise
-        if result.status.terminal and not result.ok:
+        if result.status is TaskStatus.PAUSED:  # held by pause(), a breakpoint or step(): the call returns
+            log.info("%s (resume(), step() or stop())", result)
+        elif result.status.terminal and not result.ok:
             if strict:
                 raise TaskFailedError(str(result), status=result.status, reason=result.reason)
             log.warning("%s", result)

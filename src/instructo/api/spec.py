@@ -251,6 +251,26 @@ class SavedSkillName:
 
 
 @dataclass(frozen=True)
+class SteppedSkillName:
+    """The name of a skill the controller runs step by step: a built-in composite (``pickup_brick``) or a
+    saved one."""
+
+    hint: str = "str"
+
+    def convert(self, value: Any, name: str, world: World) -> SkillRecord:
+        library = world.library
+        skill = library.get(value) if isinstance(value, str) else None
+        stepped = (SkillKind.COMPOSITE, SkillKind.CUSTOM)
+        if skill is None or skill.kind not in stepped or not skill.children:
+            names = ", ".join(sorted(s.name for s in library.values() if s.kind in stepped and s.children))
+            raise ValidationError(f"no skill named {value!r} that runs in steps; skills that do: {names or 'none'}")
+        return skill
+
+    def schema(self) -> dict[str, Any]:
+        return {"type": "string", "minLength": 1}
+
+
+@dataclass(frozen=True)
 class RemovableSkillName(SavedSkillName):
     """The name of a saved (custom) skill to remove; built-in skills cannot be removed."""
 
@@ -332,6 +352,7 @@ ParamKind = (
     | ObjectRef
     | NewSkillName
     | SavedSkillName
+    | SteppedSkillName
     | RemovableSkillName
     | RoleMapping
     | Choice
@@ -385,6 +406,7 @@ class Trait(enum.Enum):
     CHANGES_LIBRARY = "changes_library"  # the skill library is different after it (save, forget)
     PRINTS = "prints"  # a script shows its table as it answers (show_last_n_tasks)
     STOPS = "stops"  # interrupts the robot: what Ctrl-C sends while a call waits (stop)
+    STEPPING = "stepping"  # holds the running task or moves it on through its steps (pause, resume, step)
 
 
 Returns = Literal["task", "table", "state"]

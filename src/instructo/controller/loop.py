@@ -16,6 +16,12 @@ How the parts fit; ``cycle()`` runs on the loop's thread at ``rate_hz``::
       │               (the next task starts once it is recorded)
       └── batches ◄── WorldModel ◄── robot.subscribe, the tree's readings and sightings
 
+Pausing (``controller/stepping.py`` keeps the state): ``pause()`` cancels the running goal (the
+robot holds still within a tick) and stops ticking, the task ``paused`` in the graph; ``resume()``
+sends the same goal again and ticks on; ``step()`` and breakpoints pause the task when the Custom
+Skill node has set up a step and before it runs. The tree records its status changes
+(``TreeRecorder``), written on the task in batches with the observations' cadence and at its end.
+
 ``MainTree`` holds its own lock (a tick against a display of the tree from another
 thread). The camera render and the graph write of a task's ending happen on the frame
 recorder's thread, so a slow render holds up neither the cycles nor ``tree_ascii()``.
@@ -36,12 +42,13 @@ from typing import Any
 from instructo.controller.bystanders import Bystanders
 from instructo.controller.frames import FrameRecorder
 from instructo.controller.queue import TaskQueue
+from instructo.controller.stepping import Stepping
 from instructo.controller.tree import MainTree
 from instructo.controller.undo import UndoHistory
 from instructo.errors import InstructoError, ValidationError
 from instructo.kg.records import SkillKind, SkillRecord, TaskRecord, TaskStatus
 from instructo.kg.store import GraphStore
-from instructo.robot.interface import PerceivedObject, PerceptionGoal, Robot
+from instructo.robot.interface import GoalHandle, PerceivedObject, PerceptionGoal, Robot
 from instructo.skills.clearance import GraphSurroundings
 from instructo.skills.execution import Execution
 from instructo.skills.library import Control, control_of
@@ -65,6 +72,8 @@ class TickRecord:
     selected: str  # the running leaf, or what the Custom Skill node set up
     status: str  # the root's status
     duration_ms: float
+    recording_ms: float = 0.0  # of which: finding the tree's status changes (recording.py)
+    changes: int = 0  # how many node status changes the tick recorded
 
 
 @dataclass(frozen=True)
@@ -76,6 +85,8 @@ class ControllerStatus:
     queued: int
     ticks: int
     alive: bool
+    paused: str | None = None  # why the held task is paused (None: it is not)
+    breakpoints: tuple[str, ...] = ()  # "PileBrickOnBrick step 2 'Move by object'", ...
 
 
 @dataclass
@@ -102,6 +113,7 @@ class TaskController:
         frames_dir: str | Path | None = None,
         frame_bound: FrameBound | None = None,
         observation_flush_s: float = 0.5,
+        recording_flush_s: float = 0.5,
         undo_depth: int = 50,
         undo_dir: str | Path | None = None,
         on_finish: Callable[[TaskRecord], None] | None = None,
@@ -116,7 +128,11 @@ class TaskController:
         self.on_finish = on_finish
         self.world = WorldModel(store.observations, agent, observation_flush_s)
         self.tree = MainTree(robot, GraphSurroundings(store, before_read=self.world.flush), world=self.world)
-        self.queue = TaskQueue(store, agent, lambda skill: self.control(skill) is Control.STOP)
+        self.queue = TaskQueue(store, agent, self._jumps_queue)
+        self.stepping = Stepping()
+        self.recording_flush_s = recording_flush_s
+        self.recording_writes_ms: collections.deque[float] = collections.deque(maxlen=5000)
+        self._recording_due = 0.0
         self.history = UndoHistory(robot, undo_depth, undo_dir)
         self.frames = FrameRecorder(robot, self.frames_dir, self._note)
         self.library: dict[str, SkillRecord] = {}
@@ -187,6 +203,10 @@ class TaskController:
         """What the controller does for a control skill (its library record says), None for other skills."""
         return control_of(self.library.get(skill))
 
+    def _jumps_queue(self, skill: str) -> bool:
+        control = self.control(skill)
+        return control is not None and control.immediate
+
     def reload_library(self) -> None:
         self.library = {skill.name: skill for skill in self.store.library()}
 
@@ -205,6 +225,8 @@ class TaskController:
             queued=len(self.queue),
             ticks=self._ticks,
             alive=self.alive,
+            paused=self.stepping.paused,
+            breakpoints=self.stepping.listed(),
         )
 
     def tree_ascii(self) -> str:
@@ -244,11 +266,14 @@ class TaskController:
     def cycle(self) -> None:
         """One control cycle: poll, start the next task if idle, tick, flush observations."""
         with self._cycle_lock:
-            for stop in self.queue.poll():
-                self._stop(stop)
+            for control in self.queue.poll():
+                self._immediate(control)
             self._start_next()
-            if self._running:
+            if self._running and self.stepping.paused is None:
                 self._tick()
+            elif self._running:
+                self._while_paused()
+            self._flush_recording(due=True)
             self.world.flush_due()
 
     @property
@@ -314,8 +339,13 @@ class TaskController:
     def _tick(self) -> None:
         run = self._run
         assert run is not None
+        if self.stepping.resuming:
+            if not self.tree.go_on():
+                return  # the cancelled goal has not ended yet: send it again next cycle
+            self.stepping.resuming = False
+        before = self.tree.progress()
         start = time.perf_counter()
-        status = self.tree.tick()
+        status = self.tree.tick(self._ticks + 1)
         self._ticks += 1
         if run.first_tick_latency is None:
             run.first_tick_latency = time.time() - run.task.timestamp
@@ -329,6 +359,8 @@ class TaskController:
                 self.tree.selected(),
                 status.value,
                 (time.perf_counter() - start) * 1000,
+                self.tree.recording_ms,
+                self.tree.recorder.pending,
             )
         )
         outcome = self.tree.outcome()
@@ -336,6 +368,12 @@ class TaskController:
             self._end(TaskStatus.SUCCEEDED, "")
         elif outcome is not None:
             self._end(TaskStatus.FAILED, outcome.reason, interrupt=True)
+        elif progress is not None and progress.step > (before.step if before else 0):
+            # the Custom Skill node set up a step, which runs from the next tick: pause before it?
+            name = progress.names[progress.step - 1]
+            why = self.stepping.pause_before(run.task.skill, progress.step)
+            if why is not None:
+                self._hold(f"paused before step {progress.step}/{progress.steps} '{name}' ({why})", [])
 
     # --- endings ----------------------------------------------------------------------------
 
@@ -346,9 +384,12 @@ class TaskController:
         still), onto the undo history; its frame and its record follow on the recorder's thread."""
         run = self._run
         assert run is not None and run.ending is None
+        self.tree.note("ended", f"{status.value}: {reason}" if reason else status.value)
         steps = self.tree.end()
         if interrupt:
             self.robot.stop()
+        waiting = self.stepping.settle()  # resume() and step() calls waiting for this task, a pause pending
+        self._flush_recording()
         self.history.after(run.task)
         result: dict[str, Any] = dict(extra or {})
         warnings = self._bystanders(run)
@@ -368,6 +409,9 @@ class TaskController:
             task.seq, lambda frame: self._record(task, status, reason, result, frame, warnings)
         )
         run.ending.add_done_callback(lambda _: self._wake.set())
+        if waiting:
+            outcome = f"it {status.value}" + (f": {reason}" if reason else "")
+            self.frames.after(lambda: self._answer(waiting, outcome, {"task": task.seq, "status": status.value}))
 
     def _bystanders(self, run: _Run) -> tuple[str, ...]:
         """The objects the task moved without acting on them, in sentences (none if it never started)."""
@@ -405,6 +449,109 @@ class TaskController:
             return
         if self.on_finish is not None:
             self.on_finish(record)
+
+    # --- the immediate controls ---------------------------------------------------------------
+
+    def _immediate(self, control_task: TaskRecord) -> None:
+        """A control that acts at once, past the queue: stop, pause, resume, step, breakpoints."""
+        control = self.control(control_task.skill)
+        if control is Control.STOP:
+            self._stop(control_task)
+            return
+        self.store.update_task(control_task.element_id, TaskStatus.RUNNING, started=time.time())
+        run = self._run if self._running else None
+        if control is Control.BREAK:
+            params = control_task.params
+            skill, step, name = str(params["skill"]), int(params["step"]), str(params.get("step_name", ""))
+            listed = self.stepping.add_break(skill, step, name)
+            self._answer([control_task], f"breakpoints: {listed}", {"breakpoints": list(self.stepping.listed())})
+        elif control is Control.CLEAR_BREAKS:
+            cleared = self.stepping.clear_breaks()
+            plural = "s" if cleared != 1 else ""
+            self._answer([control_task], f"cleared {cleared} breakpoint{plural}", {"cleared": cleared})
+        elif run is None:
+            self._answer([control_task], "nothing was running", {})
+        elif control is Control.PAUSE:
+            if self.stepping.paused is not None:
+                self._answer([control_task], f"task #{run.task.seq} was paused already", {"task": run.task.seq})
+                return
+            progress = self.tree.progress()
+            where = ""
+            if progress is not None and progress.step:
+                where = f" during step {progress.step}/{progress.steps} '{progress.names[progress.step - 1]}'"
+            self._hold(f"paused by pause() (task #{control_task.seq}){where}", self.tree.hold(), control_task)
+        elif control is Control.RESUME:
+            if self.stepping.paused is None:
+                self._answer([control_task], f"task #{run.task.seq} was not paused", {"task": run.task.seq})
+                return
+            self.stepping.waiting.append(control_task)
+            self._go_on(f"resumed by resume() (task #{control_task.seq})")
+        elif control is Control.STEP:
+            self.stepping.step_once = True
+            self.stepping.waiting.append(control_task)
+            if self.stepping.paused is not None:
+                self._go_on(f"one step, by step() (task #{control_task.seq})")
+        else:
+            self._answer([control_task], f"the controller does nothing for {control_task.signature}", {})
+
+    def _hold(self, why: str, handles: list[GoalHandle[object, object]], pause: TaskRecord | None = None) -> None:
+        """Pause the running task: no more ticks; the graph says ``paused`` with ``why``. Those who
+        wait for it to settle (resume, step) are answered now; ``pause`` once ``handles`` (the goals
+        cancelled) have ended, that is once the robot holds still."""
+        run = self._run
+        assert run is not None
+        self.stepping.hold(why, handles, pause)
+        self.tree.note("paused", why)
+        self._flush_recording()
+        self.store.update_task(run.task.element_id, TaskStatus.PAUSED, why)
+        waiting = self.stepping.settle(keep_pause=True)
+        if waiting:
+            self._answer(waiting, f"task #{run.task.seq} {why}", {"task": run.task.seq, "status": "paused"})
+        self._while_paused()
+
+    def _while_paused(self) -> None:
+        """Answer a pause() once the goals it cancelled have ended: the robot holds still."""
+        held = self.stepping.held()
+        if held is None or self._run is None:
+            return
+        pause, held_in = held
+        result = {"task": self._run.task.seq, "held_in_s": round(held_in, 4)}
+        self._answer([pause], f"{self.stepping.paused}; the robot held still after {held_in * 1000:.0f} ms", result)
+
+    def _go_on(self, why: str) -> None:
+        run = self._run
+        assert run is not None
+        self.stepping.go_on()
+        self.store.update_task(run.task.element_id, TaskStatus.RUNNING, "")
+        self.tree.note("resumed", why)
+
+    def _answer(self, controls: list[TaskRecord], reason: str, result: dict[str, Any]) -> None:
+        """Record control tasks done (they are running), with ``reason``."""
+        for control in controls:
+            try:
+                self.store.update_task(
+                    control.element_id, TaskStatus.SUCCEEDED, reason, finished=time.time(), result=result
+                )
+            except ValidationError as exc:  # stopped from elsewhere meanwhile
+                self._note(f"could not record the end of control task {control.seq}: {exc}")
+
+    def _flush_recording(self, *, due: bool = False) -> None:
+        """Write the tree's pending status changes on their task (``due``: only if it is time)."""
+        now = time.monotonic()
+        if due and now < self._recording_due:
+            return
+        self._recording_due = now + self.recording_flush_s
+        task_id, events = self.tree.recorder.take()
+        if task_id is None or not events:
+            return
+        start = time.perf_counter()
+        try:
+            self.store.recordings.append(task_id, events)
+        except InstructoError as exc:
+            self.tree.recorder.give_back(events)
+            self._note(f"the tree's recording of task {task_id} not written yet: {exc}")
+            return
+        self.recording_writes_ms.append((time.perf_counter() - start) * 1000)
 
     def _stop(self, stop_task: TaskRecord) -> None:
         """Stop the running task, cancel the queue, hold the robot still; the stop's own record

@@ -1,7 +1,9 @@
 """The main behaviour tree (Fig. 4): Fallback(Chooser, Custom Skill), behind a small interface.
 
 The loop drives a task through it with ``begin``, ``tick`` and ``outcome``, and ends it with
-``end``; nothing outside this module touches the execution the nodes share. A lock keeps a
+``end``; ``hold`` and ``go_on`` pause and resume it (the running goal cancelled, then sent again);
+``recorder`` keeps each node's status changes. Nothing outside this module touches the execution
+the nodes share. A lock keeps a
 tick and a display of the tree (from another thread) from interleaving; robot readings are
 taken outside it.
 """
@@ -9,6 +11,7 @@ taken outside it.
 from __future__ import annotations
 
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -19,8 +22,9 @@ from py_trees.common import Status
 from instructo.controller import display
 from instructo.controller.chooser import chooser
 from instructo.controller.custom_skill import CurrentExecution, CustomSkillNode, StepsRemaining
-from instructo.robot.interface import Robot
-from instructo.skills.base import BaseSkillClient, base_skill_tree
+from instructo.controller.recording import TreeRecorder
+from instructo.robot.interface import GoalHandle, Robot
+from instructo.skills.base import ActionController, BaseSkillClient, base_skill_tree
 from instructo.skills.clearance import Surroundings
 from instructo.skills.execution import Execution, RobotView, SkillSlot, StepResult
 from instructo.skills.steps import CARTESIAN, GRIPPER, PERCEPTION
@@ -45,6 +49,7 @@ class Progress:
     signature: str
     step: int
     steps: int
+    names: tuple[str, ...] = ()  # the steps' names, in order
 
 
 class MainTree:
@@ -80,6 +85,9 @@ class MainTree:
             memory=False,
             children=[chooser(list(self.slots.values()), skill_trees, self._refuse), custom],
         )
+        self.controllers = [node for node in self.root.iterate() if isinstance(node, ActionController)]
+        self.recorder = TreeRecorder(self.root)
+        self.recording_ms = 0.0  # the last tick's time spent finding status changes
         self._lock = threading.Lock()
 
     # --- a task's run -----------------------------------------------------------------------
@@ -90,18 +98,45 @@ class MainTree:
             if self.current.execution is not None:
                 raise RuntimeError(f"task {self.current.execution.task_id} is still running in the tree")
             self.current.execution = execution
+            self.recorder.begin(execution.task_id)
 
-    def tick(self) -> Status:
+    def tick(self, tick: int = 0) -> Status:
         """Read the robot, then tick once; once more on a new reading if a condition asked for one
-        (a step whose action just ended is verified on a reading taken after its result)."""
+        (a step whose action just ended is verified on a reading taken after its result). The
+        recorder sees the statuses after each (``tick``: the controller's count, for its events)."""
         self.view.refresh()
         with self._lock:
             self.root.tick_once()
+            self.recording_ms = self._record(tick)
         if self.view.fresh_wanted:
             self.view.refresh()
             with self._lock:
                 self.root.tick_once()
+                self.recording_ms += self._record(tick)
         return self.root.status
+
+    def _record(self, tick: int) -> float:
+        start = time.perf_counter()
+        self.recorder.observe(tick, self.current.execution)
+        return (time.perf_counter() - start) * 1000
+
+    def hold(self) -> list[GoalHandle[object, object]]:
+        """Pause: cancel the running goals (the robot stops where it is), keeping the steps set up;
+        the handles cancelled (none between steps). Tick no more until ``go_on`` says so."""
+        with self._lock:
+            return [handle for node in self.controllers if (handle := node.hold()) is not None]
+
+    def go_on(self) -> bool:
+        """Resume: send the held goals again from where the robot is now; False while a cancelled goal
+        has not ended yet (call again on the next cycle before ticking)."""
+        self.view.refresh()
+        with self._lock:
+            return all([node.go_on() for node in self.controllers])
+
+    def note(self, status: str, message: str, execution: Execution | None = None) -> None:
+        """Record a controller event on the task (paused, resumed; ``execution``: of a task just ended)."""
+        with self._lock:
+            self.recorder.note(execution or self.current.execution, status, message)
 
     def outcome(self) -> Outcome | None:
         """How the task ended, after the last tick; None while it runs (or if none runs)."""
@@ -121,7 +156,8 @@ class MainTree:
             execution = self.current.execution
             if execution is None:
                 return None
-            return Progress(execution.task_id, execution.signature, execution.step, len(execution.steps))
+            names = tuple(step.name for step in execution.steps)
+            return Progress(execution.task_id, execution.signature, execution.step, len(execution.steps), names)
 
     def selected(self) -> str:
         """The running leaf, or else the last node ticked (what the Custom Skill node set up)."""
@@ -136,6 +172,7 @@ class MainTree:
             self.root.stop(Status.INVALID)
             for slot in self.slots.values():
                 slot.clear()
+            self.recorder.end()
         return list(execution.results) if execution is not None else None
 
     # --- seeing it --------------------------------------------------------------------------

@@ -5,6 +5,7 @@ from instructo.kg.embedded import EmbeddedServer
 from instructo.kg.records import (
     AgentRecord,
     ContextObject,
+    NodeEvent,
     ObjectRecord,
     ObservationRecord,
     SkillKind,
@@ -22,6 +23,7 @@ __all__ = [
     "ContextObject",
     "EmbeddedServer",
     "GraphStore",
+    "NodeEvent",
     "ObjectRecord",
     "ObservationRecord",
     "SkillKind",

@@ -21,6 +21,8 @@ Graph shape:
     (:Tasked {skill: achieve})-[:PLANNED {order}]->(:Tasked)   (the tasks an achieve's plans made)
     (:Counter {name})-[:COUNT {value}]->(the same Counter)   the 'element' and 'task' counters
     (:RequestKey {key, fingerprint, request, created})   an idempotency key's binding, until it expires
+    (:Tasked)-[:RECORDED {first}]->(:Recording {task, first, count, events_json, written})
+                                        a batch of the task's tree status changes (NodeEvent), in order
 
 A Tasked event's ``session`` is the session (or service client) that sent it.
 
@@ -48,6 +50,7 @@ INDEXES = (
     ("Observed", "element_id"),
     ("RequestKey", "key"),
     ("RequestKey", "created"),
+    ("Recording", "task"),
 )
 
 # 'element' numbers every node; 'task' numbers Tasked events densely (1, 2, 3, ...) so that the
@@ -424,6 +427,28 @@ LIMIT 1
 """
 
 COUNT_OBSERVATIONS = "MATCH (o:Observed) RETURN count(o)"
+
+# --- recordings --------------------------------------------------------------------------------
+
+# A batch of one task's node status changes: a Recording node (its events as a JSON list, events
+# $first .. $first + $count - 1 of the task) linked from the Tasked event. One node per batch, not
+# per event: the controller writes a batch every half second or so while a task runs, so the graph
+# grows by a few nodes per task, and a replay reads them back in one query.
+APPEND_RECORDING = """
+MATCH (t:Tasked {element_id: $task})
+MATCH (:Counter {name: 'element'})-[c:COUNT]->()
+SET c.value = c.value + 1
+CREATE (t)-[:RECORDED {first: $first}]->(:Recording {element_id: c.value, task: $task, first: $first,
+        count: $count, events_json: $events_json, written: $now})
+RETURN c.value
+"""
+
+# A task's recording, batch by batch in order.
+TASK_RECORDING = """
+MATCH (:Tasked {element_id: $task})-[:RECORDED]->(r:Recording)
+RETURN r.first, r.events_json
+ORDER BY r.first
+"""
 
 # --- request keys ------------------------------------------------------------------------------
 

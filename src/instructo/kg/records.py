@@ -17,10 +17,12 @@ from instructo.geometry import IDENTITY_QUATERNION, Quaternion, Vector3
 
 
 class TaskStatus(enum.StrEnum):
-    """Where a task is in its life; the last three are terminal."""
+    """Where a task is in its life; the last three are terminal. ``paused``: held by ``pause()``, a
+    breakpoint or ``step()`` (the robot holds still) until ``resume()``, ``step()`` or ``stop()``."""
 
     QUEUED = "queued"
     RUNNING = "running"
+    PAUSED = "paused"
     SUCCEEDED = "succeeded"
     FAILED = "failed"
     STOPPED = "stopped"
@@ -29,11 +31,17 @@ class TaskStatus(enum.StrEnum):
     def terminal(self) -> bool:
         return self in (TaskStatus.SUCCEEDED, TaskStatus.FAILED, TaskStatus.STOPPED)
 
+    @property
+    def settled(self) -> bool:
+        """Ended, or paused: nothing changes until someone says so (what a waiting call waits for)."""
+        return self.terminal or self is TaskStatus.PAUSED
+
 
 #: Which status may follow which; everything else is refused by the store.
 ALLOWED_TRANSITIONS: Mapping[TaskStatus, frozenset[TaskStatus]] = {
     TaskStatus.QUEUED: frozenset({TaskStatus.RUNNING, TaskStatus.FAILED, TaskStatus.STOPPED}),
-    TaskStatus.RUNNING: frozenset({TaskStatus.SUCCEEDED, TaskStatus.FAILED, TaskStatus.STOPPED}),
+    TaskStatus.RUNNING: frozenset({TaskStatus.PAUSED, TaskStatus.SUCCEEDED, TaskStatus.FAILED, TaskStatus.STOPPED}),
+    TaskStatus.PAUSED: frozenset({TaskStatus.RUNNING, TaskStatus.FAILED, TaskStatus.STOPPED}),
 }
 
 
@@ -243,3 +251,52 @@ class TaskContext:
     agent_latest: ObservationRecord | None
     skill: SkillRecord
     objects: tuple[ContextObject, ...]
+
+
+#: What part of the controller's tree a recorded node is (``NodeEvent.kind``): the main tree (Fig. 4:
+#: the chooser, the Custom Skill node), a base skill's own subtree (Fig. 5's selector and sequence), a
+#: base skill's pre-condition, action (its controller) or post-condition; and ``control``, the
+#: controller itself (paused, resumed, a breakpoint hit).
+NODE_KINDS = ("main", "skill", "pre", "action", "post", "control")
+
+
+@dataclass(frozen=True)
+class NodeEvent:
+    """One status change of one node of the controller's tree while a task ran (or the controller's own:
+    ``kind`` "control"). Changes only: a node that stays RUNNING for 200 ticks is one event.
+
+    ``index`` orders a task's events (0, 1, 2, ...); ``time`` is epoch s and ``tick`` the controller's
+    tick count when the change was seen. ``path`` is the node's names from the root, joined by "/".
+    ``status`` is py_trees' (running, success, failure, invalid) or, for control events, what the
+    controller did (paused, resumed). ``step`` is Algorithm 1's step (1-based; 0 before the first)
+    and ``step_name`` its name. ``goal``: what the node set its goal from, plain data in metres
+    (``{"from": "key_point", "object": "red", "sighting": {...}, "target": [x, y, z, qx, qy, qz, qw]}``),
+    for the pre-condition and action of a base skill once its goal is set up; None otherwise."""
+
+    index: int
+    time: float
+    tick: int
+    path: str
+    name: str
+    kind: str
+    status: str
+    step: int = 0
+    step_name: str = ""
+    message: str = ""
+    goal: Mapping[str, Any] | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data (what the HTTP route and ``recording()`` give)."""
+        return {
+            "index": self.index,
+            "time": self.time,
+            "tick": self.tick,
+            "path": self.path,
+            "name": self.name,
+            "kind": self.kind,
+            "status": self.status,
+            "step": self.step,
+            "step_name": self.step_name,
+            "message": self.message,
+            "goal": dict(self.goal) if self.goal is not None else None,
+        }

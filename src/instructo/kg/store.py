@@ -10,6 +10,7 @@ part of its own, on the same backend, reached as an attribute of the store:
     GraphStore ── agents, objects, skills, tasks          (this module)
       ├── .observations  Observed events of the entities   (observations.py)
       ├── .request_keys  the service's idempotency keys    (request_keys.py)
+      ├── .recordings    the tasks' tree status changes    (recordings.py)
       └── .frames        which tasks' camera frames went   (frames.py)
            all of them ──► GraphBackend (backend.py) running the queries of cypher.py,
                            their records checked and encoded by codec.py
@@ -29,6 +30,7 @@ from instructo.kg import codec, cypher
 from instructo.kg.backend import GraphBackend, QueryResult
 from instructo.kg.frames import FrameMarks
 from instructo.kg.observations import Observations
+from instructo.kg.recordings import Recordings
 from instructo.kg.records import (
     ALLOWED_TRANSITIONS,
     OBJECT_SHAPES,
@@ -57,6 +59,7 @@ class GraphStore:
         self.observations = Observations(backend)
         self.request_keys = RequestKeys(backend)
         self.frames = FrameMarks(backend)
+        self.recordings = Recordings(backend)
         self.ensure_schema()
 
     @property

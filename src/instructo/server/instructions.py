@@ -83,7 +83,7 @@ async def submit(
 
 async def finished(state: ServiceState, result: TaskResult, wait: float) -> schemas.TaskOut:
     """The task's record once it ends, or as it is after ``wait`` s."""
-    if wait > 0 and not TaskStatus(result.status).terminal:
+    if wait > 0 and not TaskStatus(result.status).settled:
         record = await state.watcher.wait_until_done(result.element_id, wait)
         return state.task_out(record)
     return await run_in_threadpool(state.task_out, result)

@@ -51,7 +51,7 @@ class TranslationOut(BaseModel):
     confidence: float
 
 
-Status = Literal["queued", "running", "succeeded", "failed", "stopped"]
+Status = Literal["queued", "running", "paused", "succeeded", "failed", "stopped"]
 
 
 class TaskOut(BaseModel):
@@ -177,6 +177,24 @@ class TreeOut(BaseModel):
     queued: int
     ticks: int
     alive: bool
+    paused: str | None = Field(None, description="why the running task is paused; null while it runs")
+    breakpoints: list[str] = Field(default_factory=list, description="break_before's breakpoints, in words")
+
+
+class NodeEventOut(BaseModel):
+    """One status change of one node of the controller's tree while a task ran (``kg.records.NodeEvent``)."""
+
+    index: int = Field(description="0, 1, 2, ... in the order they happened")
+    time: float = Field(description="epoch seconds")
+    tick: int = Field(description="the controller's tick count")
+    path: str = Field(description="the node's names from the root, joined by '/'")
+    name: str
+    kind: Literal["main", "skill", "pre", "action", "post", "control"]
+    status: str = Field(description="running, success, failure, invalid; paused, resumed, ended for control")
+    step: int = Field(description="Algorithm 1's step, 1-based (0: before the first)")
+    step_name: str
+    message: str
+    goal: dict[str, Any] | None = Field(description="what the node set its goal from (metres, world frame)")
 
 
 # --- from records ------------------------------------------------------------------------------

@@ -71,9 +71,18 @@ async def task(
 ) -> schemas.TaskOut:
     """One task by its number; with ``wait``, once it has ended (or when the wait is over)."""
     record = await _task(state, seq)
-    if wait > 0 and not record.status.terminal:
+    if wait > 0 and not record.status.settled:
         record = await state.watcher.wait_until_done(record.element_id, wait)
     return state.task_out(record)
+
+
+@router.get("/tasks/{seq}/recording", response_model=list[schemas.NodeEventOut])
+async def task_recording(seq: Seq, state: Service) -> list[schemas.NodeEventOut]:
+    """The task's recording: each status change of the controller's tree nodes while it ran, in order
+    (what a replay of the task shows); empty for a task that never ran."""
+    record = await _task(state, seq)
+    events = await run_in_threadpool(state.parts.store.recordings.events, record.element_id)
+    return [schemas.NodeEventOut.model_validate(e.to_dict()) for e in events]
 
 
 @router.get("/tasks/{seq}/context", response_model=schemas.ContextOut)
@@ -143,6 +152,8 @@ async def tree(state: Service) -> schemas.TreeOut:
         queued=status.queued,
         ticks=status.ticks,
         alive=status.alive,
+        paused=status.paused,
+        breakpoints=list(status.breakpoints),
     )
 
 

@@ -95,13 +95,13 @@ class GraphWatcher:
         self._subscriptions.discard(subscription)
 
     async def wait_until_done(self, element_id: int, timeout: float) -> TaskRecord:
-        """The task once it has ended, or as it is when ``timeout`` s have passed."""
+        """The task once it has ended or paused, or as it is when ``timeout`` s have passed."""
         loop = asyncio.get_running_loop()
         future: asyncio.Future[TaskRecord] = loop.create_future()
         self._waiters.setdefault(element_id, []).append(future)
         try:
             task = await asyncio.to_thread(self.store.task, element_id)
-            if task.status.terminal or timeout <= 0:
+            if task.status.settled or timeout <= 0:
                 return task
             try:
                 return await asyncio.wait_for(future, timeout)
@@ -121,7 +121,7 @@ class GraphWatcher:
                     subscription.queue.put_nowait(event)
                 except asyncio.QueueFull:
                     subscription.overflowed = True
-            if task is not None and task.status.terminal:
+            if task is not None and task.status.settled:
                 for future in self._waiters.get(task.element_id, []):
                     if not future.done():
                         future.set_result(task)

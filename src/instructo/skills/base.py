@@ -23,7 +23,14 @@ from py_trees.common import Status
 
 from instructo.errors import SkillError
 from instructo.geometry import Pose
-from instructo.robot.interface import ActionClient, CartesianGoal, GoalHandle, GripperGoal, PerceivedObject
+from instructo.robot.interface import (
+    ActionClient,
+    CartesianGoal,
+    GoalHandle,
+    GoalStatus,
+    GripperGoal,
+    PerceivedObject,
+)
 from instructo.skills.execution import RobotView, SkillSlot
 from instructo.skills.steps import CARTESIAN, CONDITIONS, GRIPPER, PERCEPTION, Condition
 
@@ -161,18 +168,54 @@ class PreCondition(py_trees.behaviour.Behaviour):
 
 
 class ActionController(py_trees.behaviour.Behaviour):
-    """Sends the step's goal to the robot's action server and follows it to its result."""
+    """Sends the step's goal to the robot's action server and follows it to its result.
+
+    ``hold`` (a pause) cancels the goal, so the robot stops where it is, and keeps the step as it was
+    set up; ``go_on`` sends the same goal again once the cancelled one has ended (a move: to the same
+    target, from where the tip stopped). The tree is not ticked in between."""
 
     def __init__(self, name: str, slot: SkillSlot, view: RobotView, client: BaseSkillClient) -> None:
         super().__init__(name)
         self.slot, self.view, self.client = slot, view, client
         self.handle: GoalHandle[object, object] | None = None
+        self._held: GoalHandle[object, object] | None = None  # the goal a pause cancelled
+        self._refused: str | None = None  # why the goal could not be sent again after a pause
 
     def initialise(self) -> None:
+        self._held, self._refused = None, None
         self.handle = self.client.send_goal(self.slot.goal(self.view))
+
+    def hold(self) -> GoalHandle[object, object] | None:
+        """Cancel the running goal (the robot holds still where it is); the handle cancelled, or None
+        if no goal of this controller is running."""
+        if self.status != Status.RUNNING or self.handle is None or self.handle.done() or self._held is not None:
+            return None
+        self._held = self.handle
+        self.handle.cancel()
+        return self._held
+
+    def go_on(self) -> bool:
+        """After ``hold``: send the goal again (unless it ended on its own first: that result stands);
+        False while the cancelled goal has not ended yet (the server takes one goal at a time)."""
+        held = self._held
+        if held is None:
+            return True
+        result = held.result(timeout=0)
+        if result is None:
+            return False
+        self._held = None
+        if result.status is GoalStatus.PREEMPTED:
+            try:
+                self.handle = self.client.send_goal(self.slot.resumed_goal(self.view))
+            except SkillError as exc:
+                self._refused = f"after the pause: {exc}"
+        return True
 
     def update(self) -> Status:
         assert self.handle is not None
+        if self._refused is not None:
+            self.slot.failure_reason = self.feedback_message = self._refused
+            return Status.FAILURE
         result = self.handle.result(timeout=0)
         if result is None:
             feedback = self.handle.feedback

@@ -12,6 +12,7 @@ sighting puts it, with the affordances of its Object node.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -198,6 +199,47 @@ class RobotView:
         return located
 
 
+def goal_origin(
+    step: Step,
+    execution: Execution,
+    goal: CartesianGoal | GripperGoal | PerceptionGoal,
+    tip: Pose,
+    located: Mapping[str, PerceivedObject],
+) -> dict[str, Any]:
+    """What a step's goal was set up from, as plain data in metres (world frame): for a move, ``from``
+    "key_point" (an object's, from its sighting: ``object``, ``key_point``, ``sighting``), "tip" (the
+    tip then) or "target" (absolute), and the ``target`` pose [x, y, z, qx, qy, qz, qw]; for the
+    gripper, the step's data; for perception, the object and where it was last seen."""
+    if isinstance(goal, CartesianGoal):
+        target = step.data.get("target", {})
+        frame = target.get("frame") if isinstance(target, Mapping) else None
+        source = {"object": "key_point", "clear": "key_point", "tip": "tip"}.get(str(frame), "target")
+        origin: dict[str, Any] = {"from": source}
+        role = target.get("object") if isinstance(target, Mapping) else None
+        seen = located.get(role) if isinstance(role, str) else None
+        if seen is not None:
+            origin |= {
+                "role": role,
+                "object": execution.roles.get(str(role), seen.name),
+                "key_point": [float(v) for v in seen.key_point],
+                "sighting": {"source": seen.source, "centroid": [float(v) for v in seen.pose.translation]},
+            }
+        if frame == "tip":
+            origin["tip"] = [float(v) for v in tip.translation]
+        origin["target"] = [float(v) for v in (*goal.target.translation, *goal.target.orientation)]
+        if goal.waypoints:
+            origin["waypoints"] = [[float(v) for v in w.translation] for w in goal.waypoints]
+        return origin
+    if isinstance(goal, PerceptionGoal):
+        last = dict(goal.last_seen).get(goal.object_name)
+        return {
+            "from": "sighting" if last is not None else "camera",
+            "object": goal.object_name,
+            **({"last_seen": [float(v) for v in last.translation]} if last is not None else {}),
+        }
+    return {"from": "step", "suction": goal.suction, "wait_for_grasp": goal.wait_for_grasp}
+
+
 class SkillSlot:
     """The set-up of one base skill: the step it runs next and the task it belongs to.
 
@@ -216,6 +258,8 @@ class SkillSlot:
         self.result_stamp: int | None = None  # RobotView.stamp of the tick that saw the goal's result
         self._goal: CartesianGoal | GripperGoal | PerceptionGoal | None = None
         self.checked: clearance.Checked | None = None  # the set-up Cartesian goal's path check
+        # what the goal was set up from, as plain data (``goal_origin``); None until it is
+        self.origin: dict[str, Any] | None = None
         self._started = 0.0
 
     @property
@@ -225,12 +269,13 @@ class SkillSlot:
     def set_up(self, step: Step, execution: Execution) -> None:
         self.step, self.execution = step, execution
         self.failure_reason, self.result_value, self.result_stamp, self._goal = None, None, None, None
-        self.checked, self.note = None, ""
+        self.checked, self.note, self.origin = None, "", None
         self._started = time.monotonic()
 
     def clear(self) -> None:
         self.step = self.execution = None
         self._goal = None
+        self.origin = None
 
     def goal(self, view: RobotView) -> CartesianGoal | GripperGoal | PerceptionGoal:
         """The goal for the set-up step, resolved once per set-up from perception and the tip now."""
@@ -242,11 +287,24 @@ class SkillSlot:
                 self._goal = targets.gripper_goal(step.data)
             elif self.base_skill == CARTESIAN:
                 speed = float(execution.params.get("velocity", targets.DEFAULT_SPEED))
-                goal = targets.cartesian_goal(step.data, tip=view.tip, perceived=view.located(execution), speed=speed)
+                located = view.located(execution)
+                goal = targets.cartesian_goal(step.data, tip=view.tip, perceived=located, speed=speed)
                 self._goal = self._checked(goal, step, execution, view)
+                self.origin = goal_origin(step, execution, self._goal, view.tip, located)
             else:
                 raise SkillError(f"no base skill {self.base_skill!r}")
+            if self.origin is None:
+                self.origin = goal_origin(step, execution, self._goal, view.tip, {})
         return self._goal
+
+    def resumed_goal(self, view: RobotView) -> CartesianGoal | GripperGoal | PerceptionGoal:
+        """The set-up step's goal again, to send after a pause cancelled it: the same target, a move's
+        path checked anew from where the tip stopped (its waypoints from there, if it must clear)."""
+        goal = self.goal(view)
+        if isinstance(goal, CartesianGoal):
+            step, execution = self._require()
+            self._goal = goal = self._checked(dataclasses.replace(goal, waypoints=()), step, execution, view)
+        return goal
 
     def _checked(self, goal: CartesianGoal, step: Step, execution: Execution, view: RobotView) -> CartesianGoal:
         """The goal after the path check (through waypoints if it must clear obstacles); raises

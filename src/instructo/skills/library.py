@@ -186,6 +186,16 @@ class Control(enum.Enum):
 
     STOP = "stop"  # interrupt the running task, cancel the queued ones, hold still
     UNDO = "undo"  # restore the world to before the last task
+    PAUSE = "pause"  # hold the running task where it is (the robot still, its goal kept)
+    RESUME = "resume"  # go on with the paused task
+    STEP = "step"  # run the paused (or running) task to its next step, then pause it
+    BREAK = "break"  # pause every task of a skill before one of its steps
+    CLEAR_BREAKS = "clear_breaks"  # forget every breakpoint
+
+    @property
+    def immediate(self) -> bool:
+        """Whether it acts at once, past the queue (stop, pause, ...), rather than waiting its turn (undo)."""
+        return self is not Control.UNDO
 
 
 def control_of(skill: SkillRecord | None) -> Control | None:

@@ -124,6 +124,18 @@ def flatten(children: Sequence[SkillNode], params: Mapping[str, Any] | None = No
     return steps
 
 
+def step_names(children: Sequence[SkillNode]) -> list[str]:
+    """The names of a skill tree's steps, in the order Algorithm 1 runs them (step 1 first); what
+    ``flatten`` would give, without the call's parameters (a breakpoint's step is one of these)."""
+    names: list[str] = []
+    for node in children:
+        if node.kind == "step":
+            names.append(node.name)
+        elif node.kind == "sequence":
+            names.extend(step_names(node.children))
+    return names
+
+
 def substitute(value: Any, params: Mapping[str, Any]) -> Any:
     """``value`` with every ``{"param": name}`` replaced by ``params[name]``
     (``{"param": name, "scale": k}`` gives k times a number)."""
