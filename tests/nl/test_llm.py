@@ -51,9 +51,15 @@ def test_the_schema_allows_only_the_commands_and_the_graphs_names():
         "achieve",
         "stop",
         "undo",
+        "pause",
+        "resume",
+        "step",
+        "break_before",
+        "clear_breaks",
         "skills",
         "state",
         "facts",
+        "recording",
     }
     assert set(commands) == set(COMMANDS)  # every command of the table, and only those
     pickup = options[commands.index("pickup_brick")]

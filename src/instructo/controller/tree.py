@@ -13,7 +13,7 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import py_trees
@@ -49,7 +49,7 @@ class Progress:
     signature: str
     step: int
     steps: int
-    names: tuple[str, ...] = ()  # the steps' names, in order
+    names: tuple[str, ...] = field(default=(), compare=False)  # the steps' names, in order
 
 
 class MainTree:
