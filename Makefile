@@ -9,8 +9,9 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 # Debian packages instructo needs: headless OpenGL (EGL, Mesa) for the twin's camera; chromium for
 # the web page's browser tests (Playwright drives this system browser, it downloads none); cmake,
-# ninja and g++ build the ROS 2 interface package (make ros2).
-DEB_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1 chromium cmake ninja-build g++
+# ninja and g++ build the ROS 2 interface package (make ros2); graphviz's dot draws a skill's tree as
+# svg (instructo tree SKILL --format svg).
+DEB_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1 chromium cmake ninja-build g++ graphviz
 # Everything is installed from uv.lock (every package pinned, with hashes) by uv, itself pinned
 # here and installed into the venv by pip. --inexact: one target's sync keeps what another added
 # (the test extras, the ROS 2 interface package built into the venv); tests/test_install.py

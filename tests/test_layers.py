@@ -55,7 +55,7 @@ MAY_IMPORT: dict[str, frozenset[str]] = {
     "nl": BASE | {"api", "kg"},
     "instructo": BASE | {"api", "nl", "remote"},  # the default session and its translator
     "server": BASE | {"instructo", "api", "nl", "kg"},  # ``instructo.__version__``
-    "cli": BASE | {"api", "demo", "evaluate", "kg", "robot", "server"},
+    "cli": BASE | {"api", "demo", "evaluate", "kg", "robot", "server", "skills"},  # skills: `instructo tree`
 }
 
 #: A backend (a module or package under a part) -> the parts besides its own that may import it: the wiring

@@ -1,6 +1,7 @@
 """The ``instructo`` command: ``demo`` (the paper's experiment), ``evaluate`` (a skill over many
-randomized scenes), ``serve`` (the remote service), ``graph`` (Cypher from the shell),
-``ros2-twin`` (the twin as a ROS 2 node) and ``calibrate-camera`` (the camera's pose from a board).
+randomized scenes), ``serve`` (the remote service), ``graph`` (Cypher from the shell), ``tree``
+(a skill's tree as BehaviorTree.CPP XML or Graphviz), ``ros2-twin`` (the twin as a ROS 2 node) and
+``calibrate-camera`` (the camera's pose from a board).
 
 Only instructo's own errors are caught, and printed plainly with exit code 2.
 """
@@ -104,6 +105,18 @@ def build_parser() -> argparse.ArgumentParser:
     graph.add_argument("--json", action="store_true", help="print rows as JSON lines")
     _graph_location_arguments(graph)
     graph.set_defaults(run=_run_graph)
+
+    tree = commands.add_parser(
+        "tree",
+        help="export a skill's tree: BehaviorTree.CPP v4 XML (Groot2 opens it), Graphviz dot or svg",
+        description="Export a skill's tree from the graph's library (a built-in one such as pickup_brick, or one "
+        "saved with save_last_n_tasks): its nodes in order, each step numbered as break_before counts them.",
+    )
+    tree.add_argument("skill", help="the skill's name, e.g. pickup_brick or AlignBrick")
+    tree.add_argument("--format", choices=("xml", "dot", "svg"), default="xml", help="what to write (default xml)")
+    tree.add_argument("--out", metavar="FILE", help="write to FILE (default: print it)")
+    _graph_location_arguments(tree)
+    tree.set_defaults(run=_run_tree)
 
     serve = commands.add_parser(
         "serve",
@@ -328,6 +341,26 @@ def _run_graph(args: argparse.Namespace) -> int:
             print(json.dumps(dict(zip(result.columns, row, strict=False)), default=str))
     else:
         print(format_table(result.columns, result.rows))
+    return 0
+
+
+def _run_tree(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from instructo.kg import open_store
+    from instructo.skills.export import export
+
+    with open_store(args.graph, data_dir=args.data_dir) as store:
+        skill = store.skill(args.skill)
+        if skill is None or not skill.children:
+            stepped = sorted(s.name for s in store.library() if s.children)
+            raise _usage(f"no skill named {args.skill!r} with a tree of steps; skills with one: {', '.join(stepped)}")
+    text = export(skill, args.format)
+    if args.out:
+        Path(args.out).write_text(text, encoding="utf-8")
+        print(f"wrote {args.out} ({args.format}, {skill.name})")
+    else:
+        sys.stdout.write(text)
     return 0
 
 
