@@ -4,6 +4,11 @@ first_tick_latency_ms   from a Tasked event written to the graph to the tree's f
                         (p50/p95 over small moves issued one at a time; target < 100 ms)
 idle_cycle_ms           one control cycle with nothing to do (poll the graph, no tick)
 tick_ms                 one tree tick while a base skill runs (observation + tree, no robot work)
+recording               what recording the tree's status changes costs (controller/recording.py): finding
+                        the changes after each tick (p50/p95 ms, on the loop's thread, within tick_ms;
+                        loop_per_tick_ms its mean), the batch writes to the graph (p50/p95 ms, one every
+                        half second and one at each task's end, on the frame recorder's thread;
+                        graph_per_tick_ms their sum over every tick), and events per tick and per task
 pick_and_place_s        wall time of pickup_brick + move_by_object + drop_brick on the twin
 pick_and_place_robot_s  the same in robot (simulated) time
 clearance_check_ms      the path check before each Cartesian goal (sweep of tool and held brick
@@ -60,6 +65,9 @@ def main() -> None:
         wall, robot = time.perf_counter() - wall_start, twin.time() - robot_start
         assert all(s.ok for s in steps), steps
         ticks = [r.duration_ms for r in controller.tick_log]
+        recording_ms = [r.recording_ms for r in controller.tick_log]
+        writes_ms = list(controller.recording_writes_ms)
+        events = [len(session.local.store.recordings.events(s.element_id)) for s in steps]
         print("clear travel ...", file=sys.stderr)
         for undo in range(3):
             assert session.undo().ok, undo
@@ -89,6 +97,18 @@ def main() -> None:
             "idle_cycle_ms": percentiles(idle),
             "tick_ms": percentiles(ticks),
             "ticks_measured": len(ticks),
+            "recording": {
+                "find_changes_ms": percentiles(recording_ms),
+                "write_batch_ms": percentiles(writes_ms),
+                "batches_written": len(writes_ms),
+                "loop_per_tick_ms": round(sum(recording_ms) / len(recording_ms), 3),
+                "graph_per_tick_ms": round(sum(writes_ms) / len(recording_ms), 3),
+                "share_of_tick": round(sum(recording_ms) / sum(ticks), 3),
+                "events_per_tick": round(sum(events) / sum(1 for r in controller.tick_log if r.task_seq in
+                                                          {s.seq for s in steps}), 2),
+                "events_per_task": events,
+                "nodes_in_tree": len(list(controller.tree.root.iterate())),
+            },
             "control_rate_hz": round(1 / controller.period, 1),
             "pick_and_place_s": round(wall, 2),
             "pick_and_place_robot_s": round(robot, 2),

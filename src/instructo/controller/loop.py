@@ -46,7 +46,7 @@ from instructo.controller.stepping import Stepping
 from instructo.controller.tree import MainTree
 from instructo.controller.undo import UndoHistory
 from instructo.errors import InstructoError, ValidationError
-from instructo.kg.records import SkillKind, SkillRecord, TaskRecord, TaskStatus
+from instructo.kg.records import NodeEvent, SkillKind, SkillRecord, TaskRecord, TaskStatus
 from instructo.kg.store import GraphStore
 from instructo.robot.interface import GoalHandle, PerceivedObject, PerceptionGoal, Robot
 from instructo.skills.clearance import GraphSurroundings
@@ -132,6 +132,8 @@ class TaskController:
         self.stepping = Stepping()
         self.recording_flush_s = recording_flush_s
         self.recording_writes_ms: collections.deque[float] = collections.deque(maxlen=5000)
+        # batches a write could not store, to try again (appended by the recorder's thread, taken by the loop's)
+        self._unwritten: collections.deque[tuple[int, list[NodeEvent]]] = collections.deque()
         self._recording_due = 0.0
         self.history = UndoHistory(robot, undo_depth, undo_dir)
         self.frames = FrameRecorder(robot, self.frames_dir, self._note)
@@ -536,22 +538,31 @@ class TaskController:
                 self._note(f"could not record the end of control task {control.seq}: {exc}")
 
     def _flush_recording(self, *, due: bool = False) -> None:
-        """Write the tree's pending status changes on their task (``due``: only if it is time)."""
+        """Write the tree's pending status changes on their task (``due``: only if it is time), on the
+        frame recorder's thread: the cycles never wait for the graph, and a task's last batch lands
+        before its end record. A batch the graph refused is tried again with the next."""
         now = time.monotonic()
         if due and now < self._recording_due:
             return
         self._recording_due = now + self.recording_flush_s
         task_id, events = self.tree.recorder.take()
-        if task_id is None or not events:
-            return
-        start = time.perf_counter()
-        try:
-            self.store.recordings.append(task_id, events)
-        except InstructoError as exc:
-            self.tree.recorder.give_back(events)
-            self._note(f"the tree's recording of task {task_id} not written yet: {exc}")
-            return
-        self.recording_writes_ms.append((time.perf_counter() - start) * 1000)
+        batches = [self._unwritten.popleft() for _ in range(len(self._unwritten))]
+        if task_id is not None and events:
+            batches.append((task_id, events))
+        if batches:
+            self.frames.after(lambda: self._write_recording(batches))
+
+    def _write_recording(self, batches: list[tuple[int, list[NodeEvent]]]) -> None:
+        """On the frame recorder's thread: each batch onto its task (a replay orders them by index)."""
+        for task_id, events in batches:
+            start = time.perf_counter()
+            try:
+                self.store.recordings.append(task_id, events)
+            except InstructoError as exc:
+                self._unwritten.append((task_id, events))
+                self._note(f"the tree's recording of task {task_id} not written yet: {exc}")
+                continue
+            self.recording_writes_ms.append((time.perf_counter() - start) * 1000)
 
     def _stop(self, stop_task: TaskRecord) -> None:
         """Stop the running task, cancel the queue, hold the robot still; the stop's own record

@@ -128,10 +128,6 @@ class TreeRecorder:
         pending, self._pending = self._pending, []
         return self._pending_task, pending
 
-    def give_back(self, events: list[NodeEvent]) -> None:
-        """Events a write could not store: kept, ahead of newer ones, for the next take."""
-        self._pending = events + self._pending
-
     @property
     def pending(self) -> int:
         return len(self._pending)
