@@ -223,6 +223,45 @@ stop:
   - stop the arm immediately
   - cancel that
 
+pause:
+  - pause
+  - pause the robot
+  - pause the task
+  - pause here
+  - pause for a moment
+  - hold on, pause
+  - pause the skill where it is
+  - take a pause
+
+resume:
+  - resume
+  - resume the task
+  - continue
+  - continue the task
+  - go on
+  - carry on
+  - keep going
+  - unpause
+  - resume where you paused
+
+step:
+  - step
+  - one step
+  - next step
+  - run the next step
+  - do the next step and pause
+  - single step
+  - step once
+  - advance one step
+
+clear_breaks:
+  - clear the breakpoints
+  - clear all breakpoints
+  - remove the breakpoints
+  - delete every breakpoint
+  - no more breakpoints
+  - forget the breakpoints
+
 undo:
   - undo
   - undo that

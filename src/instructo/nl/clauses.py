@@ -17,7 +17,7 @@ COMMAND_VERBS = frozenset(
         *("carry", "bring", "hover", "position", "turn", "rotate", "spin", "twist", "stack", "pile"),
         *("show", "list", "display", "print", "save", "store", "remember", "record", "undo", "revert"),
         *("stop", "halt", "freeze", "do", "run", "execute", "apply", "repeat", "perform", "use"),
-        *("hold", "approach", "transfer", "relocate", "lay", "leave"),
+        *("hold", "approach", "transfer", "relocate", "lay", "leave", "pause", "resume", "continue"),
     }
 )
 _SENTENCE_END = re.compile(r"(?<=[a-z0-9\)\]'\"])\s*[.!?;]+(?=\s|$)|\n+", re.IGNORECASE)
