@@ -49,7 +49,8 @@ def test_pause_during_a_move_holds_the_arm_within_a_tick_and_resume_finishes_at_
     paused = session.pause()
     held = twin.observe().tip
     assert paused.ok, paused
-    assert paused.details["held_in_s"] <= controller.period, paused.details  # within one control tick
+    # within one control tick of robot time (the twin's clock: on a loaded machine it runs slower than ours)
+    assert paused.details["held_in_robot_s"] <= controller.period, paused.details
     assert session.result(move).status is TaskStatus.PAUSED
     time.sleep(0.5)  # about 4 s of robot time: a moving arm would have gone on
     assert twin.observe().tip.distance_to(held) < 0.001

@@ -481,7 +481,9 @@ class TaskController:
             where = ""
             if progress is not None and progress.step:
                 where = f" during step {progress.step}/{progress.steps} '{progress.names[progress.step - 1]}'"
-            self._hold(f"paused by pause() (task #{control_task.seq}){where}", self.tree.hold(), control_task)
+            robot_time = self.robot.observe().time
+            why = f"paused by pause() (task #{control_task.seq}){where}"
+            self._hold(why, self.tree.hold(), control_task, robot_time)
         elif control is Control.RESUME:
             if self.stepping.paused is None:
                 self._answer([control_task], f"task #{run.task.seq} was not paused", {"task": run.task.seq})
@@ -496,13 +498,19 @@ class TaskController:
         else:
             self._answer([control_task], f"the controller does nothing for {control_task.signature}", {})
 
-    def _hold(self, why: str, handles: list[GoalHandle[object, object]], pause: TaskRecord | None = None) -> None:
+    def _hold(
+        self,
+        why: str,
+        handles: list[GoalHandle[object, object]],
+        pause: TaskRecord | None = None,
+        robot_time: float | None = None,
+    ) -> None:
         """Pause the running task: no more ticks; the graph says ``paused`` with ``why``. Those who
         wait for it to settle (resume, step) are answered now; ``pause`` once ``handles`` (the goals
         cancelled) have ended, that is once the robot holds still."""
         run = self._run
         assert run is not None
-        self.stepping.hold(why, handles, pause)
+        self.stepping.hold(why, handles, pause, robot_time)
         self.tree.note("paused", why)
         self._flush_recording()
         self.store.update_task(run.task.element_id, TaskStatus.PAUSED, why)
@@ -516,9 +524,13 @@ class TaskController:
         held = self.stepping.held()
         if held is None or self._run is None:
             return
-        pause, held_in = held
-        result = {"task": self._run.task.seq, "held_in_s": round(held_in, 4)}
-        self._answer([pause], f"{self.stepping.paused}; the robot held still after {held_in * 1000:.0f} ms", result)
+        pause, took = held
+        result = {"task": self._run.task.seq, **{k: round(v, 4) for k, v in took.items()}}
+        robot = took.get("held_in_robot_s")
+        after = f"{took['held_in_s'] * 1000:.0f} ms"
+        if robot is not None:
+            after += f" ({robot * 1000:.0f} ms of robot time)"
+        self._answer([pause], f"{self.stepping.paused}; the robot held still after {after}", result)
 
     def _go_on(self, why: str) -> None:
         run = self._run

@@ -27,6 +27,7 @@ class _Pending:
     task: TaskRecord
     handles: list[GoalHandle[object, object]]
     started: float  # time.monotonic() when it cancelled them
+    robot_time: float | None  # the robot's clock (s) just before it cancelled them
     ended: list[float] = field(default_factory=list)  # when each one ended (its done callback)
 
 
@@ -68,23 +69,37 @@ class Stepping:
 
     # --- pausing and going on
 
-    def hold(self, why: str, handles: list[GoalHandle[object, object]], pause: TaskRecord | None) -> None:
-        """Paused, for ``why``; ``pause`` (a pause() task) is answered once ``handles`` have ended."""
+    def hold(
+        self,
+        why: str,
+        handles: list[GoalHandle[object, object]],
+        pause: TaskRecord | None,
+        robot_time: float | None = None,
+    ) -> None:
+        """Paused, for ``why``; ``pause`` (a pause() task) is answered once ``handles`` have ended.
+        ``robot_time``: the robot's clock when they were cancelled."""
         self.paused, self.resuming, self.step_once = why, False, False
         if pause is not None:
-            pending = _Pending(pause, handles, time.monotonic())
+            pending = _Pending(pause, handles, time.monotonic(), robot_time)
             for handle in handles:
                 handle.add_done_callback(lambda _: pending.ended.append(time.monotonic()))
             self._pause = pending
 
-    def held(self) -> tuple[TaskRecord, float] | None:
-        """The pause() task whose cancelled goals have all ended, with how long that took (s), once;
-        None while they run (or if no pause waits)."""
+    def held(self) -> tuple[TaskRecord, dict[str, float]] | None:
+        """The pause() task whose cancelled goals have all ended, once, with how long that took:
+        ``held_in_s`` on this machine's clock and, when the goals' last feedback says the robot's time
+        (a move's does), ``held_in_robot_s`` on the robot's (a twin may run slower or faster than
+        real time). None while they run (or if no pause waits)."""
         pending = self._pause
         if pending is None or len(pending.ended) < len(pending.handles):
             return None
         self._pause = None
-        return pending.task, (max(pending.ended) if pending.ended else pending.started) - pending.started
+        took = {"held_in_s": (max(pending.ended) if pending.ended else pending.started) - pending.started}
+        stamps = [getattr(h.feedback, "time", None) for h in pending.handles]
+        robot = [float(t) for t in stamps if isinstance(t, int | float)]
+        if robot and pending.robot_time is not None:
+            took["held_in_robot_s"] = max(0.0, max(robot) - pending.robot_time)
+        return pending.task, took
 
     def go_on(self) -> None:
         self.paused, self.resuming = None, True

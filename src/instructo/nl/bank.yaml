@@ -227,6 +227,7 @@ pause:
   - pause
   - pause the robot
   - pause the task
+  - pause the arm
   - pause here
   - pause for a moment
   - hold on, pause
