@@ -412,7 +412,7 @@ class TaskController:
         )
         run.ending.add_done_callback(lambda _: self._wake.set())
         if waiting:
-            outcome = f"it {status.value}" + (f": {reason}" if reason else "")
+            outcome = f"task #{task.seq} {status.value}" + (f": {reason}" if reason else "")
             self.frames.after(lambda: self._answer(waiting, outcome, {"task": task.seq, "status": status.value}))
 
     def _bystanders(self, run: _Run) -> tuple[str, ...]:
