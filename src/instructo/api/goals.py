@@ -36,6 +36,7 @@ log = logging.getLogger("instructo")
 
 MAX_REPLANS = 3  # plans after the first, when the world is not what a plan expected
 TASK_WAIT_S = 300.0  # s: one task's longest wait
+PAUSED_POLL_S = 0.1  # s: how often a paused task is looked at again
 SETTLE_S = 0.6  # s between readings of the facts: longer than the controller's flush of observations (0.5 s)
 SETTLE_WITHIN_S = 4.0  # s: the longest wait for the world (and the graph's record of it) to settle
 BUILT_IN = ("pick_from_table", "unstack", "stack")
@@ -100,7 +101,7 @@ def _run(
             queued = backend.submit(spec, spec.complete(call.bound()), None, asked.caller)
             assert isinstance(queued, TaskResult)
             made.append(queued.element_id)
-            ended = backend.task(queued.seq, TASK_WAIT_S)
+            ended = _ended(backend, queued.seq)
             if not ended.ok:
                 _settled(backend, objects)  # what fell comes to rest, and the graph has it, before replanning
                 return f"step {step} failed at {text}: {ended.reason or ended.status.value}"
@@ -110,6 +111,17 @@ def _run(
         if missing:
             return f"after {step} the world is not what the plan expected: {', '.join(missing)} does not hold"
     return None
+
+
+def _ended(backend: LocalBackend, seq: int) -> TaskResult:
+    """Task ``seq`` once it has ended: through pauses (a breakpoint, pause(), step()), which the user
+    ends with resume() or stop(); as it is after ``TASK_WAIT_S``."""
+    deadline = time.monotonic() + TASK_WAIT_S
+    ended = backend.task(seq, TASK_WAIT_S)
+    while ended.status is TaskStatus.PAUSED and time.monotonic() < deadline:
+        time.sleep(PAUSED_POLL_S)
+        ended = backend.task(seq, max(0.0, deadline - time.monotonic()))
+    return ended
 
 
 def _actions(backend: LocalBackend, objects: list[ObjectRecord]) -> list[PlanningAction]:
