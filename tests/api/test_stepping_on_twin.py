@@ -165,3 +165,24 @@ def test_a_paused_call_returns_to_a_waiting_thread_too(session: Session):
     worker.join(30)
     assert result["r"].status is TaskStatus.PAUSED
     assert session.resume().ok and session.result(result["r"]).ok
+
+
+def test_achieve_waits_through_a_breakpoint_instead_of_planning_around_it(session: Session):
+    assert session.break_before("pickup_brick", 2).ok
+    done: dict = {}
+    worker = threading.Thread(target=lambda: done.update(r=session.achieve("red on blue")))
+    worker.start()
+    store, resumed = session.local.store, 0
+    deadline = time.monotonic() + 120
+    while worker.is_alive():
+        assert time.monotonic() < deadline, "achieve did not end"
+        paused = [t for t in store.last_tasks(5) if t.status is TaskStatus.PAUSED]
+        if paused:
+            assert paused[0].skill == "pickup_brick" and "before step 2/6 'Approach'" in paused[0].reason
+            assert session.resume().ok
+            resumed += 1
+        time.sleep(0.05)
+    worker.join()
+    assert resumed == 1 and done["r"].ok, done["r"]
+    assert "planning again" not in done["r"].reason  # the paused task was waited for, not planned around
+    assert session.clear_breaks().ok
