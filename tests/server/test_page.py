@@ -126,6 +126,26 @@ def test_the_stop_button_stops_a_running_move(page, twin_api: httpx.Client):
     assert len(done) < 6 and done == ["Locate", "Approach", "Suction on", "Descend", "Grasp", "Move up"][: len(done)]
 
 
+def test_the_pause_and_resume_buttons_hold_a_move_and_finish_it_at_its_target(page, twin_api: httpx.Client):
+    """The buttons come from the commands' "stepping" trait (pause, resume, step), not from their names."""
+    assert page.locator("button.stepping").all_inner_texts() == ["pause", "resume", "step"]
+    seq = last_seq(twin_api) + 1
+    start = twin_api.get("/api/state").json()["robot"]["tip_translation"]
+    run(page, "move_hand(translation=[0, -30, 0])")  # 3 s of robot time
+    page.wait_for_selector(STATUS.format(seq=seq, status="running"), timeout=60_000)
+    page.click("button.stepping[data-command='pause']")
+    page.wait_for_selector(STATUS.format(seq=seq, status="paused"), timeout=10_000)
+    held = twin_api.get("/api/state").json()["robot"]["tip_translation"]
+    assert start[1] - held[1] < 0.29  # it stopped on its way
+    page.click("button.stepping[data-command='resume']")
+    page.wait_for_selector(STATUS.format(seq=seq, status="succeeded"), timeout=60_000)
+    end = twin_api.get("/api/state").json()["robot"]["tip_translation"]
+    assert abs(end[1] - (start[1] - 0.30)) < 0.0025
+    assert twin_api.post("/api/commands/move_hand", json={"translation": [0, 30, 0]}, params={"wait": 30}).json()[
+        "status"
+    ] == "succeeded"  # back where it was, for the tests after
+
+
 def test_errors_show_in_words_and_the_console_remembers(page):
     run(page, "import os")
     page.wait_for_selector("#error:not([hidden])")

@@ -414,19 +414,37 @@ function insert(text) {
   input.focus();
 }
 
-// --- stop ------------------------------------------------------------------------------------------
+// --- stop, and the stepping buttons -------------------------------------------------------------------
 
-async function stopRobot() {
-  const stop = commandWith("stops");
-  if (!stop) return;
-  const entry = logEntry(`${stop.name}()`);
+async function runControl(command) {
+  const entry = logEntry(`${command.name}()`);
   try {
-    const task = await api(`/api/commands/${stop.name}`, { method: "POST", body: {} });
+    const task = await api(`/api/commands/${command.name}`, { method: "POST", body: {} });
     state.entries.set(task.seq, addOut(entry, describe(task)));
     upsertTask(task);
   } catch (error) {
     addOut(entry, error.message, "bad");
     showError(error.message);
+  }
+}
+
+async function stopRobot() {
+  const stop = commandWith("stops");
+  if (stop) await runControl(stop);
+}
+
+// A button for each command that holds or steps the running task (its "stepping" trait), before Stop.
+function addSteppingButtons() {
+  for (const command of [...state.commands.values()].filter((c) => c.traits.includes("stepping"))) {
+    const button = Object.assign(document.createElement("button"), {
+      type: "button",
+      className: "stepping",
+      textContent: command.name,
+      title: command.doc.split("\n\n")[0].replace(/\s+/g, " "),
+    });
+    button.dataset.command = command.name;
+    button.addEventListener("click", () => runControl(command));
+    $("#stop").before(button);
   }
 }
 
@@ -617,6 +635,7 @@ async function start() {
   try {
     const info = await api("/api/info");
     for (const command of info.commands) state.commands.set(command.name, command);
+    addSteppingButtons();
     $("#agent").textContent = `${info.agent} · ${info.robot || "no robot here"} · v${info.version}`;
     $("#agent").dataset.name = info.agent;
     document.title = `instructo · ${info.agent}`;
