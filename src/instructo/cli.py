@@ -1,6 +1,8 @@
 """The ``instructo`` command: ``demo`` (the paper's experiment), ``evaluate`` (a skill over many
 randomized scenes), ``serve`` (the remote service), ``graph`` (Cypher from the shell),
-``ros2-twin`` (the twin as a ROS 2 node) and ``calibrate-camera`` (the camera's pose from a board).
+``ros2-twin`` (the twin as a ROS 2 node), ``calibrate-camera`` (the camera's pose from a board),
+``perception-node`` (the contract's ``locate`` from a camera's ROS 2 topics) and ``camera-publisher``
+(the twin's camera on RealSense topic names).
 
 Only instructo's own errors are caught, and printed plainly with exit code 2.
 """
@@ -157,9 +159,70 @@ def build_parser() -> argparse.ArgumentParser:
     ros2_twin.add_argument(
         "--camera-rate", type=float, default=1.0, metavar="HZ", help="most camera images per second (default 1)"
     )
+    ros2_twin.add_argument(
+        "--no-locate",
+        dest="locate",
+        action="store_false",
+        help="serve no NS/locate (`instructo perception-node` serves it from the camera's topics)",
+    )
     ros2_twin.add_argument("--data-dir", help="data folder for the model cache (default ./.instructo)")
     ros2_twin.set_defaults(run=_run_ros2_twin)
     _calibrate_arguments(commands)
+
+    perception = commands.add_parser(
+        "perception-node",
+        help="serve the ROS 2 contract's NS/locate (and NS/objects) from a camera driver's topics",
+        description="Locate objects in a RealSense's frames (realsense2_camera with align_depth.enable:=true): "
+        "subscribes to NS/camera/color/image_raw, NS/camera/aligned_depth_to_color/image_raw (16UC1 mm) and "
+        "NS/camera/color/camera_info (names relative to NS unless they start with /), and the robot driver's "
+        "NS/vacuum and NS/tip_pose; serves the action NS/locate and publishes NS/objects. The objects come "
+        "from --scene (or the graph, --objects graph), the camera's pose X_WC from the scene's camera entry. "
+        "Beside the robot's own driver, Session(robot='ros2:NS') then works as on the twin. Ctrl-C stops it.",
+    )
+    perception.add_argument("--namespace", default="/panda", help="the ROS 2 namespace (default /panda)")
+    perception.add_argument(
+        "--scene", help="the cell's scene file: objects, fixtures, camera pose (default: the paper's scene)"
+    )
+    perception.add_argument(
+        "--objects",
+        choices=("scene", "graph"),
+        default="scene",
+        help="the objects to look for: the scene's movable ones (default) or the graph's (--graph / --data-dir)",
+    )
+    perception.add_argument("--color-topic", default="camera/color/image_raw", help="rgb8 or bgr8 color images")
+    perception.add_argument(
+        "--depth-topic",
+        default="camera/aligned_depth_to_color/image_raw",
+        help="depth aligned to color: 16UC1 mm or 32FC1 m (the twin's node: camera/depth/image_raw)",
+    )
+    perception.add_argument("--info-topic", default="camera/color/camera_info", help="the color stream's intrinsics")
+    perception.add_argument(
+        "--frames", type=int, default=1, metavar="N", help="frames received after each goal to locate on (default 1)"
+    )
+    perception.add_argument(
+        "--frame-timeout", type=float, default=2.0, metavar="S", help="how long a goal waits for them (default 2 s)"
+    )
+    perception.add_argument(
+        "--no-objects",
+        dest="publish_objects",
+        action="store_false",
+        help="do not publish NS/objects (beside `instructo ros2-twin`, which publishes its own)",
+    )
+    _graph_location_arguments(perception)
+    perception.set_defaults(run=_run_perception_node)
+
+    camera = commands.add_parser(
+        "camera-publisher",
+        help="publish the twin's workspace camera on RealSense topic names (to try perception-node without a camera)",
+        description="Render the scene's workspace camera in the Drake twin and publish its frames as "
+        "realsense2_camera does: NS/camera/color/image_raw (rgb8), NS/camera/aligned_depth_to_color/image_raw "
+        "(16UC1 mm), NS/camera/color/camera_info. Prints the objects' true poses first, as one JSON line.",
+    )
+    camera.add_argument("--namespace", default="/panda", help="the ROS 2 namespace (default /panda)")
+    camera.add_argument("--scene", help="a scene YAML file (default: the paper's scene)")
+    camera.add_argument("--rate", type=float, default=10.0, metavar="HZ", help="frames per second (default 10)")
+    camera.add_argument("--data-dir", help="data folder for the model cache (default ./.instructo)")
+    camera.set_defaults(run=_run_camera_publisher)
     return parser
 
 
@@ -372,8 +435,75 @@ def _run_ros2_twin(args: argparse.Namespace) -> int:
         cache_dir=os.environ.get("INSTRUCTO_CACHE") or data_dir / "cache",  # as a Session's twin
         realtime=args.realtime,
         camera_rate=args.camera_rate,
+        locate=args.locate,
         ready=lambda ns: print(f"Serving the twin on ROS 2 under {ns} (Ctrl-C stops)", flush=True),
     )
+    return 0
+
+
+def _run_perception_node(args: argparse.Namespace) -> int:
+    import logging
+
+    from instructo.robot.ros2 import require_ros2
+
+    require_ros2()
+    from instructo.robot.ros2.perception_node import CameraTopics
+    from instructo.robot.ros2.serve import perceiver_for_scene, serve_perception
+
+    if args.frames < 1:
+        raise _usage(f"--frames takes a count of at least 1, got {args.frames}")
+    objects = None
+    if args.objects == "graph":
+        from instructo.kg import open_store
+
+        with open_store(args.graph, data_dir=args.data_dir) as store:
+            objects = list(store.objects())
+        if not objects:
+            raise _usage("--objects graph: the graph has no objects (run a session on the cell first, or use --scene)")
+    perceiver, X_WC = perceiver_for_scene(args.scene, objects)
+    topics = CameraTopics(color=args.color_topic, depth=args.depth_topic, info=args.info_topic)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    names = ", ".join(perceiver.names)
+    serve_perception(
+        perceiver,
+        X_WC,
+        args.namespace,
+        topics=topics,
+        frames=args.frames,
+        frame_timeout=args.frame_timeout,
+        publish_objects=args.publish_objects,
+        ready=lambda ns: print(f"Serving locate on ROS 2 under {ns} for {names} (Ctrl-C stops)", flush=True),
+    )
+    return 0
+
+
+def _run_camera_publisher(args: argparse.Namespace) -> int:
+    import logging
+    import os
+    from pathlib import Path
+
+    from instructo.kg.connect import default_data_dir
+    from instructo.robot.ros2 import require_ros2
+
+    require_ros2()
+    from instructo.robot.ros2.serve import serve_camera
+    from instructo.robot.twin import DrakeTwin, TwinConfig
+
+    if args.rate <= 0:
+        raise _usage(f"--rate takes a positive number of frames per second, got {args.rate}")
+    data_dir = Path(args.data_dir) if args.data_dir else default_data_dir()
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    print("Starting the twin (the first run converts the Panda model) ...", flush=True)
+    config = TwinConfig(scene=args.scene, cache_dir=os.environ.get("INSTRUCTO_CACHE") or data_dir / "cache")
+    with DrakeTwin(config) as twin:
+        truth = {o.name: o.pose.to_dict() for o in twin.observe().objects}
+        print(json.dumps({"ground_truth": truth}), flush=True)
+        serve_camera(
+            twin.rgbd_frame,
+            args.namespace,
+            rate=args.rate,
+            ready=lambda ns: print(f"Publishing the twin's camera on ROS 2 under {ns} (Ctrl-C stops)", flush=True),
+        )
     return 0
 
 

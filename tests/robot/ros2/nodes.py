@@ -1,4 +1,5 @@
-"""Robot nodes as real subprocesses (``instructo ros2-twin``) for the ROS 2 tests."""
+"""Nodes as real subprocesses (``instructo ros2-twin``, ``perception-node``, ``camera-publisher``) for the
+ROS 2 tests."""
 
 from __future__ import annotations
 
@@ -16,14 +17,15 @@ from instructo.robot.twin.panda_model import default_cache_dir
 INSTRUCTO = Path(sys.executable).with_name("instructo")
 
 
-class TwinNode:
-    """``instructo ros2-twin --namespace NS`` in a subprocess of its own, in this run's ROS domain."""
+class InstructoNode:
+    """``instructo COMMAND --namespace NS ...`` in a subprocess of its own, in this run's ROS domain; ready
+    once it prints a line starting with ``ready``."""
 
-    def __init__(self, namespace: str, *args: str, timeout: float = 60.0) -> None:
+    def __init__(self, command: str, ready: str, namespace: str, *args: str, timeout: float = 60.0) -> None:
         self.namespace = namespace
         env = dict(os.environ, INSTRUCTO_CACHE=str(default_cache_dir()), PYTHONUNBUFFERED="1")
         self.process = subprocess.Popen(
-            [str(INSTRUCTO), "ros2-twin", "--namespace", namespace, *args],
+            [str(INSTRUCTO), command, "--namespace", namespace, *args],
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             text=True,
@@ -39,10 +41,10 @@ class TwinNode:
                 line = self._lines.get(timeout=max(0.0, deadline - time.monotonic()))
             except queue.Empty:
                 self.kill()
-                raise TimeoutError(f"ros2-twin did not start in {timeout} s: {self.output}") from None
+                raise TimeoutError(f"{command} did not start in {timeout} s: {self.output}") from None
             if line is None:
-                raise RuntimeError(f"ros2-twin exited with {self.process.wait()}: {self.output}")
-            if line.startswith("Serving the twin"):
+                raise RuntimeError(f"{command} exited with {self.process.wait()}: {self.output}")
+            if line.startswith(ready):
                 return
 
     def _read(self) -> None:
@@ -78,3 +80,10 @@ class TwinNode:
         if self.process.stdout is not None:
             self.process.stdout.close()
         return code
+
+
+class TwinNode(InstructoNode):
+    """``instructo ros2-twin --namespace NS``."""
+
+    def __init__(self, namespace: str, *args: str, timeout: float = 60.0) -> None:
+        super().__init__("ros2-twin", "Serving the twin", namespace, *args, timeout=timeout)

@@ -25,6 +25,7 @@ from std_msgs.msg import Header
 
 from instructo.geometry import Pose
 from instructo.geometry import Vector3 as Vec3
+from instructo.perception.frame import CameraIntrinsics
 from instructo.robot.interface import (
     ActionResult,
     AgentSpec,
@@ -51,7 +52,9 @@ __all__ = [
     "cartesian_goal_to_msg",
     "cartesian_result_from_msg",
     "cartesian_result_to_msg",
+    "depth_from_image_msg",
     "depth_image_msg",
+    "depth_mm_image_msg",
     "describe_response",
     "frame_from_image_msg",
     "gripper_feedback_from_msg",
@@ -61,6 +64,8 @@ __all__ = [
     "gripper_result_from_msg",
     "gripper_result_to_msg",
     "image_msg",
+    "intrinsics_from_camera_info",
+    "intrinsics_to_camera_info",
     "object_spec_from_msg",
     "object_spec_to_msg",
     "objects_from_describe",
@@ -408,4 +413,71 @@ def camera_info_msg(time: float, width: int, height: int, fov_y: float, frame_id
     msg.k = [focal, 0.0, cx, 0.0, focal, cy, 0.0, 0.0, 1.0]
     msg.r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
     msg.p = [focal, 0.0, cx, 0.0, 0.0, focal, cy, 0.0, 0.0, 0.0, 1.0, 0.0]
+    return msg
+
+
+# --- a RealSense's topics (the perception node's inputs) ---------------------------------------
+
+DEPTH_ENCODINGS = ("16UC1", "mono16", "32FC1")
+
+
+def depth_mm_image_msg(time: float, depth: np.ndarray, frame_id: str) -> Image:
+    """A depth image (H x W float, m) as a RealSense driver publishes it: ``16UC1`` in millimetres,
+    rounded; 0 where there is no reading (NaN, inf, at or below 0, or beyond 65.535 m)."""
+    metres = np.asarray(depth, dtype=np.float64)
+    good = np.isfinite(metres) & (metres > 0.0) & (metres < 65.5355)
+    pixels = np.where(good, np.rint(np.where(good, metres, 0.0) * 1000.0), 0.0).astype("<u2")
+    height, width = pixels.shape
+    msg = Image(header=header(time, frame_id), height=height, width=width, encoding="16UC1")
+    msg.is_bigendian = 0
+    msg.step = width * 2
+    msg.data = np.ascontiguousarray(pixels).tobytes()
+    return msg
+
+
+def depth_from_image_msg(msg: Image) -> np.ndarray:
+    """An aligned depth image as H x W float32 metres (0: no reading): ``16UC1`` (or ``mono16``) in
+    millimetres, as realsense2_camera publishes it, or ``32FC1`` in metres (REP 118)."""
+    if msg.encoding not in DEPTH_ENCODINGS:
+        raise ValueError(f"a depth image must be one of {', '.join(DEPTH_ENCODINGS)}, not {msg.encoding!r}")
+    wide = msg.encoding == "32FC1"
+    size = 4 if wide else 2
+    order = ">" if msg.is_bigendian else "<"
+    data = bytes(msg.data)
+    if msg.step < msg.width * size or len(data) < msg.step * msg.height:
+        raise ValueError(
+            f"a {msg.width} x {msg.height} {msg.encoding} image needs {msg.step * msg.height} bytes at step "
+            f"{msg.step} (at least {msg.width * size}); it has {len(data)}"
+        )
+    rows = np.frombuffer(data, dtype=np.uint8, count=msg.step * msg.height).reshape(msg.height, msg.step)
+    raw = np.ascontiguousarray(rows[:, : msg.width * size]).view(f"{order}{'f4' if wide else 'u2'}")
+    if wide:
+        metres = raw.astype(np.float32)
+        return np.where(np.isfinite(metres) & (metres > 0.0), metres, np.float32(0.0)).astype(np.float32)
+    return (raw.astype(np.float32) * np.float32(0.001)).astype(np.float32)
+
+
+def intrinsics_from_camera_info(msg: CameraInfo) -> CameraIntrinsics:
+    """The pinhole intrinsics of a ``CameraInfo`` (its K); ValueError for a camera with distortion
+    (the estimator takes rectified images: a RealSense's color stream is, its ``d`` all zero) or an
+    empty K (a driver not yet calibrated)."""
+    k = [float(v) for v in msg.k]
+    if len(k) != 9 or k[0] <= 0.0 or k[4] <= 0.0:
+        raise ValueError(f"camera_info has no intrinsics (K = {k})")
+    if any(abs(float(d)) > 1e-9 for d in msg.d):
+        raise ValueError(
+            f"camera_info has distortion {list(msg.d)} ({msg.distortion_model}); the estimator takes rectified "
+            "images (use the driver's rectified color stream)"
+        )
+    return CameraIntrinsics(int(msg.width), int(msg.height), k[0], k[4], k[2], k[5])
+
+
+def intrinsics_to_camera_info(time: float, intrinsics: CameraIntrinsics, frame_id: str) -> CameraInfo:
+    """A ``CameraInfo`` of ``intrinsics`` (no distortion), as a RealSense driver publishes for its color stream."""
+    i = intrinsics
+    msg = CameraInfo(header=header(time, frame_id), width=i.width, height=i.height, distortion_model="plumb_bob")
+    msg.d = [0.0] * 5
+    msg.k = [i.fx, 0.0, i.cx, 0.0, i.fy, i.cy, 0.0, 0.0, 1.0]
+    msg.r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+    msg.p = [i.fx, 0.0, i.cx, 0.0, 0.0, i.fy, i.cy, 0.0, 0.0, 0.0, 1.0, 0.0]
     return msg

@@ -92,9 +92,10 @@ _ACTIONS = (
 class RobotNode:
     """A ROS 2 node serving ``robot``'s actions, observations, camera and snapshots under ``namespace``.
 
-    The node lives in ``context`` (initialised by the caller); ``spin()`` runs it on a thread pool
-    until ``close()``. Closing ends running goals (PREEMPTED, "the robot's node shut down") and
-    destroys the node; the robot stays the caller's to close.
+    ``locate=False``: no NS/locate server (``instructo perception-node`` serves it from the camera's
+    topics, as on a real cell). The node lives in ``context`` (initialised by the caller); ``spin()``
+    runs it on a thread pool until ``close()``. Closing ends running goals (PREEMPTED, "the robot's
+    node shut down") and destroys the node; the robot stays the caller's to close.
     """
 
     def __init__(
@@ -107,6 +108,7 @@ class RobotNode:
         camera_rate: float = 1.0,
         heartbeat_rate: float = 5.0,
         keep_snapshots: int = 64,
+        locate: bool = True,
     ) -> None:
         self.robot = robot
         self.context = context
@@ -137,6 +139,7 @@ class RobotNode:
                 cancel_callback=self._cancel,
             )
             for action in _ACTIONS
+            if locate or action.name != "locate"
         ]
         pub = self.node.create_publisher
         self._joints = pub(JointState, "joint_states", _STATE_QOS)

@@ -1,4 +1,5 @@
-"""Run a robot as a ROS 2 node in this process until SIGINT or SIGTERM: ``instructo ros2-twin``.
+"""Run a node in this process until SIGINT or SIGTERM: a robot (``instructo ros2-twin``), the perception
+node (``instructo perception-node``) or a camera's frames (``instructo camera-publisher``).
 
 Shutdown order (else rclpy may abort the process on exit, and Fast DDS leaves shared memory in
 /dev/shm): running goals end, the executor stops, the servers and the node are destroyed, the
@@ -11,15 +12,22 @@ import logging
 import signal
 import sys
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import FrameType
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
 
 from instructo.robot.interface import Robot
 from instructo.robot.ros2.env import normalize_namespace, prepare_environment, require_ros2
 
-__all__ = ["serve_robot", "serve_twin"]
+if TYPE_CHECKING:
+    from instructo.perception import RgbdFrame
+    from instructo.robot.ros2.perceiver import CameraPerceiver
+    from instructo.robot.ros2.perception_node import CameraTopics
+
+__all__ = ["perceiver_for_scene", "serve_camera", "serve_perception", "serve_robot", "serve_twin"]
 
 log = logging.getLogger(__name__)
 
@@ -29,29 +37,99 @@ def serve_robot(
     namespace: str,
     *,
     camera_rate: float = 1.0,
+    locate: bool = True,
     domain_id: int | None = None,
     ready: Callable[[str], None] | None = None,
     stop: threading.Event | None = None,
 ) -> None:
     """Serve ``robot`` under ``namespace`` until SIGINT/SIGTERM (main thread) or ``stop`` is set.
-    ``ready(namespace)`` is called once the node serves. The robot stays the caller's to close."""
+    ``ready(namespace)`` is called once the node serves. ``locate``: serve NS/locate (off when
+    ``instructo perception-node`` serves it). The robot stays the caller's to close."""
+    # The robot's own thread (the twin's simulation) holds the GIL in long stretches; every hop of a
+    # goal through the executor thread waited up to the default 5 ms switch interval for it.
+    sys.setswitchinterval(min(sys.getswitchinterval(), 0.0005))
+
+    def make(context: Any) -> Any:
+        from instructo.robot.ros2.node import RobotNode
+
+        return RobotNode(robot, normalize_namespace(namespace), context, camera_rate=camera_rate, locate=locate)
+
+    _serve(make, domain_id, ready, stop)
+
+
+def serve_perception(
+    perceiver: CameraPerceiver,
+    X_WC: Any,
+    namespace: str,
+    *,
+    topics: CameraTopics | None = None,
+    frames: int = 1,
+    frame_timeout: float = 2.0,
+    publish_objects: bool = True,
+    domain_id: int | None = None,
+    ready: Callable[[str], None] | None = None,
+    stop: threading.Event | None = None,
+) -> None:
+    """Serve NS/locate (and NS/objects) from a camera's topics until SIGINT/SIGTERM or ``stop``:
+    ``instructo perception-node``. X_WC: the camera's pose in W (4 x 4)."""
+
+    def make(context: Any) -> Any:
+        from instructo.robot.ros2.perception_node import PerceptionNode
+
+        return PerceptionNode(
+            perceiver,
+            X_WC,
+            normalize_namespace(namespace),
+            context,
+            topics=topics,
+            frames=frames,
+            frame_timeout=frame_timeout,
+            publish_objects=publish_objects,
+        )
+
+    _serve(make, domain_id, ready, stop)
+
+
+def serve_camera(
+    source: Callable[[], RgbdFrame],
+    namespace: str,
+    *,
+    rate: float = 10.0,
+    domain_id: int | None = None,
+    ready: Callable[[str], None] | None = None,
+    stop: threading.Event | None = None,
+) -> None:
+    """Publish ``source()``'s frames on RealSense topic names until SIGINT/SIGTERM or ``stop``:
+    ``instructo camera-publisher``."""
+
+    def make(context: Any) -> Any:
+        from instructo.robot.ros2.camera_publisher import CameraPublisher
+
+        return CameraPublisher(source, normalize_namespace(namespace), context, rate=rate)
+
+    _serve(make, domain_id, ready, stop)
+
+
+def _serve(
+    make: Callable[[Any], Any],
+    domain_id: int | None,
+    ready: Callable[[str], None] | None,
+    stop: threading.Event | None,
+) -> None:
+    """One node (``make(context)``: anything with ``namespace`` and ``spin(stop)``) in a context of its own,
+    until SIGINT/SIGTERM (when called on the main thread) or ``stop``; then the context shuts down."""
     require_ros2()
     prepare_environment()
     import rclpy
     from rclpy.context import Context
     from rclpy.signals import SignalHandlerOptions
 
-    from instructo.robot.ros2.node import RobotNode
-
     stop = stop if stop is not None else threading.Event()
-    # The robot's own thread (the twin's simulation) holds the GIL in long stretches; every hop of a
-    # goal through the executor thread waited up to the default 5 ms switch interval for it.
-    sys.setswitchinterval(min(sys.getswitchinterval(), 0.0005))
     context = Context()
     rclpy.init(context=context, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
     previous: dict[signal.Signals, Any] = {}
     try:
-        node = RobotNode(robot, normalize_namespace(namespace), context, camera_rate=camera_rate)
+        node = make(context)
 
         def on_signal(signum: int, _frame: FrameType | None) -> None:
             log.info("signal %d: shutting down", signum)
@@ -77,6 +155,7 @@ def serve_twin(
     cache_dir: str | Path | None = None,
     realtime: float | None = None,
     camera_rate: float = 1.0,
+    locate: bool = True,
     ready: Callable[[str], None] | None = None,
 ) -> None:
     """Start the Drake twin and serve it under ``namespace`` until SIGINT/SIGTERM. ``cache_dir``: the
@@ -87,4 +166,27 @@ def serve_twin(
     with DrakeTwin(TwinConfig(scene=scene, cache_dir=cache_dir, realtime_rate=realtime, meshcat=meshcat)) as twin:
         if twin.meshcat_url:
             print(f"3-D view: {twin.meshcat_url}", flush=True)
-        serve_robot(twin, namespace, camera_rate=camera_rate, ready=ready)
+        serve_robot(twin, namespace, camera_rate=camera_rate, locate=locate, ready=ready)
+
+
+def perceiver_for_scene(
+    scene: str | Path | None, objects: Sequence[Any] | None = None
+) -> tuple[CameraPerceiver, np.ndarray]:
+    """The perception node's objects and camera pose X_WC (4 x 4) from a scene file (a path, a shipped
+    cell's name, or None: the paper's scene): the objects to look for are the scene's movable ones, or
+    ``objects`` (the graph's ``ObjectRecord``\\ s, Table I) when given; its fixtures answer with their
+    pose in the scene; X_WC is the scene's camera entry."""
+    from instructo.perception import ObjectModel
+    from instructo.robot.ros2.perceiver import CameraPerceiver, Fixture
+    from instructo.robot.twin.camera import X_WC_looking_at
+    from instructo.robot.twin.scene import load_scene
+
+    cell = load_scene(scene)
+    if objects is None:
+        models = [ObjectModel.from_attributes(o.object_spec) for o in cell.bricks]
+    else:
+        models = [ObjectModel.from_attributes(o) for o in objects if not getattr(o, "fixed", False)]
+    fixtures = {f.name: Fixture(ObjectModel.from_attributes(f.object_spec), f.initial_pose) for f in cell.fixtures}
+    camera = cell.camera
+    X_WC = X_WC_looking_at(np.array(camera.position), np.array(camera.target)).GetAsMatrix4()
+    return CameraPerceiver(models, fixtures), np.asarray(X_WC)

@@ -1,0 +1,271 @@
+"""``PerceptionNode``: the contract's ``locate`` action (and ``objects``) served from a camera's topics.
+
+Under the node's namespace NS (topic names relative to it unless they start with ``/``):
+
+    subscribes  camera/color/image_raw (rgb8 or bgr8), camera/aligned_depth_to_color/image_raw (16UC1 mm
+                or 32FC1 m, aligned to color), camera/color/camera_info: what ``realsense2_camera`` publishes
+                with ``align_depth.enable:=true`` (names: ``CameraTopics``); NS/vacuum and NS/tip_pose from
+                the robot's own driver, to follow the object it holds
+    actions     NS/locate (Locate): a frame received after the goal came (the mean of ``frames`` of them,
+                the scene being still), the estimator of ``instructo.perception`` on it (``CameraPerceiver``)
+    topics      NS/objects (ObjectStates) at ``objects_rate`` Hz, unless ``publish_objects`` is off (beside
+                ``instructo ros2-twin``, which publishes its own): every object's latest pose, stamped with
+                the newest stamp heard (the robot's tip_pose or vacuum, or the camera's frames)
+
+When NS/camera/capture (std_srvs/Trigger) is served (the twin's node renders its camera only on a
+change or when asked), a goal asks for a frame first; a real camera streams and needs no asking.
+
+Threads: a multi-threaded executor; the messages land in ``FrameSync`` and the ``CameraPerceiver``
+(each with a lock of its own), while a goal's callback waits for its frames and runs the estimator on
+an executor thread of its own (its callback group is reentrant).
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from instructo_interfaces.action import Locate
+from instructo_interfaces.msg import ObjectState as ObjectStateMsg
+from instructo_interfaces.msg import ObjectStates, Vacuum
+from rclpy.action.server import ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.context import Context
+from rclpy.executors import MultiThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from sensor_msgs.msg import CameraInfo, Image
+from std_srvs.srv import Trigger
+
+from instructo.perception import RgbdFrame
+from instructo.robot.interface import ActionResult, GoalStatus, PerceivedObject
+from instructo.robot.ros2 import convert
+from instructo.robot.ros2.perceiver import CameraPerceiver
+from instructo.robot.ros2.rgbd import FrameSync, SyncedFrame
+
+__all__ = ["CameraTopics", "PerceptionNode"]
+
+log = logging.getLogger(__name__)
+
+_STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+
+@dataclass(frozen=True)
+class CameraTopics:
+    """The camera's topic names (relative to the node's namespace unless absolute): realsense2_camera's
+    with ``align_depth.enable:=true``, under the namespace its launch file was given."""
+
+    color: str = "camera/color/image_raw"
+    depth: str = "camera/aligned_depth_to_color/image_raw"
+    info: str = "camera/color/camera_info"
+    capture: str = "camera/capture"  # asked for a frame when served (the twin's node)
+
+
+class PerceptionNode:
+    """Serves NS/locate (and publishes NS/objects) from a camera's topics; X_WC is the camera's pose in W
+    (4 x 4, from the scene's camera entry or its calibration). ``spin()`` serves until ``close()``."""
+
+    def __init__(
+        self,
+        perceiver: CameraPerceiver,
+        X_WC: np.ndarray,
+        namespace: str,
+        context: Context,
+        *,
+        topics: CameraTopics | None = None,
+        frames: int = 1,
+        frame_timeout: float = 2.0,
+        publish_objects: bool = True,
+        objects_rate: float = 10.0,
+        name: str = "instructo_perception",
+    ) -> None:
+        if frames < 1:
+            raise ValueError(f"frames must be at least 1, got {frames}")
+        self.perceiver = perceiver
+        self.X_WC = np.asarray(X_WC, dtype=float)
+        self.topics = topics or CameraTopics()
+        self.frames = frames
+        self.frame_timeout = frame_timeout
+        self.context = context
+        self.node = rclpy.create_node(name, namespace=namespace or "/", context=context)
+        self.namespace = self.node.get_namespace()
+        self.sync = FrameSync()
+        self._closing = threading.Event()
+        self._state_lock = threading.Lock()
+        self._held: str | None = None
+        self._stamp = 0  # ns: the newest stamp heard (robot state or camera)
+
+        inputs = MutuallyExclusiveCallbackGroup()
+        goals = ReentrantCallbackGroup()
+        sub = self.node.create_subscription
+        t = self.topics
+        self._subscriptions = [
+            sub(Image, t.color, self._on_camera("color"), qos_profile_sensor_data, callback_group=inputs),
+            sub(Image, t.depth, self._on_camera("depth"), qos_profile_sensor_data, callback_group=inputs),
+            sub(CameraInfo, t.info, self._on_camera("info"), qos_profile_sensor_data, callback_group=inputs),
+            sub(Vacuum, "vacuum", self._on_vacuum, _STATE_QOS, callback_group=inputs),
+            sub(PoseStamped, "tip_pose", self._on_tip, _STATE_QOS, callback_group=inputs),
+        ]
+        self._capture: Any = self.node.create_client(Trigger, t.capture, callback_group=goals)
+        self._server = ActionServer(
+            self.node,
+            Locate,
+            "locate",
+            execute_callback=self._execute,
+            goal_callback=lambda _request: GoalResponse.ACCEPT,
+            cancel_callback=lambda _goal: CancelResponse.ACCEPT,
+            callback_group=goals,
+        )
+        self._objects = self.node.create_publisher(ObjectStates, "objects", _STATE_QOS) if publish_objects else None
+        self._timer = (
+            self.node.create_timer(1.0 / objects_rate, self._publish_objects, callback_group=inputs)
+            if publish_objects and objects_rate > 0
+            else None
+        )
+
+    # --- life ------------------------------------------------------------------------------
+
+    def spin(self, stop: threading.Event | None = None) -> None:
+        """Serve until ``stop`` is set, ``close()`` is called or the context shuts down."""
+        executor = MultiThreadedExecutor(num_threads=3, context=self.context)
+        executor.add_node(self.node)
+        thread = threading.Thread(target=self._spin, args=(executor,), name="instructo-perception", daemon=True)
+        thread.start()
+        try:
+            while thread.is_alive() and not self._closing.is_set() and not (stop is not None and stop.is_set()):
+                thread.join(0.2)
+        finally:
+            self._closing.set()
+            executor.shutdown(timeout_sec=2.0)
+            thread.join(2.0)
+            if self._timer is not None:
+                self.node.destroy_timer(self._timer)
+            self._server.destroy()
+            self.node.destroy_node()
+
+    def close(self) -> None:
+        self._closing.set()
+
+    def _spin(self, executor: MultiThreadedExecutor) -> None:
+        try:
+            executor.spin()
+        except Exception:  # the context shut down under us
+            log.debug("the executor stopped", exc_info=True)
+
+    # --- inputs ----------------------------------------------------------------------------
+
+    def _on_camera(self, kind: str) -> Any:
+        def on_message(msg: Any) -> None:
+            stamp = convert.nanoseconds(msg.header.stamp)
+            if self.sync.put(kind, msg, stamp) is not None:
+                self._heard(stamp)
+
+        return on_message
+
+    def _on_vacuum(self, msg: Vacuum) -> None:
+        held = msg.held_object or None
+        with self._state_lock:
+            self._held = held
+        self.perceiver.grasp(held, None)
+        self._heard(convert.nanoseconds(msg.header.stamp))
+
+    def _on_tip(self, msg: PoseStamped) -> None:
+        try:
+            tip = convert.pose_from_msg(msg.pose)
+        except ValueError:
+            log.warning("a bad tip_pose", exc_info=True)
+            return
+        with self._state_lock:
+            held = self._held
+        self.perceiver.grasp(held, tip)
+        self._heard(convert.nanoseconds(msg.header.stamp))
+
+    def _heard(self, stamp: int) -> None:
+        with self._state_lock:
+            self._stamp = max(self._stamp, stamp)
+
+    def _publish_objects(self) -> None:
+        if self._objects is None or self._closing.is_set():
+            return
+        with self._state_lock:
+            stamp = self._stamp
+        if stamp == 0:
+            return  # nothing heard yet: no clock to stamp with
+        msg = ObjectStates(header=convert.header(stamp * 1e-9))
+        msg.objects = [
+            ObjectStateMsg(name=o.name, pose=convert.pose_to_msg(o.pose), held=o.held) for o in self.perceiver.objects()
+        ]
+        try:
+            self._objects.publish(msg)
+        except Exception:  # the node is being destroyed
+            log.debug("could not publish objects", exc_info=True)
+
+    # --- goals -----------------------------------------------------------------------------
+
+    def _execute(self, ros_goal: Any) -> Locate.Result:
+        came = time.monotonic()
+        try:
+            goal = convert.perception_goal_from_msg(ros_goal.request)
+        except (ValueError, TypeError) as exc:
+            return self._end(ros_goal, ActionResult(GoalStatus.REJECTED, f"bad goal: {exc}"), 0)
+        early = self.perceiver.check(goal.object_name)
+        if early is not None:
+            return self._end(ros_goal, early, 0)
+        if self._capture.service_is_ready():
+            self._capture.call_async(Trigger.Request())  # the twin's node: render one now
+        synced = self.sync.wait(self.frames, came, came + self.frame_timeout)
+        if len(synced) < self.frames or ros_goal.is_cancel_requested:
+            if ros_goal.is_cancel_requested:
+                return self._end(ros_goal, ActionResult(GoalStatus.PREEMPTED, "cancelled"), 0)
+            return self._end(ros_goal, self._no_frames(len(synced)), 0)
+        try:
+            frames = [self._frame(s) for s in synced]
+        except ValueError as exc:
+            reason = f"the camera's images cannot be used: {exc}"
+            return self._end(ros_goal, ActionResult(GoalStatus.ABORTED, reason, None, "not_visible"), 0)
+        result = self.perceiver.locate(goal.object_name, _one_frame(frames))
+        return self._end(ros_goal, result, synced[-1].stamp)
+
+    def _no_frames(self, got: int) -> ActionResult[PerceivedObject]:
+        what = self.sync.missing()
+        t = self.topics
+        names = ", ".join(self.node.resolve_topic_name(n) for n in (t.color, t.depth, t.info))
+        detail = f" ({what})" if what else ""
+        return ActionResult(
+            GoalStatus.ABORTED,
+            f"no camera frame within {self.frame_timeout:.1f} s: {got} of the {self.frames} needed{detail}; "
+            f"is the camera driver publishing {names}?",
+            None,
+            "not_visible",
+        )
+
+    def _frame(self, synced: SyncedFrame) -> RgbdFrame:
+        intrinsics = convert.intrinsics_from_camera_info(synced.info)
+        color = convert.frame_from_image_msg(synced.color).image
+        depth = convert.depth_from_image_msg(synced.depth)
+        if color.shape[:2] != depth.shape or depth.shape != (intrinsics.height, intrinsics.width):
+            raise ValueError(
+                f"color {color.shape[1]} x {color.shape[0]}, depth {depth.shape[1]} x {depth.shape[0]} and "
+                f"camera_info {intrinsics.width} x {intrinsics.height} must agree (is the depth aligned to color?)"
+            )
+        return RgbdFrame(color, depth, intrinsics, self.X_WC, synced.stamp * 1e-9)
+
+    def _end(self, ros_goal: Any, result: ActionResult[PerceivedObject], stamp_ns: int) -> Locate.Result:
+        message = convert.perception_result_to_msg(result, stamp_ns * 1e-9)
+        if result.succeeded:
+            ros_goal.succeed()
+        elif result.status is GoalStatus.PREEMPTED and ros_goal.is_cancel_requested:
+            ros_goal.canceled()
+        else:
+            ros_goal.abort()
+        return message
+
+
+def _one_frame(frames: list[RgbdFrame]) -> RgbdFrame:
+    """The frame the estimator sees: the latest (the mean of several once the estimator averages)."""
+    return frames[-1]
