@@ -197,6 +197,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     perception.add_argument("--info-topic", default="camera/color/camera_info", help="the color stream's intrinsics")
     perception.add_argument(
+        "--qos",
+        choices=("reliable", "best_effort"),
+        default="reliable",
+        help="the camera topics' reliability: reliable (realsense2_camera's default) or best_effort "
+        "(a driver started with color_qos:=SENSOR_DATA depth_qos:=SENSOR_DATA)",
+    )
+    perception.add_argument(
         "--frames", type=int, default=1, metavar="N", help="frames received after each goal to locate on (default 1)"
     )
     perception.add_argument(
@@ -461,7 +468,7 @@ def _run_perception_node(args: argparse.Namespace) -> int:
         if not objects:
             raise _usage("--objects graph: the graph has no objects (run a session on the cell first, or use --scene)")
     perceiver, X_WC = perceiver_for_scene(args.scene, objects)
-    topics = CameraTopics(color=args.color_topic, depth=args.depth_topic, info=args.info_topic)
+    topics = CameraTopics(color=args.color_topic, depth=args.depth_topic, info=args.info_topic, qos=args.qos)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     names = ", ".join(perceiver.names)
     serve_perception(

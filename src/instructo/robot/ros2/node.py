@@ -46,6 +46,7 @@ from std_srvs.srv import Trigger
 
 from instructo.errors import InstructoError
 from instructo.geometry import Pose
+from instructo.perception.frame import CameraIntrinsics
 from instructo.robot.interface import ActionResult, GoalStatus, Observation, Robot
 from instructo.robot.ros2 import convert
 
@@ -159,6 +160,7 @@ class RobotNode:
             self.node.create_service(Trigger, "camera/capture", self._capture),
         ]
         self._camera = _camera_model(robot)
+        self._intrinsics: CameraIntrinsics | None = None  # the camera thread's, under _render_lock
         self._publish_camera_pose()
         self._publish(robot.observe())
         self._unsubscribe = robot.subscribe(self._publish)
@@ -390,8 +392,21 @@ class RobotNode:
 
     def _publish_info(self, publisher: Any, time_: float, shape: tuple[int, ...]) -> None:
         height, width = shape[0], shape[1]
+        intrinsics = self._frame_intrinsics()
+        if intrinsics is not None and (intrinsics.height, intrinsics.width) == (height, width):
+            publisher.publish(convert.intrinsics_to_camera_info(time_, intrinsics, CAMERA_FRAME))
+            return
         fov_y = self._camera[0] if self._camera is not None else 0.7854
         publisher.publish(convert.camera_info_msg(time_, width, height, fov_y, CAMERA_FRAME))
+
+    def _frame_intrinsics(self) -> CameraIntrinsics | None:
+        """The intrinsics the robot's own RGB-D frames carry (the twin's: pixel centres at integer
+        coordinates, as ROS and OpenCV have them, half a pixel from Drake's), once; None without them."""
+        if self._intrinsics is None:
+            rgbd = getattr(self.robot, "rgbd_frame", None)
+            if callable(rgbd):
+                self._intrinsics = rgbd().intrinsics
+        return self._intrinsics
 
     def _publish_camera_pose(self) -> None:
         if self._camera is not None:

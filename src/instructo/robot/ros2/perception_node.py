@@ -53,6 +53,10 @@ __all__ = ["CameraTopics", "PerceptionNode"]
 log = logging.getLogger(__name__)
 
 _STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+QOS = {
+    "reliable": QoSProfile(depth=2, reliability=ReliabilityPolicy.RELIABLE),
+    "best_effort": qos_profile_sensor_data,
+}
 
 
 @dataclass(frozen=True)
@@ -64,6 +68,14 @@ class CameraTopics:
     depth: str = "camera/aligned_depth_to_color/image_raw"
     info: str = "camera/color/camera_info"
     capture: str = "camera/capture"  # asked for a frame when served (the twin's node)
+    # "reliable" (realsense2_camera's default, SYSTEM_DEFAULT) or "best_effort" (a driver started with
+    # *_qos:=SENSOR_DATA: a reliable subscriber hears nothing from a best-effort publisher). Best effort
+    # lost most of the twin's 1-2 MB images, sent in bursts of four.
+    qos: str = "reliable"
+
+    def __post_init__(self) -> None:
+        if self.qos not in QOS:
+            raise ValueError(f"unknown camera QoS {self.qos!r}; known: {', '.join(QOS)}")
 
 
 class PerceptionNode:
@@ -104,10 +116,11 @@ class PerceptionNode:
         goals = ReentrantCallbackGroup()
         sub = self.node.create_subscription
         t = self.topics
+        qos = QOS[t.qos]
         self._subscriptions = [
-            sub(Image, t.color, self._on_camera("color"), qos_profile_sensor_data, callback_group=inputs),
-            sub(Image, t.depth, self._on_camera("depth"), qos_profile_sensor_data, callback_group=inputs),
-            sub(CameraInfo, t.info, self._on_camera("info"), qos_profile_sensor_data, callback_group=inputs),
+            sub(Image, t.color, self._on_camera("color"), qos, callback_group=inputs),
+            sub(Image, t.depth, self._on_camera("depth"), qos, callback_group=inputs),
+            sub(CameraInfo, t.info, self._on_camera("info"), qos, callback_group=inputs),
             sub(Vacuum, "vacuum", self._on_vacuum, _STATE_QOS, callback_group=inputs),
             sub(PoseStamped, "tip_pose", self._on_tip, _STATE_QOS, callback_group=inputs),
         ]
