@@ -11,6 +11,7 @@ import pytest
 pytest.importorskip("instructo_interfaces", reason="ROS 2 is not installed here: run `make ros2`")
 
 from instructo.geometry import Pose
+from instructo.perception import CameraIntrinsics
 from instructo.robot.interface import (
     ActionResult,
     AgentSpec,
@@ -108,3 +109,22 @@ def test_specs_and_images() -> None:
     assert depth.encoding == "32FC1" and depth.step == 24
     info = convert.camera_info_msg(1.0, 640, 480, math.pi / 2, "camera")
     assert info.k[0] == pytest.approx(240.0) and info.k[2] == pytest.approx(319.5)
+
+
+def test_realsense_depth_and_camera_info() -> None:
+    metres = np.array([[0.0, 1.2344, np.inf], [np.nan, 0.5, 70.0]], dtype=np.float32)
+    msg = convert.depth_mm_image_msg(2.0, metres, "camera_color_optical_frame")
+    assert msg.encoding == "16UC1" and msg.step == 6
+    assert convert.depth_from_image_msg(msg) == pytest.approx(np.array([[0.0, 1.234, 0.0], [0.0, 0.5, 0.0]]))
+    wide = convert.depth_image_msg(2.0, metres, "camera")
+    back = convert.depth_from_image_msg(wide)
+    assert back.dtype == np.float32 and back[0, 1] == pytest.approx(1.2344) and back[0, 2] == 0.0
+    msg.encoding = "rgb8"
+    with pytest.raises(ValueError, match="16UC1, mono16, 32FC1"):
+        convert.depth_from_image_msg(msg)
+    intrinsics = CameraIntrinsics(640, 480, 615.2, 615.9, 322.1, 238.7)  # a D415's color stream
+    info = convert.intrinsics_to_camera_info(2.0, intrinsics, "camera_color_optical_frame")
+    assert convert.intrinsics_from_camera_info(info) == intrinsics
+    info.d = [0.1, 0.0, 0.0, 0.0, 0.0]
+    with pytest.raises(ValueError, match="distortion"):
+        convert.intrinsics_from_camera_info(info)

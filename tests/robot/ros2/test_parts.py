@@ -1,8 +1,9 @@
 """Ros2Robot's parts alone (no ROS needed): the state topics and the results that wait for them,
-liveness, and the latest camera image."""
+liveness, and the latest camera image; the perception node's: frames paired by stamp, the perceiver."""
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -10,10 +11,13 @@ from typing import Any
 import pytest
 
 from instructo.geometry import Pose
+from instructo.perception import ObjectModel
 from instructo.robot.interface import ActionResult, AgentSpec, GoalStatus, Observation
 from instructo.robot.ros2.assembly import TOPICS
 from instructo.robot.ros2.image import CameraImage, LatestImage
 from instructo.robot.ros2.liveness import Liveness
+from instructo.robot.ros2.perceiver import CameraPerceiver, Fixture
+from instructo.robot.ros2.rgbd import FrameSync
 from instructo.robot.ros2.topics import StateTopics
 
 
@@ -110,3 +114,58 @@ def test_an_image_shows_the_state_it_was_taken_at_or_after() -> None:
     newer = CameraImage("newer", stamp=2.0, generation=2)
     images.put(newer)
     assert images.wait_for_state(1.0, 2, 2, time.monotonic() + 5.0) is newer  # at once
+
+
+def test_color_and_depth_pair_by_stamp_once_camera_info_came() -> None:
+    sync = FrameSync(tolerance=0.005)
+    assert sync.missing() == "no color image and no depth image and no camera_info"
+    assert sync.put("color", "c0", 1_000_000_000, now=1.0) is None  # no camera_info yet
+    sync.put("info", "k", 0, now=1.0)
+    assert sync.put("depth", "d1", 1_100_000_000, now=1.1) is None  # 100 ms from c0: not its pair
+    frame = sync.put("color", "c1", 1_103_000_000, now=1.2)  # 3 ms from d1: a RealSense frameset
+    assert frame is not None and (frame.color, frame.depth, frame.info, frame.stamp) == ("c1", "d1", "k", 1_103_000_000)
+    assert sync.missing() == ""
+    later = sync.put("depth", "d2", 1_200_000_000, now=1.3)
+    assert later is None  # c0 was dropped as too old
+    sync.put("color", "c2", 1_200_000_000, now=1.4)
+    assert [f.color for f in sync.wait(2, after=1.15, deadline=time.monotonic())] == ["c1", "c2"]
+    assert [f.color for f in sync.wait(1, after=1.3, deadline=time.monotonic())] == ["c2"]
+    assert sync.wait(1, after=1.5, deadline=time.monotonic() + 0.01) == []  # none came after
+
+
+BRICK = ObjectModel(
+    "red", (0.85, 0.1, 0.1), (0.04, 0.04, 0.05), ((0.0, 0.0, 0.025), (0.02, 0.0, 0.0)), shape="box"
+)
+
+
+def test_the_perceiver_answers_fixtures_unknown_names_and_the_held_object_without_a_frame() -> None:
+    post = Fixture(ObjectModel("post", (0.5, 0.5, 0.5), (0.02, 0.02, 0.2), ((0.0, 0.0, 0.1),)), Pose((0.3, 0.3, 0.1)))
+    perceiver = CameraPerceiver([BRICK], {"post": post})
+    unknown = perceiver.check("teapot")
+    assert unknown is not None and unknown.status is GoalStatus.REJECTED and "red, post" in unknown.reason
+    fixture = perceiver.check("post")
+    assert fixture is not None and fixture.value is not None and fixture.value.source == "scene"
+    assert fixture.value.key_point == pytest.approx((0.3, 0.3, 0.2))
+    assert perceiver.check("red") is None  # not held: the camera must look
+    assert [o.name for o in perceiver.objects()] == ["post"]  # red not seen yet
+
+
+def test_the_perceiver_follows_a_grasp_from_the_sighting_it_began_with() -> None:
+    perceiver = CameraPerceiver([BRICK])
+    on_table = Pose((0.5, 0.2, 0.025), (0.0, 0.0, math.sin(0.2), math.cos(0.2)))
+    perceiver._seen["red"] = on_table  # as a camera sighting leaves it
+    tip = Pose((0.5, 0.2, 0.05), (1.0, 0.0, 0.0, 0.0))  # a tool pointing down, on the brick's top
+    perceiver.grasp("red", tip)
+    lifted = Pose((0.4, 0.1, 0.15), (1.0, 0.0, 0.0, 0.0))
+    perceiver.grasp("red", lifted)
+    held = perceiver.check("red")
+    assert held is not None and held.value is not None and held.value.source == "grasp" and held.value.held
+    assert held.value.pose.translation == pytest.approx((0.4, 0.1, 0.125))
+    assert held.value.pose.angle_to(on_table) == pytest.approx(0.0, abs=1e-9)
+    assert held.value.key_point == pytest.approx((0.4, 0.1, 0.15))
+    (state,) = perceiver.objects()
+    assert state.held and state.pose.translation == pytest.approx((0.4, 0.1, 0.125))
+    perceiver.grasp(None, lifted)  # let go: where the tool last had it, until the camera sees it
+    assert perceiver.check("red") is None
+    (state,) = perceiver.objects()
+    assert not state.held and state.pose.translation == pytest.approx((0.4, 0.1, 0.125))
