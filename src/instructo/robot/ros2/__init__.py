@@ -3,14 +3,20 @@
     instructo ros2-twin --namespace /panda                 # terminal 1: the twin as a ROS 2 node
     Session(robot="ros2:/panda")                            # terminal 2: drive it over ROS 2
 
+    instructo perception-node --namespace /panda --scene CELL.yaml   # a real cell: locate from a RealSense
+
 Modules: ``env`` (is ROS 2 here, localhost-only discovery, ``ros2:NS`` specs), ``convert``
 (dataclasses <-> messages), ``assembly`` (one observation from four topics), ``node``
 (``RobotNode``: a Robot served as a node), ``client`` (``Ros2Robot``: a node as a Robot), its
 parts ``topics`` (the state topics and results waiting for them), ``liveness`` (is the node
-heard), ``image`` (the latest camera image) and ``channel`` (one action's client), and ``serve``
-(run a node until SIGINT/SIGTERM). rclpy is imported only inside this package, and only by
-``convert``, ``node``, ``client``, ``channel`` and ``serve``: importing this package needs no ROS 2;
-using it without ROS 2 raises RobotError naming ``make ros2``.
+heard), ``image`` (the latest camera image) and ``channel`` (one action's client);
+``perception_node`` (``PerceptionNode``: NS/locate and NS/objects from a camera's topics) and its
+parts ``rgbd`` (color, depth and camera_info paired into frames) and ``perceiver`` (the answers,
+from frames and the grasp), ``camera_publisher`` (RGB-D frames on RealSense topic names); and
+``serve`` (run a node until SIGINT/SIGTERM). rclpy is imported only inside this package, and only by
+``convert``, ``node``, ``client``, ``channel``, ``perception_node``, ``camera_publisher`` and
+``serve``: importing this package needs no ROS 2; using it without ROS 2 raises RobotError naming
+``make ros2``.
 """
 
 from __future__ import annotations
