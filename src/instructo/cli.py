@@ -204,10 +204,11 @@ def build_parser() -> argparse.ArgumentParser:
         "(a driver started with color_qos:=SENSOR_DATA depth_qos:=SENSOR_DATA)",
     )
     perception.add_argument(
-        "--frames", type=int, default=1, metavar="N", help="frames received after each goal to locate on (default 1)"
-    )
-    perception.add_argument(
-        "--frame-timeout", type=float, default=2.0, metavar="S", help="how long a goal waits for them (default 2 s)"
+        "--frame-timeout",
+        type=float,
+        default=2.0,
+        metavar="S",
+        help="how long a goal waits for a frame received after it came (default 2 s)",
     )
     perception.add_argument(
         "--no-objects",
@@ -457,8 +458,6 @@ def _run_perception_node(args: argparse.Namespace) -> int:
     from instructo.robot.ros2.perception_node import CameraTopics
     from instructo.robot.ros2.serve import perceiver_for_scene, serve_perception
 
-    if args.frames < 1:
-        raise _usage(f"--frames takes a count of at least 1, got {args.frames}")
     objects = None
     if args.objects == "graph":
         from instructo.kg import open_store
@@ -476,7 +475,6 @@ def _run_perception_node(args: argparse.Namespace) -> int:
         X_WC,
         args.namespace,
         topics=topics,
-        frames=args.frames,
         frame_timeout=args.frame_timeout,
         publish_objects=args.publish_objects,
         ready=lambda ns: print(f"Serving locate on ROS 2 under {ns} for {names} (Ctrl-C stops)", flush=True),

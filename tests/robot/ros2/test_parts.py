@@ -6,10 +6,12 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import pytest
 
+from instructo.cli import main
 from instructo.geometry import Pose
 from instructo.perception import ObjectModel
 from instructo.robot.interface import ActionResult, AgentSpec, GoalStatus, Observation
@@ -169,3 +171,13 @@ def test_the_perceiver_follows_a_grasp_from_the_sighting_it_began_with() -> None
     assert perceiver.check("red") is None
     (state,) = perceiver.objects()
     assert not state.held and state.pose.translation == pytest.approx((0.4, 0.1, 0.125))
+
+
+def test_the_perception_node_refuses_a_missing_scene_or_an_empty_graph_plainly(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    pytest.importorskip("instructo_interfaces", reason="ROS 2 is not installed here: run `make ros2`")
+    assert main(["perception-node", "--scene", str(tmp_path / "nowhere.yaml")]) == 2
+    assert "cannot read scene file" in capsys.readouterr().err
+    assert main(["perception-node", "--objects", "graph", "--data-dir", str(tmp_path)]) == 2
+    assert "the graph has no objects" in capsys.readouterr().err

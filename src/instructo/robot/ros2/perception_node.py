@@ -6,8 +6,8 @@ Under the node's namespace NS (topic names relative to it unless they start with
                 or 32FC1 m, aligned to color), camera/color/camera_info: what ``realsense2_camera`` publishes
                 with ``align_depth.enable:=true`` (names: ``CameraTopics``); NS/vacuum and NS/tip_pose from
                 the robot's own driver, to follow the object it holds
-    actions     NS/locate (Locate): a frame received after the goal came (the mean of ``frames`` of them,
-                the scene being still), the estimator of ``instructo.perception`` on it (``CameraPerceiver``)
+    actions     NS/locate (Locate): the estimator of ``instructo.perception`` (``CameraPerceiver``) on the
+                latest of ``frames`` frames received after the goal came
     topics      NS/objects (ObjectStates) at ``objects_rate`` Hz, unless ``publish_objects`` is off (beside
                 ``instructo ros2-twin``, which publishes its own): every object's latest pose, stamped with
                 the newest stamp heard (the robot's tip_pose or vacuum, or the camera's frames)
@@ -280,5 +280,5 @@ class PerceptionNode:
 
 
 def _one_frame(frames: list[RgbdFrame]) -> RgbdFrame:
-    """The frame the estimator sees: the latest (the mean of several once the estimator averages)."""
+    """The frame the estimator sees: the latest."""
     return frames[-1]
