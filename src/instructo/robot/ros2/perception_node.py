@@ -92,6 +92,7 @@ class PerceptionNode:
         topics: CameraTopics | None = None,
         frames: int = 1,
         frame_timeout: float = 2.0,
+        first_frame_timeout: float = 15.0,
         publish_objects: bool = True,
         objects_rate: float = 10.0,
         name: str = "instructo_perception",
@@ -103,6 +104,7 @@ class PerceptionNode:
         self.topics = topics or CameraTopics()
         self.frames = frames
         self.frame_timeout = frame_timeout
+        self.first_frame_timeout = first_frame_timeout
         self.context = context
         self.node = rclpy.create_node(name, namespace=namespace or "/", context=context)
         self.namespace = self.node.get_namespace()
@@ -177,6 +179,8 @@ class PerceptionNode:
             stamp = convert.nanoseconds(msg.header.stamp)
             if self.sync.put(kind, msg, stamp) is not None:
                 self._heard(stamp)
+                if self.sync.count == 1:
+                    log.info("the first camera frame: %d x %d (%s)", msg.width, msg.height, msg.encoding)
 
         return on_message
 
@@ -229,13 +233,11 @@ class PerceptionNode:
         early = self.perceiver.check(goal.object_name)
         if early is not None:
             return self._end(ros_goal, early, 0)
-        if self._capture.service_is_ready():
-            self._capture.call_async(Trigger.Request())  # the twin's node: render one now
-        synced = self.sync.wait(self.frames, came, came + self.frame_timeout)
+        synced = self._wait_for_frames(came)
         if len(synced) < self.frames or ros_goal.is_cancel_requested:
             if ros_goal.is_cancel_requested:
                 return self._end(ros_goal, ActionResult(GoalStatus.PREEMPTED, "cancelled"), 0)
-            return self._end(ros_goal, self._no_frames(len(synced)), 0)
+            return self._end(ros_goal, self._no_frames(len(synced), time.monotonic() - came), 0)
         try:
             frames = [self._frame(s) for s in synced]
         except ValueError as exc:
@@ -244,14 +246,29 @@ class PerceptionNode:
         result = self.perceiver.locate(goal.object_name, _one_frame(frames))
         return self._end(ros_goal, result, synced[-1].stamp)
 
-    def _no_frames(self, got: int) -> ActionResult[PerceivedObject]:
+    def _wait_for_frames(self, came: float) -> list[SyncedFrame]:
+        """The frames received after ``came``; asks NS/camera/capture for one as soon as it is served (a
+        service found late, under load, still is). Until the first frame ever, the wait is
+        ``first_frame_timeout``: discovery between processes on a loaded machine took seconds."""
+        timeout = self.frame_timeout if self.sync.count > 0 else max(self.frame_timeout, self.first_frame_timeout)
+        deadline, asked = came + timeout, False
+        while True:
+            if not asked and self._capture.service_is_ready():
+                self._capture.call_async(Trigger.Request())  # the twin's node: render one now
+                asked = True
+            step = min(deadline, time.monotonic() + 0.1)
+            synced = self.sync.wait(self.frames, came, step)
+            if len(synced) >= self.frames or time.monotonic() >= deadline or self._closing.is_set():
+                return synced
+
+    def _no_frames(self, got: int, waited: float) -> ActionResult[PerceivedObject]:
         what = self.sync.missing()
         t = self.topics
         names = ", ".join(self.node.resolve_topic_name(n) for n in (t.color, t.depth, t.info))
         detail = f" ({what})" if what else ""
         return ActionResult(
             GoalStatus.ABORTED,
-            f"no camera frame within {self.frame_timeout:.1f} s: {got} of the {self.frames} needed{detail}; "
+            f"no camera frame within {waited:.1f} s: {got} of the {self.frames} needed{detail}; "
             f"is the camera driver publishing {names}?",
             None,
             "not_visible",
