@@ -176,12 +176,19 @@ def build_parser() -> argparse.ArgumentParser:
         "subscribes to NS/camera/color/image_raw, NS/camera/aligned_depth_to_color/image_raw (16UC1 mm) and "
         "NS/camera/color/camera_info (names relative to NS unless they start with /), and the robot driver's "
         "NS/vacuum and NS/tip_pose; serves the action NS/locate and publishes NS/objects. The objects come "
-        "from --scene (or the graph, --objects graph), the camera's pose X_WC from the scene's camera entry. "
+        "from --scene (or the graph, --objects graph), the camera's pose X_WC from its calibration (--calibration, "
+        "or the file the scene's camera entry names). "
         "Beside the robot's own driver, Session(robot='ros2:NS') then works as on the twin. Ctrl-C stops it.",
     )
     perception.add_argument("--namespace", default="/panda", help="the ROS 2 namespace (default /panda)")
     perception.add_argument(
         "--scene", help="the cell's scene file: objects, fixtures, camera pose (default: the paper's scene)"
+    )
+    perception.add_argument(
+        "--calibration",
+        metavar="FILE",
+        help="the camera's pose X_WC from this calibration file (`instructo calibrate-camera`'s); default: the "
+        "one the scene's camera entry names, else that entry's position and target",
     )
     perception.add_argument(
         "--objects",
@@ -466,7 +473,7 @@ def _run_perception_node(args: argparse.Namespace) -> int:
             objects = list(store.objects())
         if not objects:
             raise _usage("--objects graph: the graph has no objects (run a session on the cell first, or use --scene)")
-    perceiver, X_WC = perceiver_for_scene(args.scene, objects)
+    perceiver, X_WC = perceiver_for_scene(args.scene, objects, args.calibration)
     topics = CameraTopics(color=args.color_topic, depth=args.depth_topic, info=args.info_topic, qos=args.qos)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     names = ", ".join(perceiver.names)

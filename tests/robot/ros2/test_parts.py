@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from instructo.cli import main
@@ -181,3 +182,33 @@ def test_the_perception_node_refuses_a_missing_scene_or_an_empty_graph_plainly(
     assert "cannot read scene file" in capsys.readouterr().err
     assert main(["perception-node", "--objects", "graph", "--data-dir", str(tmp_path)]) == 2
     assert "the graph has no objects" in capsys.readouterr().err
+
+
+def test_the_perception_node_takes_the_calibrated_camera_pose_and_the_markers(tmp_path: Path) -> None:
+    from instructo.robot.ros2.serve import perceiver_for_scene
+
+    scene = tmp_path / "cell.yaml"
+    scene.write_text(
+        """
+name: cell
+table: {size: [1.2, 1.4, 0.05], center_xy: [0.35, 0.0], rgba: [0.62, 0.52, 0.40, 1.0]}
+camera: {position: [1.45, -0.60, 0.95], target: [0.28, 0.0, 0.24], calibration: calibration.yaml}
+home_tip: {translation: [0.45, 0.0, 0.30], orientation: [0.0, 0.0, 0.0, 1.0]}
+objects:
+  - {name: grey, shape: box, size: [0.08, 0.08, 0.04], rgba: [0.5, 0.5, 0.5, 1], position_xy: [0.6, 0.1],
+     marker: {dictionary: DICT_4X4_50, id: 3, size: 0.06, face: top}}
+  - {name: red, shape: box, size: [0.04, 0.04, 0.05], rgba: [0.85, 0.1, 0.1, 1], position_xy: [0.4, 0.0]}
+  - {name: post, shape: box, size: [0.04, 0.04, 0.2], rgba: [0.2, 0.2, 0.8, 1], position_xy: [0.3, 0.3], fixed: true}
+"""
+    )
+    _, looked_at = perceiver_for_scene(scene)  # no calibration file yet: the entry's position and target
+    assert looked_at[:3, 3] == pytest.approx((1.45, -0.60, 0.95))
+    (tmp_path / "calibration.yaml").write_text(
+        "X_WC: {translation: [1.4, -0.6, 0.9], orientation: [0.0, 0.0, 0.0, 1.0]}\n"
+    )
+    perceiver, X_WC = perceiver_for_scene(scene)
+    assert np.allclose(X_WC, [[1, 0, 0, 1.4], [0, 1, 0, -0.6], [0, 0, 1, 0.9], [0, 0, 0, 1]])
+    assert perceiver.names == ("grey", "red", "post") and set(perceiver.markers) == {"grey"}
+    other = tmp_path / "other.yaml"
+    other.write_text("X_WC: {translation: [1.0, 0.0, 1.0], orientation: [0.0, 0.0, 0.0, 1.0]}\n")
+    assert perceiver_for_scene(scene, calibration=other)[1][:3, 3] == pytest.approx((1.0, 0.0, 1.0))

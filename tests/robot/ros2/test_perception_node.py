@@ -1,9 +1,10 @@
 """``instructo perception-node`` in a process of its own, locating from RealSense topic names.
 
 One process (``instructo camera-publisher``) renders the twin's workspace camera over a scene whose
-bricks are moved and turned and publishes its frames as realsense2_camera does (rgb8 color, 16UC1 mm
-depth aligned to it, camera_info); the perception node runs in another; this test sends ``locate``
-goals through the ROS 2 action and compares the poses with the twin's true ones.
+bricks are moved and turned (and a grey box carries a marker) and publishes its frames as
+realsense2_camera does (rgb8 color, 16UC1 mm depth aligned to it, camera_info); the perception node
+runs in another; this test sends ``locate`` goals through the ROS 2 action and compares the poses
+with the twin's true ones.
 """
 
 from __future__ import annotations
@@ -32,6 +33,17 @@ MOVES = {
     "orange": (1.0, 1.5, -38.0),
     "purple": (-2.0, 1.0, 12.0),
 }
+# a grey part the camera finds by its marker, not its colour
+GREY_BOX = {
+    "name": "grey_box",
+    "shape": "box",
+    "size": [0.08, 0.08, 0.04],
+    "rgba": [0.5, 0.5, 0.52, 1.0],
+    "position_xy": [0.70, 0.12],
+    "yaw_deg": 25.0,
+    "marker": {"dictionary": "DICT_4X4_50", "id": 3, "size": 0.06, "face": "top"},
+}
+TURNS = {**{name: yaw for name, (_, _, yaw) in MOVES.items()}, "grey_box": 25.0}
 POSITION_BOUND = 0.003  # m
 YAW_BOUND = 2.0  # deg
 
@@ -43,6 +55,7 @@ def moved_scene(folder: Path) -> Path:
         x, y = brick["position_xy"]
         brick["position_xy"] = [x + dx / 100.0, y + dy / 100.0]
         brick["yaw_deg"] = yaw
+    data["objects"] = [GREY_BOX]
     data["name"] = "moved"
     path = folder / "moved.yaml"
     path.write_text(yaml.safe_dump(data))
@@ -149,6 +162,7 @@ def test_every_brick_is_located_within_bounds_of_its_true_pose(client: LocateCli
         result = client.locate(name)
         assert result.success, f"{name}: {result.reason} ({result.code})"
         assert result.source == "camera" and result.residual > 0.0
+        assert ("marker 3" in result.reason) == (name == "grey_box"), result.reason
         p = result.pose.position
         position_error = math.dist((p.x, p.y, p.z), true_pose.translation)
         q = result.pose.orientation
@@ -156,7 +170,7 @@ def test_every_brick_is_located_within_bounds_of_its_true_pose(client: LocateCli
         errors[name] = (position_error * 1000.0, yaw_error)
         assert position_error < POSITION_BOUND, f"{name}: {position_error * 1000:.2f} mm off"
         assert yaw_error < YAW_BOUND, f"{name}: yaw {yaw_error:.2f} deg off"
-        assert abs(yaw(true_pose.orientation) - MOVES[name][2]) < 1.0  # the twin's brick is turned as asked
+        assert abs(yaw(true_pose.orientation) - TURNS[name]) < 1.0  # the twin's object is turned as asked
     print("position (mm), yaw (deg) errors:", json.dumps({n: [round(e, 3) for e in v] for n, v in errors.items()}))
 
 

@@ -2,6 +2,7 @@
 
     Locate goal (name) ─► a fixture?   ─► its calibrated pose from the scene         (source "scene")
                         ─► held?       ─► X_WT X_TO, the grasp kept since it began   (source "grasp")
+                        ─► a marker?   ─► instructo.perception.markers.locate_marker (source "camera")
                         ─► otherwise   ─► instructo.perception.locate on the frame   (source "camera")
                                           the held object's outline cut out, objects that look alike
                                           told apart by their last sightings
@@ -26,6 +27,7 @@ from scipy.spatial.transform import Rotation
 from instructo.errors import PerceptionError
 from instructo.geometry import Pose, as_vector3
 from instructo.perception import Estimate, LocateParams, ObjectModel, RgbdFrame, key_point, locate
+from instructo.perception.markers import MarkerSpec, locate_marker, marker_summary
 from instructo.robot.interface import ActionResult, GoalStatus, ObjectState, PerceivedObject
 
 __all__ = ["CameraPerceiver", "Fixture"]
@@ -40,17 +42,23 @@ class Fixture:
 
 
 class CameraPerceiver:
-    """Locates ``models`` in camera frames; ``fixtures`` answer with their scene pose."""
+    """Locates ``models`` in camera frames (by colour, or by their fiducial in ``markers``, by name);
+    ``fixtures`` answer with their scene pose."""
 
     def __init__(
         self,
         models: Sequence[ObjectModel],
         fixtures: Mapping[str, Fixture] | None = None,
         *,
+        markers: Mapping[str, MarkerSpec] | None = None,
         params: LocateParams | None = None,
     ) -> None:
         self.models = {m.name: m for m in models}
         self.fixtures = dict(fixtures or {})
+        self.markers = dict(markers or {})
+        unknown = set(self.markers) - set(self.models)
+        if unknown:
+            raise ValueError(f"markers of objects it does not look for: {', '.join(sorted(unknown))}")
         if not self.models and not self.fixtures:
             raise ValueError("the perception node needs at least one object to look for")
         self.params = params
@@ -134,16 +142,22 @@ class CameraPerceiver:
         exclude = []
         if held is not None and held_pose is not None and held in self.models:
             exclude.append((self.models[held], held_pose))
-        others = [m for n, m in self.models.items() if n not in (name, held)]
+        # objects seen by their marker, not their colour, are nobody's look-alike (a grey part has no hue)
+        others = [m for n, m in self.models.items() if n not in (name, held) and n not in self.markers]
+        marker = self.markers.get(name)
         try:
-            estimate = locate(
-                frame, self.models[name], exclude=exclude, lookalikes=others, last_seen=seen, params=self.params
-            )
+            if marker is not None:
+                estimate = locate_marker(frame, self.models[name], marker)
+            else:
+                estimate = locate(
+                    frame, self.models[name], exclude=exclude, lookalikes=others, last_seen=seen, params=self.params
+                )
         except PerceptionError as exc:
             return ActionResult(GoalStatus.ABORTED, str(exc), None, exc.kind)
         with self._lock:
             self._seen[name] = estimate.pose
-        return ActionResult(GoalStatus.SUCCEEDED, estimate.summary(), _from_estimate(estimate))
+        summary = estimate.summary() if marker is None else marker_summary(estimate, marker)
+        return ActionResult(GoalStatus.SUCCEEDED, summary, _from_estimate(estimate))
 
     # --- lock held -----------------------------------------------------------------------
 

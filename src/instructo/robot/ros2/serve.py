@@ -18,6 +18,7 @@ from types import FrameType
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from instructo.robot.interface import Robot
 from instructo.robot.ros2.env import normalize_namespace, prepare_environment, require_ros2
@@ -170,13 +171,17 @@ def serve_twin(
 
 
 def perceiver_for_scene(
-    scene: str | Path | None, objects: Sequence[Any] | None = None
+    scene: str | Path | None, objects: Sequence[Any] | None = None, calibration: str | Path | None = None
 ) -> tuple[CameraPerceiver, np.ndarray]:
     """The perception node's objects and camera pose X_WC (4 x 4) from a scene file (a path, a shipped
-    cell's name, or None: the paper's scene): the objects to look for are the scene's movable ones, or
-    ``objects`` (the graph's ``ObjectRecord``\\ s, Table I) when given; its fixtures answer with their
-    pose in the scene; X_WC is the scene's camera entry."""
+    cell's name, or None: the paper's scene): the objects to look for are the scene's movable ones (by
+    their marker when they carry one), or ``objects`` (the graph's ``ObjectRecord``\\ s, Table I) when
+    given; its fixtures answer with their pose in the scene. X_WC: the ``calibration`` file's (written
+    by ``instructo calibrate-camera``), else the one the scene's camera entry names, else where that
+    entry puts the camera (position, target)."""
+    from instructo.geometry import Pose
     from instructo.perception import ObjectModel
+    from instructo.robot.calibration import read_calibration
     from instructo.robot.ros2.perceiver import CameraPerceiver, Fixture
     from instructo.robot.twin.camera import X_WC_looking_at
     from instructo.robot.twin.scene import load_scene
@@ -186,7 +191,17 @@ def perceiver_for_scene(
         models = [ObjectModel.from_attributes(o.object_spec) for o in cell.bricks]
     else:
         models = [ObjectModel.from_attributes(o) for o in objects if not getattr(o, "fixed", False)]
+    looked_for = {m.name for m in models}
+    markers = {o.name: o.marker for o in cell.bricks if o.marker is not None and o.name in looked_for}
     fixtures = {f.name: Fixture(ObjectModel.from_attributes(f.object_spec), f.initial_pose) for f in cell.fixtures}
     camera = cell.camera
-    X_WC = X_WC_looking_at(np.array(camera.position), np.array(camera.target)).GetAsMatrix4()
-    return CameraPerceiver(models, fixtures), np.asarray(X_WC)
+    X_WC: Pose = (
+        read_calibration(Path(calibration)).X_WC
+        if calibration is not None
+        else camera.calibrated
+        or Pose.from_rigid_transform(X_WC_looking_at(np.array(camera.position), np.array(camera.target)))
+    )
+    R, p = Rotation.from_quat(X_WC.orientation).as_matrix(), np.asarray(X_WC.translation)
+    matrix = np.eye(4)
+    matrix[:3, :3], matrix[:3, 3] = R, p
+    return CameraPerceiver(models, fixtures, markers=markers), matrix
