@@ -211,11 +211,24 @@ def build_parser() -> argparse.ArgumentParser:
         "(a driver started with color_qos:=SENSOR_DATA depth_qos:=SENSOR_DATA)",
     )
     perception.add_argument(
+        "--depth-noise",
+        choices=("none", "d415", "d435"),
+        default="none",
+        help="the stereo camera's depth error model (Intel's z^2 formula, its baseline): the estimator's "
+        "tolerances follow from it; none: exact depth (default)",
+    )
+    perception.add_argument(
+        "--frames",
+        type=int,
+        metavar="N",
+        help="frames received after each goal, averaged for it (default 1; 10 with --depth-noise)",
+    )
+    perception.add_argument(
         "--frame-timeout",
         type=float,
-        default=2.0,
+        default=3.0,
         metavar="S",
-        help="how long a goal waits for a frame received after it came (default 2 s)",
+        help="how long a goal waits for its frames (default 3 s)",
     )
     perception.add_argument(
         "--no-objects",
@@ -236,6 +249,11 @@ def build_parser() -> argparse.ArgumentParser:
     camera.add_argument("--namespace", default="/panda", help="the ROS 2 namespace (default /panda)")
     camera.add_argument("--scene", help="a scene YAML file (default: the paper's scene)")
     camera.add_argument("--rate", type=float, default=10.0, metavar="HZ", help="frames per second (default 10)")
+    camera.add_argument(
+        "--camera-noise",
+        choices=("none", "d415", "d435"),
+        help="degrade each frame as that camera would (default: the scene's camera entry, whose default is none)",
+    )
     camera.add_argument("--data-dir", help="data folder for the model cache (default ./.instructo)")
     camera.set_defaults(run=_run_camera_publisher)
     return parser
@@ -464,6 +482,7 @@ def _run_perception_node(args: argparse.Namespace) -> int:
     require_ros2()
     from instructo.robot.ros2.perception_node import CameraTopics
     from instructo.robot.ros2.serve import perceiver_for_scene, serve_perception
+    from instructo.robot.twin.config import NOISY_LOCATE_FRAMES
 
     objects = None
     if args.objects == "graph":
@@ -474,6 +493,14 @@ def _run_perception_node(args: argparse.Namespace) -> int:
         if not objects:
             raise _usage("--objects graph: the graph has no objects (run a session on the cell first, or use --scene)")
     perceiver, X_WC = perceiver_for_scene(args.scene, objects, args.calibration)
+    depth_noise = None
+    if args.depth_noise != "none":
+        from instructo.robot.twin.camera_noise import CAMERA_NOISE
+
+        depth_noise = CAMERA_NOISE[args.depth_noise].depth
+    frames = args.frames if args.frames is not None else (1 if depth_noise is None else NOISY_LOCATE_FRAMES)
+    if frames < 1:
+        raise _usage(f"--frames takes a count of at least 1, got {frames}")
     topics = CameraTopics(color=args.color_topic, depth=args.depth_topic, info=args.info_topic, qos=args.qos)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     names = ", ".join(perceiver.names)
@@ -482,7 +509,9 @@ def _run_perception_node(args: argparse.Namespace) -> int:
         X_WC,
         args.namespace,
         topics=topics,
+        frames=frames,
         frame_timeout=args.frame_timeout,
+        depth_noise=depth_noise,
         publish_objects=args.publish_objects,
         ready=lambda ns: print(f"Serving locate on ROS 2 under {ns} for {names} (Ctrl-C stops)", flush=True),
     )
@@ -506,7 +535,8 @@ def _run_camera_publisher(args: argparse.Namespace) -> int:
     data_dir = Path(args.data_dir) if args.data_dir else default_data_dir()
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     print("Starting the twin (the first run converts the Panda model) ...", flush=True)
-    config = TwinConfig(scene=args.scene, cache_dir=os.environ.get("INSTRUCTO_CACHE") or data_dir / "cache")
+    cache = os.environ.get("INSTRUCTO_CACHE") or data_dir / "cache"
+    config = TwinConfig(scene=args.scene, cache_dir=cache, camera_noise=args.camera_noise)
     with DrakeTwin(config) as twin:
         truth = {o.name: o.pose.to_dict() for o in twin.observe().objects}
         print(json.dumps({"ground_truth": truth}), flush=True)

@@ -1,10 +1,10 @@
 """``instructo perception-node`` in a process of its own, locating from RealSense topic names.
 
 One process (``instructo camera-publisher``) renders the twin's workspace camera over a scene whose
-bricks are moved and turned (and a grey box carries a marker) and publishes its frames as
-realsense2_camera does (rgb8 color, 16UC1 mm depth aligned to it, camera_info); the perception node
-runs in another; this test sends ``locate`` goals through the ROS 2 action and compares the poses
-with the twin's true ones.
+bricks are moved and turned (and a grey box carries a marker), degrades each frame as a RealSense
+D415 would take it (``--camera-noise d415``), and publishes its frames as realsense2_camera does
+(rgb8 color, 16UC1 mm depth aligned to it, camera_info); the perception node runs in another; this
+test sends ``locate`` goals through the ROS 2 action and compares the poses with the twin's true ones.
 """
 
 from __future__ import annotations
@@ -77,9 +77,13 @@ class Publisher(InstructoNode):
 def cell(namespace: str, tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Pose]]:
     scene = moved_scene(tmp_path_factory.mktemp("scene"))
     args = ("--scene", str(scene))
-    camera = Publisher("camera-publisher", "Publishing the twin's camera", namespace, *args, "--rate", "5")
+    noisy = ("--camera-noise", "d415", "--rate", "10")  # a D415's depth noise, holes, colour gain and noise
+    camera = Publisher("camera-publisher", "Publishing the twin's camera", namespace, *args, *noisy)
     try:
-        perception = InstructoNode("perception-node", "Serving locate", namespace, *args)
+        # the D415's depth model for the tolerances; 10 frames averaged (the default with it), which the
+        # publisher renders at 3-10 Hz on a loaded machine
+        averaged = ("--depth-noise", "d415", "--frame-timeout", "15")
+        perception = InstructoNode("perception-node", "Serving locate", namespace, *args, *averaged)
         try:
             yield camera.truth()
         finally:

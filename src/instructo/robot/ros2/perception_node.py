@@ -7,7 +7,9 @@ Under the node's namespace NS (topic names relative to it unless they start with
                 with ``align_depth.enable:=true`` (names: ``CameraTopics``); NS/vacuum and NS/tip_pose from
                 the robot's own driver, to follow the object it holds
     actions     NS/locate (Locate): the estimator of ``instructo.perception`` (``CameraPerceiver``) on the
-                latest of ``frames`` frames received after the goal came
+                mean of ``frames`` frames received after the goal came (``average_frames``, as the
+                RealSense temporal filter does for a still scene), each reading's expected error from
+                ``depth_noise`` (the stereo camera's model: the estimator's tolerances follow from it)
     topics      NS/objects (ObjectStates) at ``objects_rate`` Hz, unless ``publish_objects`` is off (beside
                 ``instructo ros2-twin``, which publishes its own): every object's latest pose, stamped with
                 the newest stamp heard (the robot's tip_pose or vacuum, or the camera's frames)
@@ -42,7 +44,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, Image
 from std_srvs.srv import Trigger
 
-from instructo.perception import RgbdFrame
+from instructo.perception import RgbdFrame, StereoDepthNoise, average_frames
 from instructo.robot.interface import ActionResult, GoalStatus, PerceivedObject
 from instructo.robot.ros2 import convert
 from instructo.robot.ros2.perceiver import CameraPerceiver
@@ -91,8 +93,9 @@ class PerceptionNode:
         *,
         topics: CameraTopics | None = None,
         frames: int = 1,
-        frame_timeout: float = 2.0,
+        frame_timeout: float = 3.0,
         first_frame_timeout: float = 15.0,
+        depth_noise: StereoDepthNoise | None = None,
         publish_objects: bool = True,
         objects_rate: float = 10.0,
         name: str = "instructo_perception",
@@ -105,10 +108,11 @@ class PerceptionNode:
         self.frames = frames
         self.frame_timeout = frame_timeout
         self.first_frame_timeout = first_frame_timeout
+        self.depth_noise = depth_noise
         self.context = context
         self.node = rclpy.create_node(name, namespace=namespace or "/", context=context)
         self.namespace = self.node.get_namespace()
-        self.sync = FrameSync()
+        self.sync = FrameSync(keep=max(8, 2 * frames))  # a goal's frames must all fit
         self._closing = threading.Event()
         self._state_lock = threading.Lock()
         self._held: str | None = None
@@ -243,7 +247,12 @@ class PerceptionNode:
         except ValueError as exc:
             reason = f"the camera's images cannot be used: {exc}"
             return self._end(ros_goal, ActionResult(GoalStatus.ABORTED, reason, None, "not_visible"), 0)
-        result = self.perceiver.locate(goal.object_name, _one_frame(frames))
+        try:
+            frame = average_frames(frames)
+        except ValueError as exc:  # the camera_info changed between them
+            reason = f"the camera's frames cannot be averaged: {exc}"
+            return self._end(ros_goal, ActionResult(GoalStatus.ABORTED, reason, None, "not_visible"), 0)
+        result = self.perceiver.locate(goal.object_name, frame)
         return self._end(ros_goal, result, synced[-1].stamp)
 
     def _wait_for_frames(self, came: float) -> list[SyncedFrame]:
@@ -283,7 +292,8 @@ class PerceptionNode:
                 f"color {color.shape[1]} x {color.shape[0]}, depth {depth.shape[1]} x {depth.shape[0]} and "
                 f"camera_info {intrinsics.width} x {intrinsics.height} must agree (is the depth aligned to color?)"
             )
-        return RgbdFrame(color, depth, intrinsics, self.X_WC, synced.stamp * 1e-9)
+        std = None if self.depth_noise is None else self.depth_noise.std_map(depth, intrinsics.fx)
+        return RgbdFrame(color, depth, intrinsics, self.X_WC, synced.stamp * 1e-9, std)
 
     def _end(self, ros_goal: Any, result: ActionResult[PerceivedObject], stamp_ns: int) -> Locate.Result:
         message = convert.perception_result_to_msg(result, stamp_ns * 1e-9)
@@ -295,7 +305,3 @@ class PerceptionNode:
             ros_goal.abort()
         return message
 
-
-def _one_frame(frames: list[RgbdFrame]) -> RgbdFrame:
-    """The frame the estimator sees: the latest."""
-    return frames[-1]

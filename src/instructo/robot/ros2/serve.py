@@ -24,7 +24,7 @@ from instructo.robot.interface import Robot
 from instructo.robot.ros2.env import normalize_namespace, prepare_environment, require_ros2
 
 if TYPE_CHECKING:
-    from instructo.perception import RgbdFrame
+    from instructo.perception import RgbdFrame, StereoDepthNoise
     from instructo.robot.ros2.perceiver import CameraPerceiver
     from instructo.robot.ros2.perception_node import CameraTopics
 
@@ -65,7 +65,8 @@ def serve_perception(
     *,
     topics: CameraTopics | None = None,
     frames: int = 1,
-    frame_timeout: float = 2.0,
+    frame_timeout: float = 3.0,
+    depth_noise: StereoDepthNoise | None = None,
     publish_objects: bool = True,
     domain_id: int | None = None,
     ready: Callable[[str], None] | None = None,
@@ -85,6 +86,7 @@ def serve_perception(
             topics=topics,
             frames=frames,
             frame_timeout=frame_timeout,
+            depth_noise=depth_noise,
             publish_objects=publish_objects,
         )
 
