@@ -1,5 +1,11 @@
 """The task controller's loop: poll the graph, tick the tree at a fixed rate, write back.
 
+A new task wakes the loop at once: the graph's writer announces it (``GraphStore.watch_tasks``,
+the graph server's pub/sub) and the loop runs a cycle without waiting out its period. The
+announcement only shortens the wait: the loop polls the graph every cycle as the paper's
+controller does, so a task whose announcement was lost (or a graph without announcements)
+starts at the next cycle all the same.
+
 The graph is the only way in: instructions (stop and undo too) arrive as Tasked events,
 and every status change, observation and camera frame goes back to the graph. One task
 runs at a time, in the order the graph received them. A task the controller was running
@@ -45,7 +51,8 @@ from instructo.controller.queue import TaskQueue
 from instructo.controller.stepping import Stepping
 from instructo.controller.tree import MainTree
 from instructo.controller.undo import UndoHistory
-from instructo.errors import InstructoError, ValidationError
+from instructo.errors import GraphUnavailableError, InstructoError, ValidationError
+from instructo.kg import Listener
 from instructo.kg.records import NodeEvent, SkillKind, SkillRecord, TaskRecord, TaskStatus
 from instructo.kg.store import GraphStore
 from instructo.robot.interface import GoalHandle, PerceivedObject, PerceptionGoal, Robot
@@ -95,7 +102,8 @@ class _Run:
     recorded (frame and graph) until ``ending`` is done."""
 
     task: TaskRecord
-    first_tick_latency: float | None = None
+    first_tick_latency: float | None = None  # s from the Tasked event to the end of its first tick
+    fresh_reading: bool = False  # set-up has just read the robot: the tick in the same cycle ticks on it
     ending: Future[None] | None = None
     bystanders: Bystanders | None = None  # the scene as the task started, once it is set up
 
@@ -117,8 +125,10 @@ class TaskController:
         undo_depth: int = 50,
         undo_dir: str | Path | None = None,
         on_finish: Callable[[TaskRecord], None] | None = None,
+        notifications: bool = True,
     ) -> None:
-        """``on_finish`` is called with each finished task's record, on the frame recorder's
+        """``notifications``: wake on the graph's announcement of a new task (else poll only).
+        ``on_finish`` is called with each finished task's record, on the frame recorder's
         thread when frames are saved (``frames_dir``), else on the loop's. ``undo_dir``: where the
         snapshot before each task is kept (the newest ``undo_depth``), so undo works after a restart."""
         self.store, self.robot, self.agent = store, robot, agent
@@ -126,6 +136,7 @@ class TaskController:
         self.frames_dir = Path(frames_dir) if frames_dir is not None else None
         self.frame_bound = frame_bound or FrameBound.from_env()  # frames_dir keeps the newest frames only
         self.on_finish = on_finish
+        self.notifications = notifications
         self.world = WorldModel(store.observations, agent, observation_flush_s)
         self.tree = MainTree(robot, GraphSurroundings(store, before_read=self.world.flush), world=self.world)
         self.queue = TaskQueue(store, agent, self._jumps_queue)
@@ -141,11 +152,13 @@ class TaskController:
         self.tick_log: collections.deque[TickRecord] = collections.deque(maxlen=5000)
         self.errors: collections.deque[str] = collections.deque(maxlen=100)
         self._unsubscribe: Callable[[], None] | None = None
+        self._listener: Listener | None = None  # the graph's announcements of new tasks
         self._run: _Run | None = None
         self._ticks = 0
         self._cycle_lock = threading.Lock()  # one control cycle at a time, whoever calls cycle()
         self._stop_event = threading.Event()
-        self._wake = threading.Event()  # a task's ending was recorded: the next may start early
+        # run the next cycle now: a task's ending was recorded, or the graph announced a new task
+        self._wake = threading.Event()
         self._thread: threading.Thread | None = None
         self.survey_s = 0.0
 
@@ -154,6 +167,11 @@ class TaskController:
     def start(self) -> TaskController:
         """Recover from an earlier crash, look at the workspace, then run the loop on its own thread."""
         self.reload_library()
+        if self.notifications:  # before recover() sets the cursor: no task falls between the two
+            try:
+                self._listener = self.store.watch_tasks(self.agent, self._wake.set)
+            except GraphUnavailableError as exc:  # polling alone still finds every task
+                self._note(f"no announcements of new tasks (polling only): {exc}")
         self.recover()
         surveyed = time.perf_counter()
         self.survey()
@@ -167,6 +185,9 @@ class TaskController:
         """Stop the loop; a running task is stopped and recorded as such."""
         self._stop_event.set()
         self._wake.set()
+        if self._listener is not None:
+            self._listener.close()
+            self._listener = None
         if self._thread is not None:
             self._thread.join(timeout)
             self._thread = None
@@ -278,6 +299,8 @@ class TaskController:
                 self._tick()
             elif self._running:
                 self._while_paused()
+            if self._run is not None:  # set-up's reading serves this cycle's tick only
+                self._run.fresh_reading = False
             self._flush_recording(due=True)
             self.world.flush_due()
 
@@ -331,7 +354,9 @@ class TaskController:
         roles = {c.role: c.reference for c in context.objects}  # an object's name, or a place's ("tray.slot1")
         objects = {c.role: c.record for c in context.objects}
         assert self._run is not None
-        self._run.bystanders = Bystanders.watch(self.robot.observe(), (c.record.name for c in context.objects))
+        # one reading of the robot: the scene as the task starts, and what its first tick reads
+        self._run.bystanders = Bystanders.watch(self.tree.read(), (c.record.name for c in context.objects))
+        self._run.fresh_reading = True
         self.tree.begin(Execution(task.element_id, task.signature, steps, roles, params, objects=objects))
 
     def _steps(self, task: TaskRecord, skill: SkillRecord) -> list[Step]:
@@ -350,7 +375,8 @@ class TaskController:
             self.stepping.resuming = False
         before = self.tree.progress()
         start = time.perf_counter()
-        status = self.tree.tick(self._ticks + 1)
+        status = self.tree.tick(self._ticks + 1, read=not run.fresh_reading)  # the first: on set-up's reading
+        run.fresh_reading = False
         self._ticks += 1
         if run.first_tick_latency is None:
             run.first_tick_latency = time.time() - run.task.timestamp

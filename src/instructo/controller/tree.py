@@ -23,7 +23,7 @@ from instructo.controller import display
 from instructo.controller.chooser import chooser
 from instructo.controller.custom_skill import CurrentExecution, CustomSkillNode, StepsRemaining
 from instructo.controller.recording import TreeRecorder
-from instructo.robot.interface import GoalHandle, Robot
+from instructo.robot.interface import GoalHandle, Observation, Robot
 from instructo.skills.base import ActionController, BaseSkillClient, base_skill_tree
 from instructo.skills.clearance import Surroundings
 from instructo.skills.execution import Execution, RobotView, SkillSlot, StepResult
@@ -100,11 +100,17 @@ class MainTree:
             self.current.execution = execution
             self.recorder.begin(execution.task_id)
 
-    def tick(self, tick: int = 0) -> Status:
-        """Read the robot, then tick once; once more on a new reading if a condition asked for one
-        (a step whose action just ended is verified on a reading taken after its result). The
-        recorder sees the statuses after each (``tick``: the controller's count, for its events)."""
-        self.view.refresh()
+    def read(self) -> Observation:
+        """Read the robot now; the next ``tick(read=False)`` ticks on this reading."""
+        return self.view.refresh()
+
+    def tick(self, tick: int = 0, *, read: bool = True) -> Status:
+        """Read the robot (unless ``read`` is False: ``read()`` just did), then tick once; once more
+        on a new reading if a condition asked for one (a step whose action just ended is verified
+        on a reading taken after its result). The recorder sees the statuses after each (``tick``:
+        the controller's count, for its events)."""
+        if read:
+            self.view.refresh()
         with self._lock:
             self.root.tick_once()
             self.recording_ms = self._record(tick)

@@ -3,6 +3,8 @@
 Snapshots are opaque (``Robot.snapshot``). In memory they restore exactly; with a ``folder``
 (``<data_dir>/undo/<agent>/``) each is also written there as the task starts
 (``Robot.encode_snapshot``), so undo reaches back past a restart of the session or the service.
+The write runs on a thread of its own while the task starts (it is off the path from a new task
+to its first tick) and is waited for when the task ends, and before anything reads the folder.
 At most ``depth`` are kept, in memory and on disk; the oldest are pruned.
 
     <folder>/000000000042.snapshot   the robot's bytes for the state before task element id 42
@@ -16,6 +18,7 @@ import collections
 import json
 import logging
 import os
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -47,23 +50,38 @@ class UndoHistory:
         self.folder = Path(folder) if folder is not None else None
         self._entries: collections.deque[tuple[Undone, Any]] = collections.deque(maxlen=depth)
         self._pending: tuple[Undone, Any] | None = None
+        self._writer: ThreadPoolExecutor | None = None  # one thread, made at the first write
+        self._writing: Future[None] | None = None  # the newest snapshot's write to the folder
 
     def __len__(self) -> int:
         return len(self._ids())
 
     def before(self, task: TaskRecord) -> None:
-        """Snapshot the robot and scene as ``task`` is about to run (and keep it on disk)."""
+        """Snapshot the robot and scene as ``task`` is about to run (and start keeping it on disk)."""
         entry = Undone(task.element_id, task.seq, task.signature)
         snapshot = self.robot.snapshot()
         self._pending = (entry, snapshot)
         if self.folder is not None:
-            try:
-                self._write(entry, snapshot)
-            except (OSError, InstructoError) as exc:  # undo after a restart is lost for this task, not the task
-                log.warning("could not keep the snapshot before task #%d in %s: %s", task.seq, self.folder, exc)
+            self._written()
+            if self._writer is None:
+                self._writer = ThreadPoolExecutor(1, thread_name_prefix="undo-write")
+            self._writing = self._writer.submit(self._keep, entry, snapshot)
+
+    def _keep(self, entry: Undone, snapshot: Any) -> None:
+        try:
+            self._write(entry, snapshot)
+        except (OSError, InstructoError) as exc:  # undo after a restart is lost for this task, not the task
+            log.warning("could not keep the snapshot before task #%d in %s: %s", entry.seq, self.folder, exc)
+
+    def _written(self) -> None:
+        """Wait for the snapshot being written to the folder, if one is."""
+        if self._writing is not None:
+            self._writing.result()  # _keep raises nothing: it logs what failed
+            self._writing = None
 
     def after(self, task: TaskRecord) -> None:
-        """``task`` ended (however it ended): its snapshot becomes the newest to undo."""
+        """``task`` ended (however it ended): its snapshot becomes the newest to undo (and is on disk)."""
+        self._written()
         if self._pending is not None and self._pending[0].element_id == task.element_id:
             self._entries.append(self._pending)
         self._pending = None
@@ -94,6 +112,7 @@ class UndoHistory:
 
     def _ids(self) -> list[int]:
         """Element ids of the tasks that can be undone, oldest first."""
+        self._written()
         ids = {entry.element_id for entry, _ in self._entries}
         if self.folder is not None and self.folder.is_dir():
             ids |= {int(p.stem) for p in self.folder.glob("*.json") if p.stem.isdigit()}

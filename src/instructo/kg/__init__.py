@@ -1,5 +1,6 @@
 """The skill-centric knowledge graph (SKG): records, the store interface, and how to open it."""
 
+from instructo.kg.backend import Listener
 from instructo.kg.connect import open_store
 from instructo.kg.embedded import EmbeddedServer
 from instructo.kg.records import (
@@ -23,6 +24,7 @@ __all__ = [
     "ContextObject",
     "EmbeddedServer",
     "GraphStore",
+    "Listener",
     "NodeEvent",
     "ObjectRecord",
     "ObservationRecord",

@@ -1,8 +1,17 @@
-"""The FalkorDB backend: the ``falkordb`` client over a unix socket or TCP."""
+"""The FalkorDB backend: the ``falkordb`` client over a unix socket or TCP.
+
+Notices (``publish``, ``listen``) are the server's Redis pub/sub, on channels named after the
+graph (``instructo:<graph>:<channel>``), so two graphs in one server do not hear each other::
+
+    writer ── PUBLISH instructo:<graph>:tasks ──► server ──► each _Listener's thread ──► on_message
+"""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import contextlib
+import logging
+import threading
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import redis.exceptions
@@ -11,7 +20,11 @@ from falkordb import Edge, FalkorDB, Node
 from instructo.errors import GraphError, GraphUnavailableError
 from instructo.kg.backend import QueryResult
 
+log = logging.getLogger(__name__)
+
 _UNREACHABLE = (redis.exceptions.ConnectionError, redis.exceptions.TimeoutError, OSError)
+_LISTEN_POLL_S = 0.25  # how long a listener's thread blocks reading before it checks for close()
+_RECONNECT_S = 0.5  # a listener that lost the server tries again after this
 
 
 class FalkorDBBackend:
@@ -87,8 +100,59 @@ class FalkorDBBackend:
                 raise GraphError(f"could not delete graph {self._graph_name}: {exc}") from exc
         self._graph = self._db.select_graph(self._graph_name)
 
+    def publish(self, channel: str, message: str) -> None:
+        try:
+            self._db.connection.publish(self._channel(channel), message)
+        except (*_UNREACHABLE, redis.exceptions.ResponseError) as exc:  # best effort: listeners poll too
+            log.debug("could not publish on %s at %s: %s", channel, self._location, exc)
+
+    def listen(self, channel: str, on_message: Callable[[str], None]) -> _Listener:
+        return _Listener(self._db.connection, self._channel(channel), on_message, self._location)
+
+    def _channel(self, channel: str) -> str:
+        return f"instructo:{self._graph_name}:{channel}"
+
     def close(self) -> None:
         self._db.connection.close()
+
+
+class _Listener:
+    """One channel's subscription, read on its own daemon thread."""
+
+    def __init__(self, client: Any, channel: str, on_message: Callable[[str], None], location: str) -> None:
+        self._channel, self._on_message = channel, on_message
+        self._pubsub = client.pubsub(ignore_subscribe_messages=True)
+        try:  # subscribed before this returns: nothing published after it is missed
+            self._pubsub.subscribe(channel)
+        except _UNREACHABLE as exc:
+            self._pubsub.close()
+            raise GraphUnavailableError(f"could not listen for notices at {location}: {exc}") from exc
+        self._closed = threading.Event()
+        self._thread = threading.Thread(target=self._read, name=f"graph-listener-{channel}", daemon=True)
+        self._thread.start()
+
+    def _read(self) -> None:
+        while not self._closed.is_set():
+            try:
+                message = self._pubsub.get_message(timeout=_LISTEN_POLL_S)
+            except _UNREACHABLE as exc:  # the next read reconnects and subscribes again
+                log.debug("listener on %s lost the server: %s", self._channel, exc)
+                self._closed.wait(_RECONNECT_S)
+                continue
+            if message is None or message.get("type") != "message" or self._closed.is_set():
+                continue
+            data = message["data"]
+            try:
+                self._on_message(data.decode() if isinstance(data, bytes) else str(data))
+            except Exception:  # a listener's bug must not end the subscription
+                log.exception("a notice callback on %s failed", self._channel)
+
+    def close(self) -> None:
+        self._closed.set()
+        if self._thread.is_alive() and threading.current_thread() is not self._thread:
+            self._thread.join(2 * _LISTEN_POLL_S + _RECONNECT_S)
+        with contextlib.suppress(*_UNREACHABLE):
+            self._pubsub.close()
 
 
 def _plain(value: Any) -> Any:

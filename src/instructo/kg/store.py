@@ -14,6 +14,10 @@ part of its own, on the same backend, reached as an attribute of the store:
       └── .frames        which tasks' camera frames went   (frames.py)
            all of them ──► GraphBackend (backend.py) running the queries of cypher.py,
                            their records checked and encoded by codec.py
+
+A new task is also announced: ``insert_task`` publishes its agent's name on the graph's
+``tasks`` channel once the task is written, and ``watch_tasks`` hears it (a controller wakes on
+it instead of waiting for its next poll). Announcements are best effort; polling finds every task.
 """
 
 from __future__ import annotations
@@ -27,7 +31,7 @@ from typing import Any
 
 from instructo.errors import GraphError, ValidationError
 from instructo.kg import codec, cypher
-from instructo.kg.backend import GraphBackend, QueryResult
+from instructo.kg.backend import GraphBackend, Listener, QueryResult
 from instructo.kg.frames import FrameMarks
 from instructo.kg.observations import Observations
 from instructo.kg.recordings import Recordings
@@ -48,6 +52,7 @@ from instructo.kg.records import (
 from instructo.kg.request_keys import RequestKeys
 
 _INSERTABLE_STATUSES = (TaskStatus.QUEUED, TaskStatus.SUCCEEDED, TaskStatus.FAILED)
+TASKS_CHANNEL = "tasks"  # insert_task announces each new queued task here, with its agent's name
 
 
 class GraphStore:
@@ -319,6 +324,8 @@ class GraphStore:
         rows = self._backend.query(cypher.INSERT_TASK, params).rows
         if rows:  # the reply is kept short: the rest of the record is what we sent
             element_id, seq, kind = rows[0]
+            if request.status is TaskStatus.QUEUED:  # written: whoever runs the agent's tasks may look now
+                self._backend.publish(TASKS_CHANNEL, request.agent)
             return codec.task_record({**props, "element_id": element_id, "seq": seq, "kind": kind})
         existing = self._backend.query(cypher.FIND_TASK_BY_REQUEST, {"request_id": request_id}).rows
         if existing:
@@ -364,6 +371,19 @@ class GraphStore:
             "limit": codec.whole(limit, "limit"),
         }
         return [codec.task_record(row[0]) for row in self._backend.query(cypher.POLL_TASKS, params).rows]
+
+    def watch_tasks(self, agent: str, on_task: Callable[[], None]) -> Listener:
+        """Call ``on_task()`` soon after any writer of this graph (any process) inserts a queued task
+        for ``agent``, on the backend's listener thread (keep it short: set an event). Best effort: a
+        task written while the listener was not connected is not announced, so keep polling too.
+        ``close()`` the result to stop."""
+        name = codec.name(agent, "agent name")
+
+        def heard(message: str) -> None:
+            if message == name:
+                on_task()
+
+        return self._backend.listen(TASKS_CHANNEL, heard)
 
     def tasks_changed(self, since: float, *, limit: int = 1000) -> list[TaskRecord]:
         """Tasks written or changed at or after ``since`` (epoch s, the writer's clock), oldest first.
