@@ -3,7 +3,8 @@
 Nothing is connected to the sensor's output ports, so no image is rendered
 while the simulation steps; the twin evaluates the color port when a frame is
 asked for, and the color and 32-bit depth ports when camera perception
-locates an object (Drake caches both until the scene changes). Drake's camera
+locates an object; ``Engine.camera_image`` keeps each image with the scene state it shows
+and gives it again while nothing has moved. Drake's camera
 frame C: +z out of the lens, +x to the image's right, +y down the image; it
 centres pixel (u, v) at image coordinates (u + 0.5, v + 0.5), see
 ``Engine.rgbd``.

@@ -11,6 +11,7 @@ from __future__ import annotations
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -32,6 +33,7 @@ from instructo.robot.twin.trajectory import MinimumJerkPose, PosePath
 
 __all__ = ["Engine", "TwinSnapshot"]
 
+ImageKind = Literal["color", "depth"]
 _MOVING_SPEED = 1e-3  # m/s (bricks) and rad/s (arm joints, brick rotation): below this, at rest
 _FRICTION_PROPERTY = ("material", "coulomb_friction")  # where Drake reads a geometry's friction
 
@@ -80,6 +82,9 @@ class Engine:
         self.camera_noise: NoisyCamera | None = None
         self.locate_frames = 1
         self._set_camera_model(config)
+        # the latest image of each kind with the scene state it shows (see camera_image)
+        self._images: dict[ImageKind, tuple[bytes, np.ndarray]] = {}
+        self.renders: dict[ImageKind, int] = {"color": 0, "depth": 0}  # images rendered, not reused
         # the brick locked to the tool, read from the plant's weld switches when None (asked several
         # times a control period, changed only here: by the grasp decision, place and restore)
         self._held: tuple[int | None] | None = None
@@ -275,25 +280,23 @@ class Engine:
         )
 
     def render(self) -> np.ndarray:
-        """A color image (H x W x 3 uint8) from the workspace camera, rendered now (degraded by the camera
-        model, if any)."""
+        """A color image (H x W x 3 uint8) from the workspace camera, of the scene as it is now (degraded
+        by the camera model, if any)."""
         if self.camera_noise is not None:
             return self.rgbd().color
-        image = self.station.camera.color_image_output_port().Eval(self._camera_context)
-        return np.array(image.data[:, :, :3], dtype=np.uint8, copy=True)  # type: ignore[attr-defined]
+        return self.camera_image("color")
 
     def rgbd(self) -> RgbdFrame:
         """A color and depth frame from the workspace camera, with its intrinsics and pose X_WC, degraded by
-        the camera model if there is one (each call its next frame). Drake caches the rendered images until
-        the scene changes, so asking again at the same state costs no render."""
+        the camera model if there is one (each call its next frame, made from the exact images of
+        ``camera_image``: a scene rendered once, however many noisy frames are asked of it)."""
         exact = self.exact_rgbd()
         return exact if self.camera_noise is None else self.camera_noise.degrade(exact)
 
     def exact_rgbd(self) -> RgbdFrame:
-        """The rendered frame as it is, without the camera model."""
+        """The rendered frame as it is, without the camera model: color and depth (what the camera
+        perception reads; no label image, which it does not)."""
         camera = self.station.camera
-        color = camera.color_image_output_port().Eval(self._camera_context)
-        depth = camera.depth_image_32F_output_port().Eval(self._camera_context)
         core = camera.default_color_render_camera().core()
         info = core.intrinsics()  # type: ignore[no-untyped-call]
         # Drake puts pixel (u, v)'s centre at image coordinates (u + 0.5, v + 0.5) (measured: without this
@@ -309,20 +312,46 @@ class Engine:
         if error is not None:
             X_WC = X_WC @ error.to_rigid_transform()
         return RgbdFrame(
-            color=np.array(color.data[:, :, :3], dtype=np.uint8, copy=True),  # type: ignore[attr-defined]
-            depth=np.array(depth.data[:, :, 0], dtype=np.float32, copy=True),  # type: ignore[attr-defined]
+            color=self.camera_image("color"),
+            depth=self.camera_image("depth"),
             intrinsics=intrinsics,
             X_WC=X_WC.GetAsMatrix4(),
             time=self.time,
         )
 
     def render_depth(self) -> np.ndarray:
-        """A depth image (H x W float32, m along the camera's z; inf out of range or no reading), rendered now."""
+        """A depth image (H x W float32, m along the camera's z; inf out of range or no reading), of the
+        scene as it is now."""
         if self.camera_noise is not None:
             depth = self.rgbd().depth
             return np.where(depth > 0, depth, np.float32(np.inf)).astype(np.float32)
-        image = self.station.camera.depth_image_32F_output_port().Eval(self._camera_context)
-        return np.array(image.data[:, :, 0], dtype=np.float32, copy=True)  # type: ignore[attr-defined]
+        return self.camera_image("depth")
+
+    def camera_image(self, kind: ImageKind) -> np.ndarray:
+        """The workspace camera's ``kind`` image of the scene as it is now (a copy: the caller's to change).
+
+        The one place the twin renders. A render is kept with the scene state it shows, every body's
+        pose (the plant's positions, bit for bit), and given again while nothing has moved: a restore to
+        the same state, a locate after the task's last frame, every locate of a survey. Drake's own
+        cache forgets its images whenever the context changes at all, moved or not."""
+        key = self.scene_key()
+        kept = self._images.get(kind)
+        if kept is None or kept[0] != key:
+            camera = self.station.camera
+            image: np.ndarray
+            if kind == "color":
+                color = camera.color_image_output_port().Eval(self._camera_context)
+                image = np.array(color.data[:, :, :3], dtype=np.uint8, copy=True)  # type: ignore[attr-defined]
+            else:
+                depth = camera.depth_image_32F_output_port().Eval(self._camera_context)
+                image = np.array(depth.data[:, :, 0], dtype=np.float32, copy=True)  # type: ignore[attr-defined]
+            kept = self._images[kind] = (key, image)
+            self.renders[kind] += 1
+        return kept[1].copy()
+
+    def scene_key(self) -> bytes:
+        """What the camera's picture depends on: the pose of every body, i.e. the plant's positions."""
+        return np.asarray(self.station.plant.GetPositions(self._plant_context)).tobytes()
 
     # --- writing -------------------------------------------------------------------------
 

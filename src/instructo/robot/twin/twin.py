@@ -306,7 +306,7 @@ class DrakeTwin:
 
     def rgbd_frame(self) -> RgbdFrame:
         """The workspace camera's color and depth images now, with its intrinsics and pose: what the
-        camera perception estimates from (beyond ``Robot``; rendered only when the scene has changed).
+        camera perception estimates from (beyond ``Robot``; rendered only when something has moved).
         With a camera model (``TwinConfig.camera_noise``) each call is the camera's next frame."""
         return self._call(lambda: self._engine.rgbd())
 
@@ -346,6 +346,11 @@ class DrakeTwin:
     def injected_faults(self) -> tuple[InjectedFault, ...]:
         """Every fault ``TwinConfig.faults`` made the twin inject so far, in order (empty without faults)."""
         return self._call(lambda: () if self._engine.faults is None else tuple(self._engine.faults.events))
+
+    def camera_renders(self) -> dict[str, int]:
+        """How many color and depth images the camera has rendered so far; a frame of a scene in which
+        nothing moved since the last is given again, not rendered (``Engine.camera_image``)."""
+        return self._call(lambda: dict(self._engine.renders))
 
     def depth_frame(self) -> CameraFrame:
         """A fresh depth image from the workspace camera (H x W float32, m; inf out of range)."""
