@@ -350,7 +350,7 @@ class DrakeTwin:
     def camera_renders(self) -> dict[str, int]:
         """How many color and depth images the camera has rendered so far; a frame of a scene in which
         nothing moved since the last is given again, not rendered (``Engine.camera_image``)."""
-        return self._call(lambda: dict(self._engine.renders))
+        return self._call(lambda: {str(kind): n for kind, n in self._engine.renders.items()})
 
     def depth_frame(self) -> CameraFrame:
         """A fresh depth image from the workspace camera (H x W float32, m; inf out of range)."""
