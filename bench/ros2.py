@@ -36,16 +36,16 @@ def percentiles(samples: list[float]) -> dict[str, float]:
 
 
 def roundtrips(robot: Any, goals: int) -> tuple[list[float], list[float]]:
-    """Back-to-back Locate goals: (send -> result, send -> accepted) in s."""
+    """Back-to-back Locate goals: (send -> result, send -> accepted) in s. The caller waits for the
+    result only (no polling for the acceptance: on 2 cores a polling loop takes CPU from the node);
+    a ROS handle notes when its acceptance arrived (``accepted_at``), an in-process one is accepted at once."""
     total, accepted = [], []
     for _ in range(goals):
-        started = time.perf_counter()
+        started = time.monotonic()
         handle = robot.perception.send_goal(PerceptionGoal("red"))
-        while getattr(handle, "ros_handle", True) is None and not handle.done():
-            time.sleep(0.0001)
-        accepted.append(time.perf_counter() - started)
         result = handle.result(10)
-        total.append(time.perf_counter() - started)
+        total.append(time.monotonic() - started)
+        accepted.append((getattr(handle, "accepted_at", None) or started) - started)
         assert result is not None and result.succeeded, result
     return total, accepted
 

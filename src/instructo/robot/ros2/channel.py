@@ -51,6 +51,7 @@ class Ros2GoalHandle(ThreadedGoalHandle[FeedbackT, ValueT]):
         self._channel = channel
         self.ros_handle: Any = None  # rclpy's ClientGoalHandle once the node accepted the goal
         self.sent_at = time.monotonic()
+        self.accepted_at: float | None = None  # monotonic s the node's acceptance arrived
 
     def cancel(self) -> None:
         super().cancel()
@@ -152,6 +153,7 @@ class ActionChannel(Generic[GoalT, FeedbackT, ValueT]):
             self.finish(handle, ActionResult(GoalStatus.REJECTED, f"{self.ros_name} refused the goal"))
             return
         handle.ros_handle = ros_handle
+        handle.accepted_at = time.monotonic()
         handle.start()
         if handle.cancel_requested:
             ros_handle.cancel_goal_async()

@@ -396,6 +396,7 @@ class Ros2Robot:
             observation = self._topics.update(kind, message, self._convert.nanoseconds(message.header.stamp), now)
             if observation is not None:
                 self._fanout.publish(observation)
+            self._topics.sweep(now)  # results waiting for this state complete now, not at the next _watch
 
         return callback
 
@@ -404,7 +405,8 @@ class Ros2Robot:
         self._image.put(CameraImage(message, self._convert.seconds(message.header.stamp), generation))
 
     def _watch(self) -> None:
-        """Every _WATCH_PERIOD: late observations, results waiting for fresh topics, a node gone quiet."""
+        """Every _WATCH_PERIOD: late observations, results whose wait for fresh topics timed out (or that
+        an observation completed by time alone let through), a node gone quiet."""
         now = time.monotonic()
         observation = self._topics.late(now)
         if observation is not None:

@@ -56,6 +56,11 @@ log = logging.getLogger(__name__)
 
 CAMERA_FRAME = "workspace_camera"
 _FEEDBACK_PERIOD = 0.02  # s: an executing goal's feedback is forwarded at most this often
+# s a finished goal's result stays with its server (rclpy's default: 10). Every status message lists
+# every goal kept, and every client decodes each one in Python: at 10 s a client of back-to-back
+# goals spent about 5 ms a message on ~100 entries. Clients ask for the result as the goal is
+# accepted, before it ends, so a result is fetched long before this.
+_RESULT_KEPT_S = 2
 _STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 _LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
@@ -138,6 +143,7 @@ class RobotNode:
                 execute_callback=self._executor_for(action),
                 goal_callback=lambda _request: GoalResponse.ACCEPT,
                 cancel_callback=self._cancel,
+                result_timeout=_RESULT_KEPT_S,
             )
             for action in _ACTIONS
             if locate or action.name != "locate"

@@ -2,7 +2,8 @@
 
     spin thread ── update(topic, msg) ─► Assembler ─► a complete observation ─► (the caller publishes it)
     spin thread ── when_caught_up(stamp, finish) ─► finish() now, or once every topic reaches stamp
-    spin thread ── late(now), sweep(now) (the watch timer) ─► settled observations, due or expired results
+    spin thread ── sweep(now) after each message ─► the results it caught up
+    spin thread ── late(now), sweep(now) (the watch timer) ─► settled observations, expired results
     any thread ─── observation(), clock(), wait_observation(), wait_caught_up() (under the same lock)
 
 A goal's result carries the robot-clock stamp of the state it speaks of; its handle completes only
@@ -86,8 +87,11 @@ class StateTopics:
         finish()
 
     def sweep(self, now: float) -> None:
-        """Finish the results whose topics have caught up or whose time is up."""
+        """Finish the results whose topics have caught up or whose time is up: after every state message
+        (the one that catches a result up finishes it at once) and on the watch timer (timeouts)."""
         with self._cv:
+            if not self._waiting:
+                return
             due: list[_Waiting] = []
             keep: list[_Waiting] = []
             for waiting in self._waiting:
