@@ -1,7 +1,11 @@
 """Task-controller benchmark on the real twin and graph; prints one JSON object.
 
-first_tick_latency_ms   from a Tasked event written to the graph to the tree's first tick on it
-                        (p50/p95 over small moves issued one at a time; target < 100 ms)
+first_tick_latency_ms   from a Tasked event written to the graph to the end of the tree's first tick
+                        on it (p50/p95 over small moves issued one at a time; target p50 < 10 ms):
+                        the controller wakes on the graph's announcement, polls, sets the task up
+                        (its context, the undo snapshot, one reading of the robot) and ticks, the
+                        tick checking the move's path (clearance_check_ms) before sending its goal
+first_tick_start_ms     the same to the start of that tick: wake-up and set-up without the skill's work
 idle_cycle_ms           one control cycle with nothing to do (poll the graph, no tick)
 tick_ms                 one tree tick while a base skill runs (observation + tree, no robot work)
 recording               what recording the tree's status changes costs (controller/recording.py): finding
@@ -25,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import sys
 import tempfile
@@ -45,10 +50,12 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="instructo-bench-") as data_dir, Session(data_dir=data_dir) as session:
         controller, twin = session.local.controller, session.local.robot
         print("first-tick latency ...", file=sys.stderr)
-        latencies = []
+        latencies, starts = [], []
         for i in range(args.samples):
             result = session.move_hand(translation=[0, 0, 0.5 if i % 2 else -0.5])
-            latencies.append(1000 * session.local.store.task(result.element_id).result["first_tick_latency_s"])
+            recorded = session.local.store.task(result.element_id).result
+            latencies.append(1000 * recorded["first_tick_latency_s"])
+            starts.append(1000 * recorded["first_tick_start_s"])
         print("idle cycles ...", file=sys.stderr)
         idle = []
         for _ in range(200):
@@ -94,6 +101,8 @@ def main() -> None:
         check_ms = [c["check_ms"] for c in checks]
         figures = {
             "first_tick_latency_ms": percentiles(latencies),
+            "first_tick_start_ms": percentiles(starts),
+            "load_average": [round(v, 2) for v in os.getloadavg()],
             "idle_cycle_ms": percentiles(idle),
             "tick_ms": percentiles(ticks),
             "ticks_measured": len(ticks),

@@ -103,6 +103,7 @@ class _Run:
 
     task: TaskRecord
     first_tick_latency: float | None = None  # s from the Tasked event to the end of its first tick
+    first_tick_start: float | None = None  # s from the Tasked event to the start of that tick
     fresh_reading: bool = False  # set-up has just read the robot: the tick in the same cycle ticks on it
     ending: Future[None] | None = None
     bystanders: Bystanders | None = None  # the scene as the task started, once it is set up
@@ -375,6 +376,8 @@ class TaskController:
             self.stepping.resuming = False
         before = self.tree.progress()
         start = time.perf_counter()
+        if run.first_tick_start is None:
+            run.first_tick_start = time.time() - run.task.timestamp
         status = self.tree.tick(self._ticks + 1, read=not run.fresh_reading)  # the first: on set-up's reading
         run.fresh_reading = False
         self._ticks += 1
@@ -429,8 +432,9 @@ class TaskController:
             reported = [r.value for r in steps if r.reported and r.value is not None]
             if reported:
                 result["value"] = dict(reported[-1])  # TaskResult.value: what locate() saw
-        if run.first_tick_latency is not None:
+        if run.first_tick_latency is not None and run.first_tick_start is not None:
             result["first_tick_latency_s"] = round(run.first_tick_latency, 4)
+            result["first_tick_start_s"] = round(run.first_tick_start, 4)
         try:
             self.world.flush()
         except InstructoError as exc:  # they stay pending; the task's ending must not wait for them
