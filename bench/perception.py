@@ -11,10 +11,17 @@ The bricks' figures:
     yaw_error_deg       rotation from the true orientation to the estimate, modulo the brick's
                         symmetry (quarter turns about its axis): its yaw error, bricks being upright
     key_point_error_mm  distance of the estimated key point (top-face centre) from the true one
-    locate_ms           wall time of a perception goal, rendering the frame (color + depth) included
+    locate_ms           wall time of a perception goal as a survey makes them: every object in turn,
+                        the twin restored to the scene's start before each (its context changes,
+                        the scene does not), so the frame rendered once for the scene is reused
                         (each figure gives min, p50, p95, max; on a busy machine the min is the
                         nearest to a quiet one)
     locate_cpu_ms       CPU time the process spent on it (all threads: less sensitive to a busy machine)
+    locate_rendered_ms  a perception goal right after something moved (a brick the goal does not look
+                        for, by 1 um): it renders color and depth first
+    locate_after_frame_ms  the same after a camera frame of the moved scene was taken (the controller
+                        takes one as each task ends): the color is reused, only the depth is rendered
+    renders_per_locate  color and depth images rendered per locate, in locate_ms's loop
     estimate_ms         the estimator alone on an already rendered frame
     render_ms           rendering one 640 x 480 color + depth frame
     failures            locates that ended with a reason instead of a pose, by kind
@@ -54,6 +61,7 @@ import yaml
 from scipy.spatial.transform import Rotation
 
 from instructo.errors import PerceptionError
+from instructo.geometry import Pose
 from instructo.perception import ObjectModel, average_frames, locate
 from instructo.perception.overlay import draw_segmentation
 from instructo.robot.interface import PerceptionGoal
@@ -113,6 +121,9 @@ def percentiles(values: list[float], digits: int = 2) -> dict[str, float | None]
 def run(scenes: int, seed: int, noise: str, picture: Path | None) -> dict[str, Any]:
     """The figures of ``scenes`` random scenes with camera model ``noise`` (its frames seeded per scene)."""
     position, yaw, key, locate_ms, locate_cpu_ms, estimate_ms, render_ms = [], [], [], [], [], [], []
+    rendered_ms: list[float] = []
+    after_frame_ms: list[float] = []
+    renders = {"color": 0, "depth": 0}
     failures: Counter[str] = Counter()
     examples: list[str] = []
     cylinder: dict[str, list[float]] = {"position": [], "tilt": [], "key": [], "locate_ms": [], "estimate_ms": []}
@@ -129,8 +140,9 @@ def run(scenes: int, seed: int, noise: str, picture: Path | None) -> dict[str, A
                 models = {spec.name: ObjectModel.from_attributes(spec) for spec in twin.objects()}
                 start = twin.snapshot()
                 twin.rgbd_frame()  # a twin's first frame is slow (the renderer warms up), as in bench/twin.py
+                counted = twin.camera_renders()
                 for name, model in models.items():
-                    twin.restore(start)  # the scene "changed": the next goal renders a fresh frame
+                    twin.restore(start)  # the context changes, the scene does not: its frame is reused
                     t0, cpu0 = time.perf_counter(), time.process_time()
                     result = twin.perception.send_goal(PerceptionGoal(name)).result()
                     elapsed_ms = (time.perf_counter() - t0) * 1000
@@ -156,7 +168,23 @@ def run(scenes: int, seed: int, noise: str, picture: Path | None) -> dict[str, A
                     position.append(1000 * math.dist(seen.pose.translation, true.translation))
                     yaw.append(rotation_error_deg(true.orientation, seen.pose.orientation, model))
                     key.append(1000 * math.dist(seen.key_point, true_key))
+                renders = {k: n + twin.camera_renders()[k] - counted[k] for k, n in renders.items()}
+                names = list(models)
+                for j, name in enumerate(names):  # the same goals, each after something else moved
+                    other = names[(j + 1) % len(names)]
+                    for after_frame, samples in ((False, rendered_ms), (True, after_frame_ms)):
+                        twin.restore(start)
+                        x, y, z = truth[other].translation
+                        step = 1e-6 * (2 if after_frame else 1)
+                        twin.resume({other: Pose((x + step, y, z), truth[other].orientation)})
+                        if after_frame:
+                            twin.camera_frame()
+                        t0 = time.perf_counter()
+                        twin.perception.send_goal(PerceptionGoal(name)).result()
+                        samples.append((time.perf_counter() - t0) * 1000)
                 twin.restore(start)
+                x, y, z = truth[names[0]].translation
+                twin.resume({names[0]: Pose((x + 3e-6, y, z), truth[names[0]].orientation)})  # a frame to render
                 t0 = time.perf_counter()
                 frame = twin.rgbd_frame()
                 render_ms.append((time.perf_counter() - t0) * 1000)
@@ -182,6 +210,9 @@ def run(scenes: int, seed: int, noise: str, picture: Path | None) -> dict[str, A
         "key_point_error_mm": percentiles(key),
         "locate_ms": percentiles(locate_ms, 1),
         "locate_cpu_ms": percentiles(locate_cpu_ms, 1),
+        "locate_rendered_ms": percentiles(rendered_ms, 1),
+        "locate_after_frame_ms": percentiles(after_frame_ms, 1),
+        "renders_per_locate": {k: round(n / max(1, len(locate_ms) + len(cylinder["locate_ms"])), 3) for k, n in renders.items()},  # noqa: E501
         "estimate_ms": percentiles(estimate_ms, 1),
         "render_ms": percentiles(render_ms, 1),
         "failures": dict(failures),
@@ -221,7 +252,7 @@ def main() -> None:
         "targets": {
             "position_p95_mm": 3.0,
             "yaw_p95_deg": 2.0,
-            "locate_p50_ms": 100.0,
+            "locate_p50_ms": 60.0,
             "located_fraction_noisy": 0.98,
         },
         "machine": {
