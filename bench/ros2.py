@@ -3,6 +3,9 @@
 goal_roundtrip_ms      a Locate goal sent with Ros2Robot to `instructo ros2-twin` and its result back,
                        back to back (p50, p95; target p50 < 10 ms); accepted_ms: until the node accepted it
 inprocess_roundtrip_ms the same goal through the in-process interface (a DrakeTwin in this process)
+cpu_per_goal_ms        CPU time per Locate goal of those round trips: in process; over ROS 2 in this
+                       (client) process and in the node's (read from /proc): steadier than wall time
+                       on a busy machine
 stop_ms                stop() during a move until the goal's PREEMPTED result is here
 demo                   the AlignBrick demo with Session(robot='ros2:NS'): wall and robot time,
                        real_time_factor (target > 2)
@@ -48,6 +51,12 @@ def roundtrips(robot: Any, goals: int) -> tuple[list[float], list[float]]:
         accepted.append((getattr(handle, "accepted_at", None) or started) - started)
         assert result is not None and result.succeeded, result
     return total, accepted
+
+
+def process_cpu_s(pid: int) -> float:
+    """User + system CPU seconds of process ``pid`` so far (Linux /proc)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def stop_latency(robot: Any, repeats: int = 5) -> list[float]:
@@ -98,7 +107,9 @@ def main() -> None:
     figures: dict[str, Any] = {}
     with DrakeTwin() as twin:
         roundtrips(twin, 20)
+        cpu = time.process_time()
         total, _ = roundtrips(twin, args.goals)
+        cpu_per_goal = {"in_process": round((time.process_time() - cpu) / args.goals * 1000, 2)}
         figures["inprocess_roundtrip_ms"] = percentiles(total)
     node = start_node(namespace, dict(os.environ))
     try:
@@ -106,8 +117,14 @@ def main() -> None:
         with Ros2Robot(namespace) as robot:
             figures["connect_s"] = round(time.perf_counter() - started, 2)
             roundtrips(robot, 20)
+            cpu, node_cpu = time.process_time(), process_cpu_s(node.pid)
             total, accepted = roundtrips(robot, args.goals)
+            cpu_per_goal["ros2_client"] = round((time.process_time() - cpu) / args.goals * 1000, 2)
+            cpu_per_goal["ros2_node"] = round((process_cpu_s(node.pid) - node_cpu) / args.goals * 1000, 2)
             figures["goal_roundtrip_ms"] = percentiles(total)
+            share = figures["goal_roundtrip_ms"]["p50"] - figures["inprocess_roundtrip_ms"]["p50"]
+            figures["ros2_share_ms"] = round(share, 2)  # ROS 2's own share of a round trip, p50
+            figures["cpu_per_goal_ms"] = cpu_per_goal
             figures["accepted_ms"] = percentiles(accepted)
             figures["stop_ms"] = percentiles(stop_latency(robot))
             start = robot.snapshot()
@@ -132,7 +149,7 @@ def main() -> None:
         if node.stdout is not None:
             node.stdout.close()
         clean_shared_memory()
-    figures["load_average"] = round(os.getloadavg()[0], 2)
+    figures["load_average"] = [round(v, 2) for v in os.getloadavg()]
     print(json.dumps(figures, indent=2))
 
 
