@@ -33,7 +33,7 @@ class Listener(Protocol):
     """A subscription to a channel's notices (``GraphBackend.listen``)."""
 
     def close(self) -> None:
-        """Stop listening; no callback runs after this returns (idempotent)."""
+        """Stop listening, without waiting: no callback starts after this returns (idempotent)."""
         ...
 
 

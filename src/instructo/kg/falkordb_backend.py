@@ -132,27 +132,28 @@ class _Listener:
         self._thread.start()
 
     def _read(self) -> None:
-        while not self._closed.is_set():
-            try:
-                message = self._pubsub.get_message(timeout=_LISTEN_POLL_S)
-            except _UNREACHABLE as exc:  # the next read reconnects and subscribes again
-                log.debug("listener on %s lost the server: %s", self._channel, exc)
-                self._closed.wait(_RECONNECT_S)
-                continue
-            if message is None or message.get("type") != "message" or self._closed.is_set():
-                continue
-            data = message["data"]
-            try:
-                self._on_message(data.decode() if isinstance(data, bytes) else str(data))
-            except Exception:  # a listener's bug must not end the subscription
-                log.exception("a notice callback on %s failed", self._channel)
+        try:
+            while not self._closed.is_set():
+                try:
+                    message = self._pubsub.get_message(timeout=_LISTEN_POLL_S)
+                except _UNREACHABLE as exc:  # the next read reconnects and subscribes again
+                    log.debug("listener on %s lost the server: %s", self._channel, exc)
+                    self._closed.wait(_RECONNECT_S)
+                    continue
+                if message is None or message.get("type") != "message" or self._closed.is_set():
+                    continue
+                data = message["data"]
+                try:
+                    self._on_message(data.decode() if isinstance(data, bytes) else str(data))
+                except Exception:  # a listener's bug must not end the subscription
+                    log.exception("a notice callback on %s failed", self._channel)
+        finally:  # the connection is this thread's: closed here, once it stops reading
+            with contextlib.suppress(*_UNREACHABLE):
+                self._pubsub.close()
 
     def close(self) -> None:
+        """Stop listening at once (the thread ends, and closes its connection, within its next read)."""
         self._closed.set()
-        if self._thread.is_alive() and threading.current_thread() is not self._thread:
-            self._thread.join(2 * _LISTEN_POLL_S + _RECONNECT_S)
-        with contextlib.suppress(*_UNREACHABLE):
-            self._pubsub.close()
 
 
 def _plain(value: Any) -> Any:
