@@ -87,6 +87,7 @@ class ControllerStatus:
     alive: bool
     paused: str | None = None  # why the held task is paused (None: it is not)
     breakpoints: tuple[str, ...] = ()  # "PileBrickOnBrick step 2 'Move by object'", ...
+    step_names: tuple[str, ...] = ()  # the running task's steps, in order (Algorithm 1's)
 
 
 @dataclass
@@ -232,7 +233,14 @@ class TaskController:
             alive=self.alive,
             paused=self.stepping.paused,
             breakpoints=self.stepping.listed(),
+            step_names=progress.names if progress else (),
         )
+
+    def watch_tree(self, listener: Callable[[int, list[NodeEvent]], None]) -> None:
+        """Call ``listener(task element id, events)`` on the loop's thread after each tick that changed
+        a node's status (and for each control event): the recording as it is made, for a live view.
+        It must return at once (hand the events to another thread)."""
+        self.tree.recorder.listeners.append(listener)
 
     def tree_ascii(self) -> str:
         return self.tree.ascii()

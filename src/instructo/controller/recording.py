@@ -10,12 +10,16 @@ graph (``GraphStore.recordings``)::
                                                                               ▼
                                                       store.recordings.append(task, batch)
 
-Every method runs on the thread that ticks the tree (the loop's).
+Every method runs on the thread that ticks the tree (the loop's), and so do its ``listeners``: each
+is called with the task and the events of each tick (or control event) that changed something, for a
+live view (the service's page); a listener must only hand them over, never block.
 """
 
 from __future__ import annotations
 
+import logging
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import py_trees
@@ -24,6 +28,10 @@ from py_trees.common import Status
 from instructo.kg.records import NodeEvent
 from instructo.skills.base import ActionController, PostCondition, PreCondition
 from instructo.skills.execution import Execution, SkillSlot
+
+log = logging.getLogger(__name__)
+
+Listener = Callable[[int, list[NodeEvent]], None]
 
 
 @dataclass(frozen=True)
@@ -73,6 +81,7 @@ class TreeRecorder:
         self._tick = 0
         self.task_id: int | None = None  # the task being recorded
         self._pending_task: int | None = None  # the task the pending events are of
+        self.listeners: list[Listener] = []  # told of each tick's changes (see the module docstring)
 
     def begin(self, task_id: int) -> None:
         """Record for task ``task_id`` from now on (every node as not run yet); events of the task
@@ -112,6 +121,8 @@ class TreeRecorder:
                 goal,
             )
             changed += 1
+        if changed:
+            self._tell(self._pending[-changed:])
         return changed
 
     def note(self, execution: Execution | None, status: str, message: str) -> None:
@@ -122,6 +133,17 @@ class TreeRecorder:
         self._keep(
             time.time(), self._tick, "controller", "controller", "control", status, step, step_name, message, None
         )
+        self._tell(self._pending[-1:])
+
+    def _tell(self, events: list[NodeEvent]) -> None:
+        task = self._pending_task
+        if task is None:
+            return
+        for listener in self.listeners:
+            try:
+                listener(task, list(events))
+            except Exception as exc:  # a viewer's failure must not stop the recording or the loop
+                log.warning("a listener of the tree's recording failed: %r", exc)
 
     def take(self) -> tuple[int | None, list[NodeEvent]]:
         """The task and the events kept since the last take (the caller writes them, in order)."""

@@ -49,6 +49,7 @@ def create_app(session: Session, *, token: str, poll_interval: float = 0.1, host
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         state.watcher.start(asyncio.get_running_loop())
         state.live.start(asyncio.get_running_loop())
+        state.tree_feed.start(asyncio.get_running_loop())
         try:
             yield
         finally:

@@ -76,9 +76,7 @@ async def submit(
 ) -> Any:
     """Validate and write one instruction (in a worker thread) for session ``caller`` (None: the
     service's own); its result, without waiting."""
-    return await run_in_threadpool(
-        state.session.submit, name, arguments, wait=False, request_id=key, session_id=caller
-    )
+    return await run_in_threadpool(state.session.submit, name, arguments, wait=False, request_id=key, session_id=caller)
 
 
 async def finished(state: ServiceState, result: TaskResult, wait: float) -> schemas.TaskOut:
@@ -116,7 +114,7 @@ async def arguments_of(request: Request, spec: CommandSpec) -> dict[str, Any]:
         raise HTTPException(
             422,
             f"the request body must be a JSON object of {spec.name}'s arguments by name "
-            f"({', '.join(spec.param_names) or 'none'}), got {type(body).__name__}"
+            f"({', '.join(spec.param_names) or 'none'}), got {type(body).__name__}",
         )
     return body
 

@@ -128,6 +128,10 @@ class InfoOut(BaseModel):
     meshcat_url: str | None
     commands: list[CommandInfo]
     server_time: float
+    scene: str | None = Field(None, description="the scene the robot here runs (the twin's scene name), if it says")
+    started: float | None = Field(
+        None, description="epoch s when this service started: tasks before are an earlier run's"
+    )
 
 
 class ObservationOut(BaseModel):
@@ -179,6 +183,8 @@ class TreeOut(BaseModel):
     alive: bool
     paused: str | None = Field(None, description="why the running task is paused; null while it runs")
     breakpoints: list[str] = Field(default_factory=list, description="break_before's breakpoints, in words")
+    step_names: list[str] = Field(default_factory=list, description="the running task's steps, in order")
+    skill: str | None = Field(None, description="the running task's skill (what break_before names)")
 
 
 class NodeEventOut(BaseModel):
@@ -263,3 +269,28 @@ def context_out(context: TaskContext, frames_dir: Path | None) -> ContextOut:
             for o in context.objects
         ],
     )
+
+
+class ReplayFrameOut(BaseModel):
+    time: float = Field(description="epoch s the picture shows")
+    url: str
+    label: str = Field(
+        description="'before': the scene as the task began (the frame after the robot task before it); 'after'"
+    )
+    seq: int = Field(description="the task the frame was saved after")
+
+
+class ReplayOut(BaseModel):
+    """What a replay of one task shows: its recording, the robot's and objects' observations while it
+    ran, and the camera frames kept around it, on one clock (epoch s)."""
+
+    task: TaskOut
+    agent: str = Field(description="the robot that ran it: its observations are the tip's path")
+    start: float = Field(description="epoch s the timeline begins (the task started)")
+    end: float = Field(description="epoch s it ends (the task finished, or now)")
+    events: list[NodeEventOut]
+    observations: dict[str, list[ObservationOut]] = Field(
+        description="entity -> its observations from just before start to end, oldest first "
+        "(the robot's tip path, the objects' poses)"
+    )
+    frames: list[ReplayFrameOut]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -15,6 +16,7 @@ from instructo.kg.records import ObservationRecord, TaskRecord
 from instructo.server import schemas
 from instructo.server.camera import LiveView
 from instructo.server.replay import Replayer
+from instructo.server.treefeed import TreeFeed
 from instructo.server.watcher import GraphWatcher
 
 
@@ -25,9 +27,11 @@ class ServiceState:
     session: Session
     parts: LocalParts
     poll_interval: float = 0.1
+    started: float = field(default_factory=time.time)  # when this service began: earlier tasks are another run's
     watcher: GraphWatcher = field(init=False)
     replayer: Replayer = field(init=False)
     live: LiveView = field(init=False)
+    tree_feed: TreeFeed = field(init=False)
 
     def __post_init__(self) -> None:
         self.watcher = GraphWatcher(
@@ -37,6 +41,7 @@ class ServiceState:
             interval=self.poll_interval,
         )
         self.live = LiveView(self.parts)
+        self.tree_feed = TreeFeed(self.parts, self.watcher.broadcast)
         self.replayer = Replayer(self.parts.store, lambda task: message_text(self.task_json(task)))
 
     def task_json(self, task: TaskRecord) -> dict[str, Any]:

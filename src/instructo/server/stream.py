@@ -8,6 +8,7 @@ Messages (one JSON object each):
     {"type": "tasks", "tasks": [{TaskOut}, ...]}                         the replay (with ``since``), a page a message
     {"type": "task", "task": {TaskOut}}                                 a task was written or changed
     {"type": "observation", "observation": {ObservationOut}}            an entity's newest observation
+    {"type": "nodes", "task": id, "events": [...], "snapshot": bool}    the tree's status changes (treefeed.py)
     {"type": "service", "graph": "unavailable" | "available", ...}      the graph went away / came back
     {"type": "replayed", "tasks": n, "complete": bool, "cursor": c}     after the replay (with ``since``)
 
@@ -59,6 +60,9 @@ async def stream(websocket: WebSocket, state: Annotated[ServiceState, Depends(se
                 "meshcat_url": state.session.meshcat_url,
             }
         )
+        snapshot = state.tree_feed.snapshot()  # the running (or last) task's tree changes so far
+        if snapshot is not None:
+            await websocket.send_json(snapshot)
         replayed: dict[int, tuple[float | None, str]] = {}
         if since is not None:
             await _replay(websocket, state, since, subscribed, replayed)

@@ -6,6 +6,7 @@ controller, which is where it lives.
 
 from __future__ import annotations
 
+import contextlib
 import re
 import time
 from pathlib import Path
@@ -19,7 +20,7 @@ from starlette.concurrency import run_in_threadpool
 
 import instructo
 from instructo.api.spec import CommandSpec
-from instructo.errors import RobotError, ValidationError
+from instructo.errors import InstructoError, RobotError, ValidationError
 from instructo.kg.codec import iso_time
 from instructo.kg.records import TaskRecord
 from instructo.server import schemas
@@ -30,6 +31,8 @@ Service = Annotated[ServiceState, Depends(service)]
 Seq = Annotated[
     int, PathParam(ge=1, le=2**53, description="the task's number, 1, 2, 3, ... in the order the graph got them")
 ]
+REPLAY_OBSERVATIONS = 5000  # per entity and task: a long task's are thinned by the graph's cadence anyway
+EARLIER_FRAMES = 50  # tasks looked back through for the frame before one
 _FRAME_NAME = re.compile(r"task-\d{6,}\.png")
 PNG: dict[int | str, dict[str, Any]] = {200: {"content": {"image/png": {}}, "description": "a PNG image"}}
 
@@ -49,6 +52,8 @@ async def info(state: Service) -> schemas.InfoOut:
         meshcat_url=session.meshcat_url,
         commands=[_command_info(spec) for spec in session.commands.values()],
         server_time=time.time(),
+        scene=scene_name(state.parts.robot),
+        started=state.started,
     )
 
 
@@ -83,6 +88,61 @@ async def task_recording(seq: Seq, state: Service) -> list[schemas.NodeEventOut]
     record = await _task(state, seq)
     events = await run_in_threadpool(state.parts.store.recordings.events, record.element_id)
     return [schemas.NodeEventOut.model_validate(e.to_dict()) for e in events]
+
+
+@router.get("/tasks/{seq}/replay", response_model=schemas.ReplayOut)
+async def task_replay(seq: Seq, state: Service) -> schemas.ReplayOut:
+    """A task as a timeline (what the page's replay shows): its tree's status changes in order, the
+    robot's and the objects' observations while it ran, and the camera frames before and after it."""
+    record = await _task(state, seq)
+    return await run_in_threadpool(_replay, state, record)
+
+
+def _replay(state: ServiceState, record: TaskRecord) -> schemas.ReplayOut:
+    store = state.parts.store
+    events = store.recordings.events(record.element_id)
+    start = record.started if record.started is not None else record.timestamp
+    end = record.finished if record.finished is not None else time.time()
+    if events:
+        start, end = min(start, events[0].time), max(end, events[-1].time)
+    observations: dict[str, list[schemas.ObservationOut]] = {}
+    for entity in [record.agent, *(o.name for o in store.objects())]:
+        history = store.observations.history(entity, since=start, limit=REPLAY_OBSERVATIONS)
+        found = [o for o in history if o.timestamp <= end]
+        before = store.observations.at(entity, start)  # where it was as the task began
+        if before is not None and (not found or found[0].element_id != before.element_id):
+            found.insert(0, before)
+        observations[entity] = [schemas.observation_out(o) for o in found]
+    frames = []
+    earlier = _earlier_frame(state, record)
+    if earlier is not None:
+        url = f"/api/tasks/{earlier.seq}/frame"
+        frames.append(schemas.ReplayFrameOut(time=start, url=url, label="before", seq=earlier.seq))
+    if _frame_path(state, record) is not None:
+        url = f"/api/tasks/{record.seq}/frame"
+        frames.append(schemas.ReplayFrameOut(time=end, url=url, label="after", seq=record.seq))
+    return schemas.ReplayOut(
+        task=state.task_out(record),
+        agent=record.agent,
+        start=start,
+        end=end,
+        events=[schemas.NodeEventOut.model_validate(e.to_dict()) for e in events],
+        observations=observations,
+        frames=frames,
+    )
+
+
+def _earlier_frame(state: ServiceState, record: TaskRecord) -> TaskRecord | None:
+    """The newest task before ``record`` with a frame on disk, of the same robot, ended before it began:
+    the scene as ``record`` found it (none if the one before kept no frame)."""
+    for seq in range(record.seq - 1, max(0, record.seq - 1 - EARLIER_FRAMES), -1):
+        try:
+            earlier = state.parts.store.task_by_seq(seq)
+        except ValidationError:
+            continue
+        if earlier.agent == record.agent and _frame_path(state, earlier) is not None:
+            return earlier
+    return None
 
 
 @router.get("/tasks/{seq}/context", response_model=schemas.ContextOut)
@@ -141,6 +201,10 @@ async def tree(state: Service) -> schemas.TreeOut:
     status, ascii_tree, dot, nodes = await run_in_threadpool(
         lambda: (controller.status(), controller.tree_ascii(), controller.tree_dot(), controller.tree_nodes())
     )
+    running = None
+    if status.running_task is not None:
+        with contextlib.suppress(InstructoError):  # removed meanwhile: no skill to name
+            running = await run_in_threadpool(state.parts.store.task, status.running_task)
     return schemas.TreeOut(
         ascii=ascii_tree,
         dot=dot,
@@ -154,7 +218,15 @@ async def tree(state: Service) -> schemas.TreeOut:
         alive=status.alive,
         paused=status.paused,
         breakpoints=list(status.breakpoints),
+        step_names=list(status.step_names),
+        skill=running.skill if running is not None else None,
     )
+
+
+def scene_name(robot: object) -> str | None:
+    """The name of the scene a robot runs, if it has one (the twin's scene; a ROS 2 robot's as its node says)."""
+    name = getattr(getattr(robot, "scene", None), "name", None)
+    return name if isinstance(name, str) and name else None
 
 
 def public_location(location: str) -> str:

@@ -94,6 +94,10 @@ class GraphWatcher:
     def unsubscribe(self, subscription: Subscription) -> None:
         self._subscriptions.discard(subscription)
 
+    def broadcast(self, event: dict[str, Any]) -> None:
+        """Send ``event`` (news from this process, not the graph: the tree's live changes) to every listener."""
+        self._publish([(event, None)])
+
     async def wait_until_done(self, element_id: int, timeout: float) -> TaskRecord:
         """The task once it has ended or paused, or as it is when ``timeout`` s have passed."""
         loop = asyncio.get_running_loop()

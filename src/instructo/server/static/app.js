@@ -30,6 +30,9 @@ const state = {
   socket: null,
   retry: 0,
   commands: new Map(), // name -> the service's command table entry (/api/info): signature, traits
+  opened: null, // the service's clock when this page opened (tasks ending after it show their frame)
+  started: null, // when the service started: tasks before it are an earlier run's (maybe another scene)
+  scene: null, // the scene the robot here runs
 };
 
 // What is special about a command comes from the service's table (its traits), never from its name.
@@ -94,6 +97,8 @@ function connectStream() {
       upsertTask(event.task);
     } else if (event.type === "tasks") {
       for (const task of event.tasks) upsertTask(task); // the replay after a reconnect, a page at a time
+    } else if (event.type === "nodes") {
+      heardNodes(event);
     } else if (event.type === "observation") {
       updateObservation(event.observation);
     } else if (event.type === "service") {
@@ -124,7 +129,10 @@ function upsertTask(task) {
   renderRow(task, !before);
   updateEntry(task);
   const terminal = ["succeeded", "failed", "stopped"].includes(task.status);
-  if (terminal && task.frame_url && task.seq >= state.frameSeq) showFrame(task);
+  // The picture after a task only for one that ends while this page is open: on opening, the camera
+  // shows the scene now (the live view), not the last frame some earlier session stored.
+  if (terminal && task.frame_url && task.seq >= state.frameSeq && state.opened && task.updated >= state.opened) showFrame(task);
+  if (live.task !== null && task.element_id === live.task) drawLive();
   if (terminal && (!before || before.status !== task.status)) {
     if (hasTrait(task.skill, "changes_library")) loadSkills();
     loadScene();
@@ -138,6 +146,7 @@ function renderRow(task, fresh) {
   if (!row) {
     row = document.createElement("tr");
     row.dataset.seq = String(task.seq);
+    row.addEventListener("click", () => openReplay(task.seq));
     for (const name of ["seq", "time", "sig", "status", "duration num", "reason"]) {
       const cell = document.createElement("td");
       cell.className = name;
@@ -148,6 +157,9 @@ function renderRow(task, fresh) {
     if (fresh) row.classList.add("fresh");
     while (body.rows.length > MAX_ROWS) body.deleteRow(body.rows.length - 1);
   }
+  row.classList.toggle("mine", task.session === SESSION_ID);
+  row.classList.toggle("earlier", state.started !== null && task.timestamp < state.started);
+  row.title = `${task.session === SESSION_ID ? "this page's" : `sent by ${task.session || "an unnamed session"}`}${state.started !== null && task.timestamp < state.started ? ", before this service started" : ""}: click to replay it`;
   row.classList.toggle("meta", !task.frame_url && !["queued", "running"].includes(task.status) && task.steps.length === 0);
   const cells = row.cells;
   cells[0].textContent = task.seq;
@@ -169,7 +181,8 @@ function renderRow(task, fresh) {
     cells[5].appendChild(note);
   }
   $("#history-empty").hidden = true;
-  $("#history-count").textContent = `${state.tasks.size} shown`;
+  const mine = [...state.tasks.values()].filter((t) => t.session === SESSION_ID).length;
+  $("#history-count").textContent = `every session's on ${state.agentName || "this robot"}: ${state.tasks.size} shown, ${mine} from this page (marked ●)`;
 }
 
 function pill(status) {
@@ -186,7 +199,6 @@ function clock(epochSeconds) {
 function refreshBusy() {
   const busy = [...state.tasks.values()].some((t) => t.status === "running" || t.status === "queued");
   $("#stop").classList.toggle("busy", busy);
-  scheduleTree(busy ? 600 : 4000);
 }
 
 // --- the camera ----------------------------------------------------------------------------------
@@ -234,7 +246,8 @@ function connectLive() {
       $("#frame-empty").hidden = true;
       const caption = $("#frame-caption");
       const badge = Object.assign(document.createElement("span"), { className: "live-badge", textContent: "● live " });
-      caption.replaceChildren(badge, document.createTextNode(frame.task ? `${frame.task}, robot time ${frame.robot_time.toFixed(1)} s` : "the scene now"));
+      const scene = state.scene ? ` (scene ${state.scene})` : "";
+      caption.replaceChildren(badge, document.createTextNode(frame.task ? `${frame.task}, robot time ${frame.robot_time.toFixed(1)} s${scene}` : `the scene now${scene}`));
     }
   };
   socket.onclose = () => setTimeout(connectLive, 2000);
@@ -448,58 +461,354 @@ function addSteppingButtons() {
   }
 }
 
-// --- the behaviour tree ------------------------------------------------------------------------------
+// --- the behaviour tree, live ------------------------------------------------------------------------
+// The tree's shape comes from /api/tree once (and when a task begins); every node's status after
+// that from the stream's "nodes" messages: the controller's recording as it is made, changes only.
+// The task's steps (Algorithm 1's) are listed above the tree, finished ones collapsed to a line; a
+// click on a step (or on a node that ran in it) sets break_before on it through its command.
 
-let treeTimer = null;
-let treeDelay = 4000;
-
-function scheduleTree(delay) {
-  if (treeTimer !== null && delay >= treeDelay) return;
-  treeDelay = delay;
-  clearTimeout(treeTimer);
-  treeTimer = setTimeout(loadTree, delay);
-}
+const live = {
+  shape: null, // /api/tree's nodes: the main tree with every node, before any ran
+  info: null, // the rest of /api/tree: skill, step_names, paused, breakpoints
+  task: null, // element id of the task shown
+  events: new Map(), // index -> event, of that task
+  open: new Set(), // steps the user opened
+  drawn: false,
+};
 
 async function loadTree() {
-  treeTimer = null;
-  if (!document.hidden) {
-    try {
-      const tree = await api("/api/tree");
-      $("#tree").replaceChildren(treeList(tree.nodes));
-      $("#tree-note").textContent = tree.running_signature
-        ? `running ${tree.running_signature}${tree.steps > 1 ? `, step ${tree.step + 1} of ${tree.steps}` : ""}`
-        : `idle${tree.queued ? `, ${tree.queued} queued` : ""}`;
-    } catch (error) {
-      $("#tree-note").textContent = error.message;
-    }
+  try {
+    const tree = await api("/api/tree");
+    live.shape = tree.nodes;
+    live.info = tree;
+    drawLive();
+  } catch (error) {
+    $("#tree-note").textContent = error.message;
   }
-  scheduleTree(treeDelay);
 }
 
-function treeList(node) {
-  const list = document.createElement("ul");
-  list.appendChild(treeItem(node));
+function heardNodes(message) {
+  if (message.task !== live.task) {
+    live.task = message.task;
+    live.events = new Map();
+    live.open = new Set();
+    loadTree(); // its skill and steps
+  }
+  for (const event of message.events) live.events.set(event.index, event);
+  if (!live.drawn) {
+    live.drawn = true;
+    requestAnimationFrame(() => {
+      live.drawn = false;
+      drawLive();
+    });
+  }
+}
+
+function taskById(elementId) {
+  return [...state.tasks.values()].find((t) => t.element_id === elementId);
+}
+
+function orderedEvents(events) {
+  return [...events.values()].sort((a, b) => a.index - b.index);
+}
+
+// What each node's path last did: status, message, goal and step, after ``events`` in order.
+function statusesAfter(events) {
+  const nodes = new Map();
+  for (const event of events) {
+    if (event.kind === "control") continue;
+    const before = nodes.get(event.path) || {};
+    nodes.set(event.path, { ...event, goal: event.goal || (event.status === "invalid" ? before.goal : null) || before.goal || null });
+  }
+  return nodes;
+}
+
+function drawLive() {
+  const events = orderedEvents(live.events);
+  const task = live.task === null ? null : taskById(live.task);
+  const info = live.info || {};
+  const note = $("#tree-note");
+  const paused = task && task.status === "paused";
+  if (task) note.textContent = `#${task.seq} ${task.signature}: ${task.status}${paused && task.reason ? ` (${task.reason})` : ""}`;
+  else note.textContent = info.running_signature ? `running ${info.running_signature}` : "idle: the tree of the next task shows here";
+  $("#tree-panel").dataset.task = task ? String(task.seq) : "";
+  $("#tree-panel").dataset.paused = String(Boolean(paused));
+  const skill = (task && task.skill) || info.skill;
+  const names = task && info.running_task === live.task ? info.step_names || [] : stepNamesFrom(events);
+  $("#steps").replaceChildren(stepList(events, names, skill, task, info.breakpoints || []));
+  if (live.shape) $("#tree").replaceChildren(statusTree(live.shape, statusesAfter(events), skill));
+}
+
+function stepNamesFrom(events) {
+  const names = [];
+  for (const event of events) if (event.step > 0) names[event.step - 1] = event.step_name;
+  return names.map((name) => name || "");
+}
+
+function stepList(events, names, skill, task, breakpoints) {
+  const list = document.createElement("ol");
+  list.className = "steps";
+  const current = events.length ? events[events.length - 1].step : 0;
+  const ended = events.find((e) => e.kind === "control" && e.status === "ended");
+  const failed = task && ["failed", "stopped"].includes(task.status);
+  names.forEach((name, i) => {
+    const step = i + 1;
+    const mine = events.filter((e) => e.step === step && e.kind !== "control");
+    let status = "pending";
+    if (step < current) status = "success";
+    else if (step === current) status = ended ? (failed ? "failure" : "success") : task && task.status === "paused" ? "paused" : "running";
+    const item = document.createElement("li");
+    item.className = `step ${status}`;
+    item.dataset.step = String(step);
+    const open = live.open.has(step) || (status !== "success" && status !== "pending" && mine.length > 0);
+    item.classList.toggle("open", open);
+    const line = document.createElement("div");
+    line.className = "line";
+    const toggle = Object.assign(document.createElement("button"), { type: "button", className: "toggle", textContent: open ? "▾" : "▸", title: "show or hide the step's nodes" });
+    toggle.addEventListener("click", (event) => {
+      event.stopPropagation();
+      if (live.open.has(step)) live.open.delete(step);
+      else live.open.add(step);
+      drawLive();
+    });
+    const broken = breakpoints.some((b) => b.startsWith(`${skill} step ${step} `));
+    const mark = Object.assign(document.createElement("span"), { className: `bp${broken ? " set" : ""}`, title: broken ? "a breakpoint: the task pauses before this step" : "click to pause before this step" });
+    line.append(toggle, mark, Object.assign(document.createElement("span"), { className: "num", textContent: String(step) }),
+      Object.assign(document.createElement("span"), { className: "name", textContent: name }),
+      Object.assign(document.createElement("span"), { className: "state", textContent: status }));
+    const goal = mine.map((e) => e.goal).filter(Boolean).pop();
+    if (goal) line.appendChild(Object.assign(document.createElement("span"), { className: "goal", textContent: goalText(goal) }));
+    line.title = `step ${step} of ${skill}: click to pause before it (break_before)`;
+    line.addEventListener("click", () => setBreak(skill, step));
+    item.appendChild(line);
+    if (open) {
+      const detail = document.createElement("ul");
+      for (const [path, node] of statusesAfter(mine)) {
+        if (!["pre", "action", "post"].includes(node.kind)) continue;
+        const row = document.createElement("li");
+        row.className = `node ${node.status.toUpperCase()}`;
+        row.dataset.path = path;
+        row.append(Object.assign(document.createElement("span"), { className: "st" }),
+          Object.assign(document.createElement("span"), { className: "name", textContent: node.name }),
+          Object.assign(document.createElement("span"), { className: "kind", textContent: node.kind }));
+        if (node.message) row.appendChild(Object.assign(document.createElement("span"), { className: "msg", textContent: node.message }));
+        if (node.goal) row.appendChild(Object.assign(document.createElement("span"), { className: "goal", textContent: goalText(node.goal) }));
+        detail.appendChild(row);
+      }
+      item.appendChild(detail);
+    }
+    list.appendChild(item);
+  });
   return list;
 }
 
-function treeItem(node) {
+// What a node set its goal up from, in words and cm (the recording's ``goal``: metres, world frame).
+function goalText(goal) {
+  const parts = [];
+  if (goal.from === "key_point") {
+    let text = `from ${goal.object}'s ${goal.key_point || "key point"}`;
+    if (goal.sighting && goal.sighting.source) text += ` (${goal.sighting.source} sighting${goal.sighting.centroid ? ` at ${goal.sighting.centroid.map(cm).join(", ")} cm` : ""})`;
+    parts.push(text);
+  } else if (goal.from === "tip") parts.push("from the tip");
+  else if (goal.from === "target") parts.push("an absolute target");
+  else if (goal.object) parts.push(`sees ${goal.object}`);
+  if (Array.isArray(goal.target)) parts.push(`→ ${goal.target.slice(0, 3).map(cm).join(", ")} cm`);
+  if (goal.suction !== undefined && goal.suction !== null) parts.push(`suction ${goal.suction ? "on" : "off"}`);
+  return parts.join(" ");
+}
+
+async function setBreak(skill, step) {
+  const command = state.commands.get("break_before");
+  if (!command || !skill) return;
+  const entry = logEntry(`break_before('${skill}', ${step})`);
+  try {
+    const task = await api(`/api/commands/${command.name}`, { method: "POST", body: { skill, step } });
+    state.entries.set(task.seq, addOut(entry, describe(task)));
+    upsertTask(task);
+    setTimeout(loadTree, 300); // the breakpoints as the controller lists them
+  } catch (error) {
+    addOut(entry, error.message, "bad");
+    showError(error.message);
+  }
+}
+
+// The main tree: every node of /api/tree's shape, with the status the events gave it. A subtree in
+// which nothing ran is one line (click its name to open it).
+function statusTree(shape, statuses, skill) {
+  const list = document.createElement("ul");
+  list.appendChild(shapeItem(shape, "", statuses, skill));
+  return list;
+}
+
+function shapeItem(node, parent, statuses, skill) {
+  const path = parent ? `${parent}/${node.name}` : node.name;
+  const heard = statuses.get(path);
+  const status = (heard ? heard.status : "invalid").toUpperCase();
   const item = document.createElement("li");
-  item.className = node.status;
+  item.className = status;
+  item.dataset.path = path;
   const line = document.createElement("span");
   line.className = "node";
-  line.title = node.status;
-  const dot = Object.assign(document.createElement("span"), { className: "st" });
-  const name = Object.assign(document.createElement("span"), { className: "name", textContent: node.name });
-  line.append(dot, name);
+  line.title = heard && heard.step ? `${status} in step ${heard.step}: click to pause before that step` : status;
+  line.append(Object.assign(document.createElement("span"), { className: "st" }),
+    Object.assign(document.createElement("span"), { className: "name", textContent: node.name }));
   if (node.kind !== "behaviour") line.appendChild(Object.assign(document.createElement("span"), { className: "kind", textContent: node.kind }));
-  if (node.message && node.status !== "INVALID") line.appendChild(Object.assign(document.createElement("span"), { className: "msg", textContent: node.message }));
+  if (heard && heard.message && status !== "INVALID") line.appendChild(Object.assign(document.createElement("span"), { className: "msg", textContent: heard.message }));
+  if (heard && heard.goal) line.appendChild(Object.assign(document.createElement("span"), { className: "goal", textContent: goalText(heard.goal) }));
+  if (heard && heard.step) line.addEventListener("click", () => setBreak(skill, heard.step));
   item.appendChild(line);
   if (node.children.length) {
+    const ran = [...statuses.keys()].some((p) => p.startsWith(`${path}/`));
     const children = document.createElement("ul");
-    for (const child of node.children) children.appendChild(treeItem(child));
+    for (const child of node.children) children.appendChild(shapeItem(child, path, statuses, skill));
+    if (!ran && parent) {
+      item.classList.add("folded");
+      const more = Object.assign(document.createElement("button"), { type: "button", className: "unfold", textContent: `+${countNodes(node) - 1}` , title: "nothing ran here: show its nodes" });
+      more.addEventListener("click", (event) => { event.stopPropagation(); item.classList.toggle("folded"); });
+      line.appendChild(more);
+    }
     item.appendChild(children);
   }
   return item;
+}
+
+function countNodes(node) {
+  return 1 + node.children.reduce((sum, child) => sum + countNodes(child), 0);
+}
+
+// --- replay ---------------------------------------------------------------------------------------------
+// A task from the history as a timeline (GET /api/tasks/{seq}/replay): its recorded status changes,
+// the tip's path and the objects' poses from the graph's observations, and the frames kept around it.
+// The slider's positions are the events, in the order they were recorded.
+
+const replay = { data: null };
+
+async function openReplay(seq) {
+  const panel = $("#replay-panel");
+  panel.hidden = false;
+  panel.dataset.seq = String(seq);
+  $("#replay-title").textContent = `#${seq}: loading…`;
+  try {
+    replay.data = await api(`/api/tasks/${seq}/replay`);
+  } catch (error) {
+    $("#replay-title").textContent = `#${seq}: ${error.message}`;
+    return;
+  }
+  const data = replay.data;
+  $("#replay-title").textContent = `#${data.task.seq} ${data.task.signature}: ${data.task.status}, ${data.events.length} changes, ${(data.end - data.start).toFixed(1)} s`;
+  const slider = $("#replay-slider");
+  slider.max = String(Math.max(0, data.events.length - 1));
+  slider.value = "0";
+  slider.disabled = data.events.length === 0;
+  const list = $("#replay-events");
+  list.replaceChildren();
+  for (const event of data.events) {
+    const item = document.createElement("li");
+    item.dataset.index = String(event.index);
+    item.className = `ev ${event.status}`;
+    item.textContent = `${(event.time - data.start).toFixed(2)} s · ${event.step ? `step ${event.step} ` : ""}${event.name} ${event.status}${event.message ? ` · ${event.message}` : ""}`;
+    item.title = event.path;
+    item.addEventListener("click", () => { slider.value = String(data.events.indexOf(event)); showReplayAt(); });
+    list.appendChild(item);
+  }
+  if (!data.events.length) list.appendChild(Object.assign(document.createElement("li"), { textContent: "no recording: the task never ran in the tree" }));
+  panel.scrollIntoView({ block: "nearest" });
+  showReplayAt();
+}
+
+function showReplayAt() {
+  const data = replay.data;
+  if (!data) return;
+  const position = Number($("#replay-slider").value);
+  const event = data.events[position];
+  const at = event ? event.time : data.end;
+  const panel = $("#replay-panel");
+  panel.dataset.position = String(position);
+  $("#replay-at").textContent = event
+    ? `${position + 1}/${data.events.length} · ${(at - data.start).toFixed(2)} s · ${event.step ? `step ${event.step} '${event.step_name}' · ` : ""}${event.name} → ${event.status}`
+    : "nothing recorded";
+  for (const item of $("#replay-events").children) item.classList.toggle("now", item.dataset.index === String(event ? event.index : -1));
+  const now = $("#replay-events .now");
+  if (now) now.scrollIntoView({ block: "nearest" });
+  // the frame: the last one kept at or before this moment (the scene before the task, then after it)
+  const last = position === data.events.length - 1;
+  const frames = data.frames.filter((f) => f.time <= at || (last && f.label === "after"));
+  const frame = frames.length ? frames[frames.length - 1] : data.frames[0];
+  const img = $("#replay-frame");
+  if (frame) {
+    if (img.dataset.url !== frame.url) { img.src = frame.url; img.dataset.url = frame.url; }
+    img.hidden = false;
+    img.dataset.label = frame.label;
+    $("#replay-frame-caption").textContent = `${frame.label} the task (the frame saved after #${frame.seq})`;
+  } else {
+    img.hidden = true;
+    $("#replay-frame-caption").textContent = "no camera frame kept for this task";
+  }
+  // the tree as it was then
+  const statuses = statusesAfter(data.events.slice(0, position + 1));
+  if (live.shape) $("#replay-tree").replaceChildren(statusTree(live.shape, statuses, data.task.skill));
+  drawPoses(data, at);
+}
+
+function poseAt(observations, at) {
+  let found = null;
+  for (const observation of observations) {
+    if (observation.timestamp <= at) found = observation;
+    else break;
+  }
+  return found || observations[0] || null;
+}
+
+// A top view (x right, y up, cm) of the tip's path and the objects where they were at ``at``.
+function drawPoses(data, at) {
+  const svg = $("#replay-map");
+  const NS = "http://www.w3.org/2000/svg";
+  svg.replaceChildren();
+  const agent = data.agent;
+  const entries = Object.entries(data.observations).filter(([, obs]) => obs.length);
+  const points = entries.flatMap(([, obs]) => obs.map((o) => o.translation));
+  if (!points.length) return;
+  const xs = points.map((p) => p[0]), ys = points.map((p) => p[1]);
+  const pad = 0.05, minX = Math.min(...xs) - pad, maxX = Math.max(...xs) + pad, minY = Math.min(...ys) - pad, maxY = Math.max(...ys) + pad;
+  const scale = Math.min(300 / (maxX - minX), 200 / (maxY - minY));
+  const px = (p) => [(p[0] - minX) * scale + 10, (maxY - p[1]) * scale + 10];
+  svg.setAttribute("viewBox", `0 0 ${(maxX - minX) * scale + 20} ${(maxY - minY) * scale + 20}`);
+  const rows = [];
+  for (const [entity, observations] of entries) {
+    const pose = poseAt(observations, at);
+    if (entity === agent) {
+      const path = document.createElementNS(NS, "polyline");
+      path.setAttribute("points", observations.filter((o) => o.timestamp <= at).map((o) => px(o.translation).join(",")).join(" "));
+      path.setAttribute("class", "tip-path");
+      svg.appendChild(path);
+      const dot = document.createElementNS(NS, "circle");
+      const [cx, cy] = px(pose.translation);
+      Object.entries({ cx, cy, r: 5, class: "tip" }).forEach(([k, v]) => dot.setAttribute(k, String(v)));
+      svg.appendChild(dot);
+    } else {
+      const box = document.createElementNS(NS, "rect");
+      const [x, y] = px(pose.translation);
+      Object.entries({ x: x - 6, y: y - 6, width: 12, height: 12, class: "object" }).forEach(([k, v]) => box.setAttribute(k, String(v)));
+      const title = document.createElementNS(NS, "title");
+      title.textContent = entity;
+      box.appendChild(title);
+      svg.appendChild(box);
+      const label = document.createElementNS(NS, "text");
+      label.setAttribute("x", String(x + 8));
+      label.setAttribute("y", String(y + 4));
+      label.textContent = entity;
+      svg.appendChild(label);
+    }
+    rows.push([entity, pose]);
+  }
+  const body = $("#replay-poses tbody");
+  body.replaceChildren();
+  for (const [entity, pose] of rows) {
+    const row = body.insertRow();
+    row.dataset.name = entity;
+    row.insertCell().textContent = entity;
+    for (const value of pose.translation) Object.assign(row.insertCell(), { className: "num", textContent: cm(value) });
+  }
 }
 
 // --- skills and scene ------------------------------------------------------------------------------
@@ -629,6 +938,8 @@ async function start() {
   });
   $("#stop").addEventListener("click", stopRobot);
   $("#error-close").addEventListener("click", hideError);
+  $("#replay-slider").addEventListener("input", showReplayAt);
+  $("#replay-close").addEventListener("click", () => { $("#replay-panel").hidden = true; replay.data = null; });
   for (const example of document.querySelectorAll(".example")) example.addEventListener("click", () => insert(example.textContent));
   input.focus();
 
@@ -636,7 +947,11 @@ async function start() {
     const info = await api("/api/info");
     for (const command of info.commands) state.commands.set(command.name, command);
     addSteppingButtons();
-    $("#agent").textContent = `${info.agent} · ${info.robot || "no robot here"} · v${info.version}`;
+    state.opened = info.server_time;
+    state.started = info.started;
+    state.scene = info.scene;
+    state.agentName = info.agent;
+    $("#agent").textContent = `${info.agent} · ${info.robot || "no robot here"}${info.scene ? ` · scene ${info.scene}` : ""} · v${info.version}`;
     $("#agent").dataset.name = info.agent;
     document.title = `instructo · ${info.agent}`;
     if (info.meshcat_url) {
