@@ -4,6 +4,7 @@ type an instruction, see it run, see the frame change and the history grow, stop
 from __future__ import annotations
 
 import http.server
+import os
 import shutil
 import threading
 import time
@@ -14,7 +15,8 @@ from pathlib import Path
 import httpx
 import pytest
 
-from .running import ProcessService
+from .conftest import need_twin, twin_env
+from .running import TOKEN, ProcessService, serve_command, stop_graph_server
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = [
@@ -137,13 +139,20 @@ def test_the_pause_and_resume_buttons_hold_a_move_and_finish_it_at_its_target(pa
     page.wait_for_selector(STATUS.format(seq=seq, status="paused"), timeout=10_000)
     held = twin_api.get("/api/state").json()["robot"]["tip_translation"]
     assert start[1] - held[1] < 0.29  # it stopped on its way
+    pause = page.locator("#history tbody tr").filter(has_text="pause()").first
+    pause.locator(".pill.succeeded").wait_for(timeout=10_000)  # answered once the robot holds still
+    details = twin_api.get(f"/api/tasks/{pause.get_attribute('data-seq')}").json()["details"]
+    assert details["task"] == seq and details["held_in_robot_s"] <= 1 / 25.0, details  # within a tick (25 Hz)
+    until(page, "document.querySelector('#tree-panel').dataset.paused === 'true'")  # the live tree says so
+    assert "paused by pause()" in page.inner_text("#tree-note")
     page.click("button.stepping[data-command='resume']")
     page.wait_for_selector(STATUS.format(seq=seq, status="succeeded"), timeout=60_000)
     end = twin_api.get("/api/state").json()["robot"]["tip_translation"]
     assert abs(end[1] - (start[1] - 0.30)) < 0.0025
-    assert twin_api.post("/api/commands/move_hand", json={"translation": [0, 30, 0]}, params={"wait": 30}).json()[
-        "status"
-    ] == "succeeded"  # back where it was, for the tests after
+    assert (
+        twin_api.post("/api/commands/move_hand", json={"translation": [0, 30, 0]}, params={"wait": 30}).json()["status"]
+        == "succeeded"
+    )  # back where it was, for the tests after
 
 
 def test_errors_show_in_words_and_the_console_remembers(page):
@@ -278,3 +287,133 @@ def test_the_camera_pane_shows_the_robot_moving_while_a_task_runs(page, twin_api
     # an image has no size until its picture has loaded (a loaded machine takes a moment): then it shows
     until(page, "document.querySelector('#frame').complete && document.querySelector('#frame').naturalWidth > 0")
     assert page.is_visible("#frame") and not page.is_visible("#live")  # at rest: the picture after the task
+
+
+# --- the monitor: the tree live, breakpoints from the page, replay, the page opens on the present ---
+
+STEP = "#steps li.step[data-step='{step}']"
+
+
+def screenshot_dir(tmp_path: Path) -> Path:
+    """Where the monitor tests leave their pictures: ``INSTRUCTO_SCREENSHOTS=docs/images`` renews docs'."""
+    return Path(os.environ.get("INSTRUCTO_SCREENSHOTS") or tmp_path)
+
+
+def tree_requests(page) -> list[str]:
+    seen: list[str] = []
+    page.on("request", lambda request: seen.append(request.url) if request.url.endswith("/api/tree") else None)
+    return seen
+
+
+def test_the_tree_streams_live_and_a_click_on_a_step_pauses_the_skill_there(
+    page, twin_api: httpx.Client, tmp_path: Path
+):
+    """The page draws the running task's tree from the stream's status changes (it asks /api/tree for
+    the tree's shape only when a task begins), lists the skill's steps, and a click on step 2 sets
+    break_before('PageThree', 2): the next application pauses there, and resume() ends it."""
+    asked = tree_requests(page)
+    seq = last_seq(twin_api) + 1
+    run(page, "move_hand(translation=[0, 0, 4]); move_hand(translation=[0, 6, 0]); move_hand(translation=[0, -6, -4])")
+    page.wait_for_selector(STATUS.format(seq=seq + 2, status="succeeded"), timeout=90_000)
+    run(page, "save_last_n_tasks('PageThree', 3)")
+    page.wait_for_selector("#skills li[data-name='PageThree']", timeout=10_000)
+    applied = last_seq(twin_api) + 1
+    run(page, "do_skill_from_library('PageThree')")
+    running = "document.querySelector(\"#tree li.RUNNING[data-path$='/Cartesian controller']\") !== null"
+    until(page, running, timeout=60_000)  # a node's status as the controller ticks, from the stream
+    page.wait_for_selector(STATUS.format(seq=applied, status="succeeded"), timeout=60_000)
+    until(page, f"document.querySelector('#tree-panel').dataset.task === '{applied}'")
+    until(page, "document.querySelectorAll('#steps li.step.success').length === 3")
+    assert page.locator("#steps li.step .name").all_inner_texts() == ["Move hand"] * 3
+    assert page.locator("#steps li.step.open").count() == 0  # finished steps are one line each
+    page.click(f"{STEP.format(step=1)} .toggle")  # opened on demand: its base skill's nodes, with the goal
+    opened = page.inner_text(STEP.format(step=1))
+    assert "ready?" in opened and "from the tip" in opened, opened
+    events = twin_api.get(f"/api/tasks/{applied}/recording").json()
+    assert len(asked) <= 6 < len(events)  # a few shapes, not a tree a tick
+
+    page.click(f"{STEP.format(step=2)} .line")
+    page.wait_for_selector(f"{STEP.format(step=2)} .bp.set", timeout=10_000)
+    assert twin_api.get("/api/tree").json()["breakpoints"] == ["PageThree step 2 'Move hand'"]
+    paused = last_seq(twin_api) + 1
+    run(page, "do_skill_from_library('PageThree')")
+    page.wait_for_selector(STATUS.format(seq=paused, status="paused"), timeout=60_000)
+    until(page, "document.querySelector('#tree-panel').dataset.paused === 'true'")
+    page.wait_for_selector(f"{STEP.format(step=1)}.success", timeout=10_000)
+    page.wait_for_selector(f"{STEP.format(step=2)}.paused", timeout=10_000)
+    assert "not begun" in page.inner_text(STEP.format(step=2))  # paused before it: none of its nodes ran
+    assert "paused before step 2/3" in page.inner_text("#tree-note")
+    page.locator("#tree-panel").screenshot(path=str(screenshot_dir(tmp_path) / "monitor-paused.png"))
+    page.click("button.stepping[data-command='resume']")
+    page.wait_for_selector(STATUS.format(seq=paused, status="succeeded"), timeout=60_000)
+    assert twin_api.post("/api/commands/clear_breaks", json={}, params={"wait": 10}).json()["status"] == "succeeded"
+
+
+def test_the_replay_of_a_finished_task_shows_its_changes_in_order_with_its_frames(
+    page, twin_api: httpx.Client, tmp_path: Path
+):
+    seq = last_seq(twin_api) + 1
+    run(page, "move_hand(translation=[0, 0, 6])")
+    page.wait_for_selector(STATUS.format(seq=seq, status="succeeded"), timeout=60_000)
+    run(page, "move_hand(translation=[0, 0, -6])")
+    page.wait_for_selector(STATUS.format(seq=seq + 1, status="succeeded"), timeout=60_000)
+    page.click(f"#history tr[data-seq='{seq + 1}'] td.sig")
+    until(page, "document.querySelectorAll('#replay-events li[data-index]').length > 0", timeout=20)
+    recorded = twin_api.get(f"/api/tasks/{seq + 1}/recording").json()
+    shown = page.evaluate("[...document.querySelectorAll('#replay-events li')].map(li => li.textContent)")
+    assert len(shown) == len(recorded)
+    for text, event in zip(shown, recorded, strict=True):  # the recorded order, each change as it was
+        assert f"{event['name']} {event['status']}" in text
+    slider = page.locator("#replay-slider")
+    assert slider.get_attribute("max") == str(len(recorded) - 1)
+    labels, sources, tips = [], [], []
+    for position in range(len(recorded)):
+        slider.fill(str(position))
+        until(page, f"document.querySelector('#replay-panel').dataset.position === '{position}'")
+        labels.append(page.get_attribute("#replay-frame", "data-label"))
+        sources.append(page.get_attribute("#replay-frame", "src"))
+        tips.append(page.inner_text("#replay-poses tbody tr:first-child"))
+        now = page.inner_text("#replay-events li.now")
+        assert f"{recorded[position]['name']} {recorded[position]['status']}" in now
+    assert labels[0] == "before" and labels[-1] == "after"  # the frames: the scene it found, then left
+    assert sources[0].endswith(f"/api/tasks/{seq}/frame") and sources[-1].endswith(f"/api/tasks/{seq + 1}/frame")
+    assert len(set(tips)) > 1  # the tip's position moves with the slider
+    assert page.locator("#replay-map polyline.tip-path").count() == 1
+    assert page.locator("#replay-tree li.SUCCESS").count() > 0
+    slider.fill(str(len(recorded) // 2))
+    box = page.locator("#replay-panel").bounding_box()
+    scrolled = page.evaluate("window.scrollY")
+    clip = {"x": box["x"], "y": box["y"] + scrolled, "width": box["width"], "height": box["height"]}
+    page.screenshot(path=str(screenshot_dir(tmp_path) / "monitor-replay.png"), full_page=True, clip=clip)
+
+
+def test_the_page_opens_on_the_present_scene_not_an_earlier_sessions_frame(browser, tmp_path_factory):
+    """An earlier service left a task and its frame in the tray scene; the page of a service on the
+    default scene, on the same data folder, shows the camera now and marks that task as earlier."""
+    need_twin()
+    data = tmp_path_factory.mktemp("earlier")
+    tray = Path(__file__).parents[2] / "src/instructo/robot/twin/scenes/tray.yaml"
+    earlier = ProcessService(serve_command(data, "--token", TOKEN, "--scene", str(tray)), data, env=twin_env()).start()
+    try:
+        with earlier.client() as client:
+            old = client.post("/api/commands/move_hand", json={"translation": [0, 0, 3]}, params={"wait": 60}).json()
+            assert old["status"] == "succeeded" and old["frame_url"]
+            assert client.get(old["frame_url"]).status_code == 200
+    finally:
+        earlier.stop()
+        stop_graph_server(data)
+    service = ProcessService(serve_command(data, "--token", TOKEN, "--world", "fresh"), data, env=twin_env()).start()
+    page = browser.new_page()
+    try:
+        page.goto(f"{service.url}/?token={service.token}")
+        page.wait_for_selector(f"#history tr[data-seq='{old['seq']}'].earlier", timeout=30_000)
+        until(page, "!document.querySelector('#live').hidden && document.querySelector('#live').naturalWidth > 0")
+        assert page.is_hidden("#frame")  # not the earlier run's picture
+        assert "scene default" in page.inner_text("#frame-caption") and "scene default" in page.inner_text("#agent")
+        assert "every session's" in page.inner_text("#history-count")
+        assert page.get_attribute("#frame", "src") != old["frame_url"]
+        page.screenshot(path=str(tmp_path_factory.mktemp("opened") / "opened.png"))
+    finally:
+        page.close()
+        service.stop()
+        stop_graph_server(data)

@@ -472,7 +472,7 @@ const live = {
   info: null, // the rest of /api/tree: skill, step_names, paused, breakpoints
   task: null, // element id of the task shown
   events: new Map(), // index -> event, of that task
-  open: new Set(), // steps the user opened
+  open: new Map(), // step -> whether the user opened (true) or closed (false) it
   drawn: false,
 };
 
@@ -491,7 +491,7 @@ function heardNodes(message) {
   if (message.task !== live.task) {
     live.task = message.task;
     live.events = new Map();
-    live.open = new Set();
+    live.open = new Map();
     loadTree(); // its skill and steps
   }
   for (const event of message.events) live.events.set(event.index, event);
@@ -553,22 +553,22 @@ function stepList(events, names, skill, task, breakpoints) {
   const failed = task && ["failed", "stopped"].includes(task.status);
   names.forEach((name, i) => {
     const step = i + 1;
-    const mine = events.filter((e) => e.step === step && e.kind !== "control");
+    const mine = ownEvents(events, step);
     let status = "pending";
     if (step < current) status = "success";
     else if (step === current) status = ended ? (failed ? "failure" : "success") : task && task.status === "paused" ? "paused" : "running";
     const item = document.createElement("li");
     item.className = `step ${status}`;
     item.dataset.step = String(step);
-    const open = live.open.has(step) || (status !== "success" && status !== "pending" && mine.length > 0);
+    // the step that matters now is open, finished ones one line each, unless the user chose otherwise
+    const open = live.open.has(step) ? live.open.get(step) : ["running", "paused", "failure"].includes(status);
     item.classList.toggle("open", open);
     const line = document.createElement("div");
     line.className = "line";
     const toggle = Object.assign(document.createElement("button"), { type: "button", className: "toggle", textContent: open ? "▾" : "▸", title: "show or hide the step's nodes" });
     toggle.addEventListener("click", (event) => {
       event.stopPropagation();
-      if (live.open.has(step)) live.open.delete(step);
-      else live.open.add(step);
+      live.open.set(step, !open);
       drawLive();
     });
     const broken = breakpoints.some((b) => b.startsWith(`${skill} step ${step} `));
@@ -586,7 +586,7 @@ function stepList(events, names, skill, task, breakpoints) {
       for (const [path, node] of statusesAfter(mine)) {
         if (!["pre", "action", "post"].includes(node.kind)) continue;
         const row = document.createElement("li");
-        row.className = `node ${node.status.toUpperCase()}`;
+        row.className = `sn ${node.status.toUpperCase()}`;
         row.dataset.path = path;
         row.append(Object.assign(document.createElement("span"), { className: "st" }),
           Object.assign(document.createElement("span"), { className: "name", textContent: node.name }),
@@ -595,11 +595,20 @@ function stepList(events, names, skill, task, breakpoints) {
         if (node.goal) row.appendChild(Object.assign(document.createElement("span"), { className: "goal", textContent: goalText(node.goal) }));
         detail.appendChild(row);
       }
+      if (!detail.children.length) detail.appendChild(Object.assign(document.createElement("li"), { className: "sn", textContent: "not begun" }));
       item.appendChild(detail);
     }
     list.appendChild(item);
   });
   return list;
+}
+
+// The events of step ``step``'s own run. The tick that sets a step up (the Custom Skill node) only
+// ends the step before and resets the base skill's nodes, with the new step's number on them: the
+// step runs from the next tick.
+function ownEvents(events, step) {
+  const mine = events.filter((e) => e.step === step && e.kind !== "control");
+  return mine.length ? mine.filter((e) => e.tick !== mine[0].tick) : mine;
 }
 
 // What a node set its goal up from, in words and cm (the recording's ``goal``: metres, world frame).
@@ -654,7 +663,7 @@ function shapeItem(node, parent, statuses, skill) {
     Object.assign(document.createElement("span"), { className: "name", textContent: node.name }));
   if (node.kind !== "behaviour") line.appendChild(Object.assign(document.createElement("span"), { className: "kind", textContent: node.kind }));
   if (heard && heard.message && status !== "INVALID") line.appendChild(Object.assign(document.createElement("span"), { className: "msg", textContent: heard.message }));
-  if (heard && heard.goal) line.appendChild(Object.assign(document.createElement("span"), { className: "goal", textContent: goalText(heard.goal) }));
+  if (heard && heard.goal && status !== "INVALID") line.appendChild(Object.assign(document.createElement("span"), { className: "goal", textContent: goalText(heard.goal) }));
   if (heard && heard.step) line.addEventListener("click", () => setBreak(skill, heard.step));
   item.appendChild(line);
   if (node.children.length) {
