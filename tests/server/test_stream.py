@@ -138,3 +138,44 @@ def test_many_clients_replaying_a_long_history_get_it_all_once_in_pages_read_onc
         assert updated == sorted(updated)  # oldest first
         assert events[-1]["complete"] is True and events[-1]["tasks"] == len(seqs)
     assert replayer.reads - reads < 12 * 3  # clients asking at once share the reads
+
+
+def nodes_of(events: list[dict], task: int) -> list[dict]:
+    return [n for e in events if e["type"] == "nodes" and e["task"] == task for n in e["events"]]
+
+
+def test_the_trees_status_changes_stream_live_and_a_new_client_gets_the_task_so_far(
+    fake_service: ThreadService, api: httpx.Client
+):
+    """Each change the controller records reaches the stream as it is made ("nodes"), the same as the
+    graph's recording of the task afterwards; a client that connects later first gets them at once."""
+    with connect(fake_service) as ws:
+        assert json.loads(ws.recv(timeout=5))["type"] in ("hello", "nodes")
+        task = api.post("/api/commands/move_hand", json={"translation": [0, 0, 2]}).json()
+        element = task["element_id"]
+        events = events_until(ws, lambda ev: any(n["status"] == "ended" for n in nodes_of(ev, element)), 30)
+        heard = nodes_of(events, element)
+    done = api.get(f"/api/tasks/{task['seq']}", params={"wait": 10}).json()
+    assert done["status"] == "succeeded"
+    recorded = api.get(f"/api/tasks/{task['seq']}/recording").json()
+    assert [n["index"] for n in heard] == list(range(len(heard)))  # every change once, in order
+    assert heard == recorded  # what the page saw live is what a replay reads from the graph
+    with connect(fake_service) as later:
+        assert json.loads(later.recv(timeout=5))["type"] == "hello"
+        snapshot = json.loads(later.recv(timeout=5))
+    assert snapshot["type"] == "nodes" and snapshot["snapshot"] and snapshot["task"] == element
+    assert snapshot["events"] == recorded
+
+
+def test_a_tasks_replay_has_its_recording_observations_and_frames(fake_service: ThreadService, api: httpx.Client):
+    first = api.post("/api/commands/move_hand", json={"translation": [0, 0, 2]}, params={"wait": 10}).json()
+    second = api.post("/api/commands/move_hand", json={"translation": [0, 0, -2]}, params={"wait": 10}).json()
+    replay = api.get(f"/api/tasks/{second['seq']}/replay").json()
+    assert replay["events"] == api.get(f"/api/tasks/{second['seq']}/recording").json()
+    assert replay["start"] <= replay["events"][0]["time"] <= replay["events"][-1]["time"] <= replay["end"]
+    assert [(f["label"], f["seq"]) for f in replay["frames"]] == [("before", first["seq"]), ("after", second["seq"])]
+    objects = {o for o in api.get("/api/state").json()["objects"]}
+    assert set(replay["observations"]) == {replay["agent"], *objects}  # each with its poses then (the
+    # fake robot here writes none; tests/server/test_page.py's replay on the twin shows the tip's path)
+    for observations in replay["observations"].values():
+        assert all(o["timestamp"] <= replay["end"] for o in observations)
