@@ -5,7 +5,8 @@ import pytest
 
 from instructo.geometry import Pose
 from instructo.perception import Estimate
-from instructo.robot.twin.perception import from_camera, key_point, perceive
+from instructo.robot.sighting import from_camera
+from instructo.robot.twin.perception import key_point, perceive
 from instructo.robot.twin.scene import load_scene
 
 

@@ -56,6 +56,7 @@ __all__ = [
     "depth_image_msg",
     "depth_mm_image_msg",
     "describe_response",
+    "end_goal",
     "frame_from_image_msg",
     "gripper_feedback_from_msg",
     "gripper_feedback_to_msg",
@@ -131,6 +132,17 @@ def pose_from_msg(msg: PoseMsg) -> Pose:
     """Raises ValueError for a quaternion with no direction (all zeros, NaN)."""
     q = msg.orientation
     return Pose(vec3_from(msg.position), (q.x, q.y, q.z, q.w))
+
+
+def end_goal(ros_goal: Any, result: ActionResult[Any]) -> None:
+    """Give a served ROS 2 goal the end ``result`` says: succeeded, canceled (preempted on the client's
+    cancel request) or aborted (failed, or preempted by the robot itself)."""
+    if result.succeeded:
+        ros_goal.succeed()
+    elif result.status is GoalStatus.PREEMPTED and ros_goal.is_cancel_requested:
+        ros_goal.canceled()
+    else:
+        ros_goal.abort()
 
 
 def status_from_code(code: int) -> GoalStatus:

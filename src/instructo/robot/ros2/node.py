@@ -311,12 +311,7 @@ class RobotNode:
             message = convert.gripper_result_to_msg(result, held, when)
         else:
             message = convert.perception_result_to_msg(result, when)
-        if result.succeeded:
-            ros_goal.succeed()
-        elif result.status is GoalStatus.PREEMPTED and ros_goal.is_cancel_requested:
-            ros_goal.canceled()
-        else:
-            ros_goal.abort()
+        convert.end_goal(ros_goal, result)
         return message
 
     def _cancel(self, ros_goal: Any) -> CancelResponse:

@@ -26,9 +26,10 @@ from scipy.spatial.transform import Rotation
 
 from instructo.errors import PerceptionError
 from instructo.geometry import Pose, as_vector3
-from instructo.perception import Estimate, LocateParams, ObjectModel, RgbdFrame, key_point, locate
+from instructo.perception import LocateParams, ObjectModel, RgbdFrame, key_point, locate
 from instructo.perception.markers import MarkerSpec, locate_marker, marker_summary
 from instructo.robot.interface import ActionResult, GoalStatus, ObjectState, PerceivedObject
+from instructo.robot.sighting import from_camera
 
 __all__ = ["CameraPerceiver", "Fixture"]
 
@@ -157,7 +158,7 @@ class CameraPerceiver:
         with self._lock:
             self._seen[name] = estimate.pose
         summary = estimate.summary() if marker is None else marker_summary(estimate, marker)
-        return ActionResult(GoalStatus.SUCCEEDED, summary, _from_estimate(estimate))
+        return ActionResult(GoalStatus.SUCCEEDED, summary, from_camera(estimate))
 
     # --- lock held -----------------------------------------------------------------------
 
@@ -165,18 +166,6 @@ class CameraPerceiver:
         if self._held is None or self._X_TO is None or self._tip is None:
             return None
         return _compose(self._tip, self._X_TO)
-
-
-def _from_estimate(estimate: Estimate) -> PerceivedObject:
-    return PerceivedObject(
-        name=estimate.name,
-        pose=estimate.pose,
-        affordances=estimate.affordances,
-        key_point=estimate.key_point,
-        held=False,
-        source="camera",
-        residual=estimate.residual,
-    )
 
 
 def _perceived(model: ObjectModel, X_WO: Pose, held: bool, source: str) -> PerceivedObject:

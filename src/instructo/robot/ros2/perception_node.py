@@ -297,11 +297,6 @@ class PerceptionNode:
 
     def _end(self, ros_goal: Any, result: ActionResult[PerceivedObject], stamp_ns: int) -> Locate.Result:
         message = convert.perception_result_to_msg(result, stamp_ns * 1e-9)
-        if result.succeeded:
-            ros_goal.succeed()
-        elif result.status is GoalStatus.PREEMPTED and ros_goal.is_cancel_requested:
-            ros_goal.canceled()
-        else:
-            ros_goal.abort()
+        convert.end_goal(ros_goal, result)
         return message
 

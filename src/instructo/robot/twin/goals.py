@@ -27,8 +27,9 @@ from instructo.robot.interface import (
     PerceivedObject,
     PerceptionGoal,
 )
+from instructo.robot.sighting import from_camera
 from instructo.robot.twin.engine import Engine
-from instructo.robot.twin.perception import from_camera, perceive
+from instructo.robot.twin.perception import perceive
 from instructo.robot.twin.trajectory import MinimumJerkPath, MinimumJerkPose, PosePath, move_duration
 
 __all__ = ["CartesianRun", "GripperRun", "run_perception"]

@@ -5,18 +5,17 @@ the held brick's pose from the grasp. The affordances come from the object's Tab
 key point is the affordance farthest from the table along the vertical (``instructo.perception.key_point``,
 the same rule as the camera's estimator), the point the skills grasp and move relative to.
 
-``from_camera``: the twin's default, a pose estimated from its camera's images
-(``instructo.perception.locate``), as the robot interface reports it.
+The twin's default, a pose estimated from its camera's images, is reported by
+``instructo.robot.sighting.from_camera``, as the ROS 2 perception node reports it.
 """
 
 from __future__ import annotations
 
 from instructo.geometry import Pose
-from instructo.perception.locate import Estimate
 from instructo.perception.model import key_point
 from instructo.robot.interface import ObjectSpec, PerceivedObject
 
-__all__ = ["from_camera", "key_point", "perceive"]
+__all__ = ["key_point", "perceive"]
 
 
 def perceive(spec: ObjectSpec, X_WO: Pose, held: bool, source: str = "simulator") -> PerceivedObject:
@@ -29,17 +28,4 @@ def perceive(spec: ObjectSpec, X_WO: Pose, held: bool, source: str = "simulator"
         key_point=key_point(affordances),
         held=held,
         source=source,
-    )
-
-
-def from_camera(estimate: Estimate) -> PerceivedObject:
-    """What perception reports of the camera's ``estimate`` (never the held object's: that comes from the grasp)."""
-    return PerceivedObject(
-        name=estimate.name,
-        pose=estimate.pose,
-        affordances=estimate.affordances,
-        key_point=estimate.key_point,
-        held=False,
-        source="camera",
-        residual=estimate.residual,
     )
