@@ -28,6 +28,7 @@ from instructo.errors import InstructoError
 from instructo.perception import RgbdFrame
 from instructo.robot.interface import CameraFrame
 from instructo.robot.ros2 import convert
+from instructo.robot.ros2.spinning import spin_until_stopped
 
 __all__ = ["OPTICAL_FRAME", "CameraPublisher"]
 
@@ -90,23 +91,12 @@ class CameraPublisher:
         """Publish until ``stop`` is set, ``close()`` is called or the context shuts down."""
         executor = SingleThreadedExecutor(context=self.context)
         executor.add_node(self.node)
-        thread = threading.Thread(target=self._spin, args=(executor,), name="instructo-camera", daemon=True)
-        thread.start()
         try:
-            while thread.is_alive() and not self._closing.is_set() and not (stop is not None and stop.is_set()):
-                thread.join(0.2)
+            spin_until_stopped(executor, self._closing, stop, "instructo-camera")
         finally:
-            self._closing.set()
-            executor.shutdown(timeout_sec=2.0)
-            thread.join(2.0)
             self.node.destroy_timer(self._timer)
             self.node.destroy_node()
 
     def close(self) -> None:
         self._closing.set()
 
-    def _spin(self, executor: SingleThreadedExecutor) -> None:
-        try:
-            executor.spin()
-        except Exception:
-            log.debug("the executor stopped", exc_info=True)

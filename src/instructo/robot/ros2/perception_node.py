@@ -49,6 +49,7 @@ from instructo.robot.interface import ActionResult, GoalStatus, PerceivedObject
 from instructo.robot.ros2 import convert
 from instructo.robot.ros2.perceiver import CameraPerceiver
 from instructo.robot.ros2.rgbd import FrameSync, SyncedFrame
+from instructo.robot.ros2.spinning import spin_until_stopped
 
 __all__ = ["CameraTopics", "PerceptionNode"]
 
@@ -153,15 +154,9 @@ class PerceptionNode:
         """Serve until ``stop`` is set, ``close()`` is called or the context shuts down."""
         executor = MultiThreadedExecutor(num_threads=3, context=self.context)
         executor.add_node(self.node)
-        thread = threading.Thread(target=self._spin, args=(executor,), name="instructo-perception", daemon=True)
-        thread.start()
         try:
-            while thread.is_alive() and not self._closing.is_set() and not (stop is not None and stop.is_set()):
-                thread.join(0.2)
+            spin_until_stopped(executor, self._closing, stop, "instructo-perception")
         finally:
-            self._closing.set()
-            executor.shutdown(timeout_sec=2.0)
-            thread.join(2.0)
             if self._timer is not None:
                 self.node.destroy_timer(self._timer)
             self._server.destroy()
@@ -169,12 +164,6 @@ class PerceptionNode:
 
     def close(self) -> None:
         self._closing.set()
-
-    def _spin(self, executor: MultiThreadedExecutor) -> None:
-        try:
-            executor.spin()
-        except Exception:  # the context shut down under us
-            log.debug("the executor stopped", exc_info=True)
 
     # --- inputs ----------------------------------------------------------------------------
 
