@@ -142,10 +142,11 @@ def test_the_recording_lists_the_trees_status_changes_in_order(session: Session,
         "Descend",
         "Move up",
     ]
-    # changes only: far fewer events than the task's ticks times the tree's nodes
+    # changes only: far fewer events than the task's ticks times the tree's nodes (how many ticks a task
+    # takes depends on how fast the machine runs the twin: 46 to over 50 seen)
     ticks = [r for r in session.local.controller.tick_log if r.task_seq == result.seq]
     nodes = len(list(session.local.controller.tree.root.iterate()))
-    assert len(ticks) > 50 and len(events) < len(ticks) * nodes / 5
+    assert len(ticks) > 20 and len(events) < len(ticks) * nodes / 5
     # the approach set its goal from red's key point, as perception saw it
     approach = next(e for e in events if e["name"] == "Cartesian controller" and e["step_name"] == "Approach")
     assert approach["goal"]["from"] == "key_point" and approach["goal"]["object"] == "red"

@@ -49,7 +49,9 @@ def same(outcome: dict) -> dict:
         "status": outcome["status"],
         "category": outcome["category"],
         "variation": outcome.get("variation"),
-        "injected": [f["kind"] for f in outcome.get("injected", [])],
+        # which faults fired; how often the vacuum one fired before the task failed differed once between a
+        # kept and a fresh twin (one fresh-clone run in two), so the count is not compared
+        "injected": sorted({f["kind"] for f in outcome.get("injected", [])}),
         "fill": outcome.get("fill"),
     }
 
